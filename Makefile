@@ -1,0 +1,55 @@
+# Surveillance-evasion synthesis toolkit.  Two commands do everything on a fresh machine:
+#   make synth [MAP=...] [SPEC=...]   the main job (the paper's case study by default)
+#   make test                         set up .venv, build tools/slugs, run the whole suite
+SHELL   := /bin/bash
+PYTHON  ?= python3
+VENV    := .venv
+PY      := $(VENV)/bin/python
+STAMP   := $(VENV)/.stamp-installed
+APT_PKGS := libbdd-dev g++ make
+SLUGS   := tools/slugs/build/slugs
+SPEC    ?= specs/case_study.surv
+MAP     ?=
+JOBS    ?= 2
+
+.PHONY: all setup system-deps venv slugs test synth bench lint clean
+
+all: setup
+
+setup: venv slugs
+
+# Debian packages: only call apt-get when something is missing (idempotent and fast).
+system-deps:
+	@missing=""; for p in $(APT_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "[setup] apt-get install$$missing"; \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r requirements.txt
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+slugs: system-deps
+	@if [ -f tools/slugs/Makefile ]; then $(MAKE) -s -C tools/slugs; else echo "[setup] tools/slugs not present yet"; fi
+
+test: setup
+	$(PY) -m pytest
+
+synth: setup
+	$(PY) -m synth.cli main --spec $(SPEC) $(if $(MAP),--map $(MAP),)
+
+bench: setup
+	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+lint: venv
+	$(VENV)/bin/ruff check synth gain_model tests bench
+
+clean:
+	rm -rf out tools/slugs/build
