@@ -1,0 +1,216 @@
+"""Grid maps: the environment L of paper section II-A.
+
+A map is a rectangular grid of cells, each free (in L) or an obstacle (in L^c).  Cell ``(row, col)``
+has the index ``row * width + col`` (DESIGN.md section 2).
+
+File formats
+------------
+* ASCII (``.txt`` / ``.map``): one line per row, ``.`` free, ``#`` obstacle.  Lines starting with
+  ``;`` are comments and are skipped (their line numbers still count in error messages).
+* PNG occupancy images: grey value ``>= threshold`` is free, anything darker is an obstacle.  The
+  default threshold 254 follows the paper's authors (white 255 = free; DESIGN / reference maps
+  README).  Colour images are converted to luminance first.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from synth.errors import MapError
+
+FREE_CHAR = "."
+OBSTACLE_CHAR = "#"
+PNG_FREE_THRESHOLD = 254
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """An immutable occupancy grid; ``free[r, c]`` is True iff cell (r, c) is in L."""
+
+    free: np.ndarray
+    name: str = "map"
+    source: str | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        arr = np.asarray(self.free)
+        if arr.ndim != 2 or arr.size == 0:
+            raise MapError("a map must be a non-empty 2-D grid", file=self.source)
+        if arr.dtype != np.bool_:
+            raise MapError(f"a map grid must be boolean, got {arr.dtype}", file=self.source)
+        if not arr.any():
+            raise MapError("the map has no free cell", file=self.source)
+        arr = arr.copy()
+        arr.setflags(write=False)
+        object.__setattr__(self, "free", arr)
+
+    # geometry ------------------------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.free.shape  # type: ignore[return-value]
+
+    @property
+    def height(self) -> int:
+        return self.free.shape[0]
+
+    @property
+    def width(self) -> int:
+        return self.free.shape[1]
+
+    @property
+    def n_free(self) -> int:
+        return int(self.free.sum())
+
+    def index(self, row: int, col: int) -> int:
+        return row * self.width + col
+
+    def cell(self, index: int) -> tuple[int, int]:
+        return divmod(int(index), self.width)
+
+    def in_bounds(self, row: int, col: int) -> bool:
+        return 0 <= row < self.height and 0 <= col < self.width
+
+    def is_free(self, row: int, col: int) -> bool:
+        return self.in_bounds(row, col) and bool(self.free[row, col])
+
+    def free_cells(self) -> np.ndarray:
+        """Flat indices of the free cells, ascending."""
+        return np.flatnonzero(self.free.ravel())
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, GridMap) and np.array_equal(self.free, other.free)
+
+    def __hash__(self) -> int:
+        return hash((self.shape, self.free.tobytes()))
+
+    def to_ascii(self) -> str:
+        rows = ("".join(FREE_CHAR if f else OBSTACLE_CHAR for f in row) for row in self.free)
+        return "\n".join(rows) + "\n"
+
+    def __repr__(self) -> str:
+        return f"GridMap({self.name!r}, {self.height}x{self.width}, free={self.n_free})"
+
+
+# ASCII --------------------------------------------------------------------------------------
+def parse_ascii(text: str, source: str | None = None, name: str | None = None) -> GridMap:
+    """Parse an ASCII map; raises :class:`MapError` with ``FILE:LINE:COL`` on bad input.
+
+    Blank lines before and after the grid are ignored; a blank line between two rows is an error.
+    """
+    rows: list[list[bool]] = []
+    width = 0
+    first_line = 0
+    blank_after_rows: int | None = None
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.rstrip()
+        if line.startswith(";"):
+            continue
+        if not line:
+            if rows and blank_after_rows is None:
+                blank_after_rows = lineno
+            continue
+        if blank_after_rows is not None:
+            raise MapError("blank line inside the grid", file=source, line=blank_after_rows, col=1)
+        row: list[bool] = []
+        for colno, ch in enumerate(line, start=1):
+            if ch == FREE_CHAR:
+                row.append(True)
+            elif ch == OBSTACLE_CHAR:
+                row.append(False)
+            else:
+                raise MapError(
+                    f"unknown map character {ch!r} (use '.' free, '#' obstacle)",
+                    file=source, line=lineno, col=colno,
+                )
+        if not rows:
+            width, first_line = len(row), lineno
+        elif len(row) != width:
+            raise MapError(
+                f"ragged row: {len(row)} cells, expected {width} as on line {first_line}",
+                file=source, line=lineno, col=min(len(row), width) + 1,
+            )
+        rows.append(row)
+    if not rows:
+        raise MapError("empty map", file=source, line=1, col=1)
+    grid = np.array(rows, dtype=bool)
+    if not grid.any():
+        raise MapError("the map has no free cell", file=source, line=first_line, col=1)
+    return GridMap(grid, name=name or (Path(source).stem if source else "map"), source=source)
+
+
+def load_ascii(path: str | os.PathLike) -> GridMap:
+    path = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise MapError("map file not found", file=path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MapError(f"cannot read map: {exc}", file=path) from None
+    return parse_ascii(text, source=path)
+
+
+# PNG ----------------------------------------------------------------------------------------
+def load_png(path: str | os.PathLike, threshold: int = PNG_FREE_THRESHOLD) -> GridMap:
+    """Load an occupancy image: luminance >= ``threshold`` is free."""
+    from PIL import Image, UnidentifiedImageError
+
+    path = str(path)
+    try:
+        with Image.open(path) as img:
+            grey = np.asarray(img.convert("L"), dtype=np.uint8)
+    except FileNotFoundError:
+        raise MapError("map image not found", file=path) from None
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        raise MapError(f"unreadable map image: {exc}", file=path) from None
+    free = grey >= threshold
+    if not free.any():
+        raise MapError(f"the map image has no free cell (threshold {threshold})", file=path)
+    return GridMap(free, name=Path(path).stem, source=path)
+
+
+def load_map(path: str | os.PathLike) -> GridMap:
+    """Load a map by extension: ``.png`` images, anything else as ASCII."""
+    if str(path).lower().endswith(".png"):
+        return load_png(path)
+    return load_ascii(path)
+
+
+# saving (atomic: temporary file, then rename) -------------------------------------------------
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` via a temporary file in the same folder, then rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_ascii(grid: GridMap, path: str | os.PathLike) -> None:
+    atomic_write_bytes(path, grid.to_ascii().encode())
+
+
+def save_png(grid: GridMap, path: str | os.PathLike) -> None:
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(np.where(grid.free, 255, 0).astype(np.uint8), mode="L").save(buf, "PNG")
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def save_map(grid: GridMap, path: str | os.PathLike) -> None:
+    if str(path).lower().endswith(".png"):
+        save_png(grid, path)
+    else:
+        save_ascii(grid, path)
