@@ -1,0 +1,315 @@
+"""The belief-set game IR (paper section II-C; DESIGN.md section 2): the single source of truth.
+
+A state is (l_a, v): the agent's location and the agent's knowledge v of the target, a *value*:
+
+* ``0 <= v < n``: the target was seen at location v (a concrete value, knowledge {v});
+* ``n <= v < n + nb``: an abstract belief, a set A of regions of the partition Q, stored as a
+  bit mask (bit q set iff region q is in A); gamma(A) is the union of its regions.
+
+One round from (l_a, v) (the target moves first; the observation is judged from the agent's
+current, pre-move location l_a):
+
+    T       = succ_t(gamma(v))                          target successors (gamma(c) = {c})
+    values' = { c' : c' in T, vis(l_a, c') }            each visible successor is seen exactly
+            u { alpha(T minus V(l_a)) } if nonempty     all hidden ones: one belief successor
+    then the agent moves l_a -> l_a' in succ_a(l_a), knowing the new value.
+
+``p_k`` holds in (l_a, v) iff |gamma(v) minus V(l_a)| <= k (and, under the ``forbidden``
+collision rule, not v == l_a for a concrete value).  Only beliefs that can actually arise are
+values: the closure of alpha(T minus V(l)) over all states, seeded with the initial knowledge.
+
+Arrays (all immutable numpy):
+
+* ``beliefs``: uint64 masks of the nb beliefs, ascending (at most 64 regions);
+* ``env_ptr``, ``env_succ``: CSR over states s = l_a * n_values + v listing the successor values
+  (ascending; concrete ones first, the belief last);
+* ``hidden``: |gamma(v) minus V(l_a)| as an (n, n_values) int32 matrix; p_k is
+  ``hidden <= k`` (:meth:`BeliefGame.p`, :attr:`BeliefGame.safe`);
+* ``init_agent`` and ``init_values``: the initial states (init_agent, v) for v in init_values;
+  the environment picks one of them (an initial observation of a set-valued target start).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from synth.errors import GameError
+from synth.model.arena import Arena
+
+MAX_REGIONS = 64
+COLLISION_RULES = ("allowed", "forbidden")
+
+
+@dataclass(frozen=True, eq=False)
+class BeliefGame:
+    arena: Arena
+    regions: np.ndarray
+    n_regions: int
+    k: int
+    collision: str
+    beliefs: np.ndarray
+    env_ptr: np.ndarray
+    env_succ: np.ndarray
+    hidden: np.ndarray
+    init_agent: int
+    init_values: np.ndarray
+    target_start: np.ndarray = field(repr=False)
+
+    # sizes -------------------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return self.arena.n
+
+    @property
+    def n_values(self) -> int:
+        return self.arena.n + len(self.beliefs)
+
+    @property
+    def n_states(self) -> int:
+        return self.n * self.n_values
+
+    def state(self, agent: int, value: int) -> int:
+        return agent * self.n_values + value
+
+    # values ------------------------------------------------------------------------------------
+    def is_belief(self, value: int) -> bool:
+        return value >= self.n
+
+    def belief_regions(self, value: int) -> list[int]:
+        mask = int(self.beliefs[value - self.n])
+        return [q for q in range(self.n_regions) if mask >> q & 1]
+
+    def gamma(self, value: int) -> np.ndarray:
+        """gamma(v) as a boolean mask over locations."""
+        if value < self.n:
+            out = np.zeros(self.n, dtype=bool)
+            out[value] = True
+            return out
+        mask = np.uint64(self.beliefs[value - self.n])
+        return ((mask >> self.regions.astype(np.uint64)) & np.uint64(1)).astype(bool)
+
+    def value_of_mask(self, mask: int) -> int:
+        """The value index of the belief with region mask ``mask``; -1 if it never arises."""
+        i = int(np.searchsorted(self.beliefs, np.uint64(mask)))
+        if i < len(self.beliefs) and int(self.beliefs[i]) == mask:
+            return self.n + i
+        return -1
+
+    def describe_value(self, value: int) -> str:
+        if value < self.n:
+            r, c = self.arena.coords[value]
+            return f"target seen at ({r}, {c})"
+        return "belief over regions {" + ", ".join(map(str, self.belief_regions(value))) + "}"
+
+    def env_successors(self, agent: int, value: int) -> np.ndarray:
+        s = self.state(agent, value)
+        return self.env_succ[self.env_ptr[s] : self.env_ptr[s + 1]]
+
+    def agent_successors(self, agent: int) -> np.ndarray:
+        m = self.arena.agent_moves
+        return m.indices[m.indptr[agent] : m.indptr[agent + 1]]
+
+    def p(self, k: int | None = None) -> np.ndarray:
+        """The surveillance predicate p_k as an (n, n_values) boolean matrix (default: own k).
+
+        p_k(l_a, v) iff |gamma(v) minus V(l_a)| <= k, and not a collision under the
+        ``forbidden`` rule.
+        """
+        k = self.k if k is None else k
+        out = self.hidden <= k
+        if self.collision == "forbidden":
+            out[np.arange(self.n), np.arange(self.n)] = False
+        return out
+
+    @property
+    def safe(self) -> np.ndarray:
+        """p_k for the game's own k."""
+        cached = self.__dict__.get("_safe")
+        if cached is None:
+            cached = self.p()
+            cached.setflags(write=False)
+            object.__setattr__(self, "_safe", cached)
+        return cached
+
+    def initial_states(self) -> list[tuple[int, int]]:
+        return [(self.init_agent, int(v)) for v in self.init_values]
+
+
+# construction -------------------------------------------------------------------------------
+def _region_bits(regions: np.ndarray) -> np.ndarray:
+    return np.left_shift(np.uint64(1), regions.astype(np.uint64))
+
+
+def _alpha_rows(hidden: np.ndarray, bits: np.ndarray) -> np.ndarray:
+    """alpha of each row of a boolean (rows x n) matrix of hidden cells, as uint64 masks."""
+    out = np.zeros(hidden.shape[0], dtype=np.uint64)
+    for q_bit in np.unique(bits):
+        cols = bits == q_bit
+        out |= np.where(hidden[:, cols].any(axis=1), q_bit, np.uint64(0))
+    return out
+
+
+def build_game(
+    arena: Arena,
+    *,
+    k: int,
+    agent_start: int,
+    target_start: np.ndarray | list[int] | int,
+    regions: np.ndarray | None = None,
+    collision: str = "allowed",
+    chunk: int = 256,
+) -> BeliefGame:
+    """Build the belief game IR of ``arena`` (see the module docstring for the semantics).
+
+    ``regions[l]`` is the region of location l (default: one region); ``target_start`` a location
+    or a set of locations ("anywhere in it").
+    """
+    n = arena.n
+    if k < 1:
+        raise GameError(f"k must be >= 1, got {k}")
+    if collision not in COLLISION_RULES:
+        known = ", ".join(COLLISION_RULES)
+        raise GameError(f"unknown collision rule {collision!r} (known: {known})")
+    if not 0 <= agent_start < n:
+        raise GameError(f"agent start {agent_start} is not a location")
+    tstart = np.unique(np.atleast_1d(np.asarray(target_start, dtype=np.int64)))
+    if len(tstart) == 0 or tstart.min() < 0 or tstart.max() >= n:
+        raise GameError("target start must be a non-empty set of locations")
+    regions = np.zeros(n, dtype=np.int64) if regions is None else np.asarray(regions, np.int64)
+    if regions.shape != (n,) or regions.min() < 0:
+        raise GameError("regions must assign a region index >= 0 to every location")
+    _, regions = np.unique(regions, return_inverse=True)  # relabel 0..m-1
+    m = int(regions.max()) + 1
+    if m > MAX_REGIONS:
+        raise GameError(f"at most {MAX_REGIONS} belief regions are supported, got {m}")
+    bits = _region_bits(regions)
+    vis = arena.vis
+    tm = arena.target_moves.tocsr()
+    tm.sort_indices()
+
+    # --- 1. which beliefs arise: closure of alpha(T minus V(l)) -------------------------------
+    found: set[int] = set()
+    deg = np.diff(tm.indptr)
+    dmax = int(deg.max())
+    nb_pad = np.full((n, dmax), -1, dtype=np.int64)
+    for j in range(dmax):
+        has = deg > j
+        nb_pad[has, j] = tm.indices[tm.indptr[:-1][has] + j]
+    valid = nb_pad >= 0
+    nb_safe = np.where(valid, nb_pad, 0)
+    nb_bits = np.where(valid, bits[nb_safe], np.uint64(0))
+    conc_masks = np.zeros((n, n), dtype=np.uint64)  # [agent, cell] -> alpha of hidden successors
+    for a0 in range(0, n, chunk):
+        a1 = min(n, a0 + chunk)
+        hidden = ~vis[a0:a1][:, nb_safe] & valid[None]  # (ch, n, dmax)
+        acc = np.zeros((a1 - a0, n), dtype=np.uint64)
+        for j in range(dmax):
+            acc |= np.where(hidden[:, :, j], nb_bits[None, :, j], np.uint64(0))
+        conc_masks[a0:a1] = acc
+    found.update(int(x) for x in np.unique(conc_masks) if x)
+
+    seeds = set()
+    if len(tstart) > 1:
+        hidden0 = tstart[~vis[agent_start, tstart]]
+        if len(hidden0):
+            seeds.add(int(np.bitwise_or.reduce(bits[hidden0])))
+    found |= seeds
+
+    def successor_cells(mask: int) -> np.ndarray:
+        g = ((np.uint64(mask) >> regions.astype(np.uint64)) & np.uint64(1)).astype(bool)
+        return (sp.csr_matrix(g[None, :].astype(np.int32)) @ tm).toarray().ravel() > 0
+
+    belief_succ_cells: dict[int, np.ndarray] = {}
+    belief_masks: dict[int, np.ndarray] = {}
+    frontier = list(found)
+    while frontier:
+        new: list[int] = []
+        for mask in frontier:
+            T = successor_cells(mask)
+            belief_succ_cells[mask] = T
+            hidden = ~vis & T[None, :]
+            per_agent = _alpha_rows(hidden, bits)
+            belief_masks[mask] = per_agent
+            for x in np.unique(per_agent):
+                x = int(x)
+                if x and x not in found:
+                    found.add(x)
+                    new.append(x)
+        frontier = new
+    beliefs = np.array(sorted(found), dtype=np.uint64)
+    nbel = len(beliefs)
+    nv = n + nbel
+
+    def value_index(masks: np.ndarray) -> np.ndarray:
+        return n + np.searchsorted(beliefs, masks)
+
+    # --- 2. environment successors: CSR over states (agent-major) -------------------------------
+    keys_parts: list[np.ndarray] = []
+    for a0 in range(0, n, chunk):
+        a1 = min(n, a0 + chunk)
+        ags = np.arange(a0, a1)
+        seen = vis[a0:a1][:, nb_safe] & valid[None]  # (ch, n, dmax): visible successors
+        ai, ci, ji = np.nonzero(seen)
+        s = (ags[ai] * nv + ci).astype(np.int64)
+        keys_parts.append(s * nv + nb_pad[ci, ji])
+        cm = conc_masks[a0:a1]
+        ai, ci = np.nonzero(cm)
+        s = (ags[ai] * nv + ci).astype(np.int64)
+        keys_parts.append(s * nv + value_index(cm[ai, ci]))
+    for bi, mask in enumerate(beliefs):
+        mask = int(mask)
+        T = belief_succ_cells[mask]
+        v = n + bi
+        ai, ci = np.nonzero(vis & T[None, :])
+        keys_parts.append((ai.astype(np.int64) * nv + v) * nv + ci)
+        pm = belief_masks[mask]
+        ai = np.flatnonzero(pm)
+        keys_parts.append((ai.astype(np.int64) * nv + v) * nv + value_index(pm[ai]))
+    keys = np.sort(np.concatenate(keys_parts))
+    states, succ = np.divmod(keys, nv)
+    env_ptr = np.zeros(n * nv + 1, dtype=np.int64)
+    np.cumsum(np.bincount(states, minlength=n * nv), out=env_ptr[1:])
+    env_succ = succ.astype(np.int32)
+
+    # --- 3. hidden counts |gamma(v) minus V(l_a)|, from which p_k follows --------------------
+    hidden_count_all = np.zeros((n, nv), dtype=np.int32)
+    hidden_count_all[:, :n] = ~vis
+    if nbel:
+        region_size = np.bincount(regions, minlength=m)
+        onehot = np.zeros((n, m), dtype=np.int64)
+        onehot[np.arange(n), regions] = 1
+        visible_per_region = vis.astype(np.int64) @ onehot  # (agent, region)
+        hidden_per_region = region_size[None, :] - visible_per_region
+        member = ((beliefs[:, None] >> np.arange(m, dtype=np.uint64)[None, :]) & np.uint64(1))
+        hidden_count = hidden_per_region @ member.astype(np.int64).T  # (agent, belief)
+        hidden_count_all[:, n:] = hidden_count
+
+    # --- 4. initial states ----------------------------------------------------------------------
+    if len(tstart) == 1:
+        init_values = tstart.copy()
+    else:
+        vis0 = vis[agent_start, tstart]
+        init = list(tstart[vis0])
+        hidden0 = tstart[~vis0]
+        if len(hidden0):
+            init.append(int(value_index(np.array([np.bitwise_or.reduce(bits[hidden0])]))[0]))
+        init_values = np.array(sorted(init), dtype=np.int64)
+
+    for arr in (beliefs, env_ptr, env_succ, hidden_count_all, init_values, regions, tstart):
+        arr.setflags(write=False)
+    return BeliefGame(
+        arena=arena, regions=regions, n_regions=m, k=k, collision=collision, beliefs=beliefs,
+        env_ptr=env_ptr, env_succ=env_succ, hidden=hidden_count_all, init_agent=int(agent_start),
+        init_values=init_values, target_start=tstart,
+    )
+
+
+def block_regions(arena: Arena, rows: int, cols: int) -> np.ndarray:
+    """An n x m grid partition of the arena's game grid into ``rows`` x ``cols`` regions."""
+    h, w = arena.shape
+    r = arena.coords[:, 0] * rows // h
+    c = arena.coords[:, 1] * cols // w
+    return r * cols + c

@@ -1,0 +1,224 @@
+"""The explicit-state solver on the belief game IR: the oracle every other backend is checked on.
+
+Notation (one round: the target moves, then the agent answers having seen the new value):
+
+    CPre(Z) = { (l, v) : for every v' in succ_env(l, v)
+                          there is l' in succ_a(l) with (l', v') in Z }
+
+Objectives, each a fixpoint (Mazala 2001; slugs' GR(1) fixpoint with no environment liveness):
+
+* safety ``G S``:          W = nu Z. S & CPre(Z)
+* GR(1) ``G S & AND_j GF g_j`` (``GF p_k`` is one goal):
+                            W = nu Z. AND_j mu Y. S & ((g_j & CPre(Z)) | CPre(Y))
+
+``S`` holds in the current state, so W here contains only states where S holds *now*; slugs
+puts ``G p`` into SYS_TRANS on primed variables, so its W is ``{s : CPre(W) holds}``; the
+relation is documented in docs/semantics.md ("Winning region").
+
+Everything is vectorised: CPre is one sparse-dense product (``E = A @ Z`` gives "some agent move
+reaches (l', v')" for every (l, v')), a gather of E at the environment successors and a segmented
+AND (``np.logical_and.reduceat``) over each state's successor list.  No per-state Python loop runs
+inside a fixpoint.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from synth.model.game import BeliefGame
+
+UNREACHED = np.iinfo(np.int32).max
+
+
+class _CPre:
+    """Precomputed operands of CPre for one game."""
+
+    def __init__(self, game: BeliefGame) -> None:
+        self.game = game
+        self.nv = game.n_values
+        am = game.arena.agent_moves.tocsr()
+        dtype = np.uint8 if np.diff(am.indptr).max() < 255 else np.int32
+        self.agent = sp.csr_matrix(
+            (np.ones(am.nnz, dtype=dtype), am.indices, am.indptr), shape=am.shape
+        )
+        agent_of_state = np.repeat(np.arange(game.n, dtype=np.int64), self.nv)
+        owner = np.repeat(agent_of_state, np.diff(game.env_ptr))
+        self.flat = owner * self.nv + game.env_succ
+        self.starts = game.env_ptr[:-1]
+
+    def exists_agent(self, Z: np.ndarray) -> np.ndarray:
+        """E[l, v'] iff some agent move from l reaches (l', v') in Z."""
+        return (self.agent @ Z.view(np.uint8)) > 0
+
+    def __call__(self, Z: np.ndarray) -> np.ndarray:
+        E = self.exists_agent(Z).ravel()
+        return np.logical_and.reduceat(E[self.flat], self.starts).reshape(Z.shape)
+
+
+@dataclass
+class Solution:
+    """A winning region with the data to play it.
+
+    * ``winning``: W as an (n, n_values) boolean matrix;
+    * ``removed_at``: for safety games, the iteration at which a state left Z (0: unsafe;
+      ``UNREACHED``: winning) -- the target's ranks for counter-play;
+    * ``goal_ranks[j]``: for GR(1) games, the mu-iteration of goal j at which a state of W
+      entered Y (1: a goal state that can stay in W) -- the agent's ranks for its strategy.
+    """
+
+    game: BeliefGame
+    objective: str
+    winning: np.ndarray
+    safe: np.ndarray
+    goals: list[np.ndarray]
+    iterations: int
+    seconds: float
+    removed_at: np.ndarray | None = None
+    goal_ranks: list[np.ndarray] = field(default_factory=list)
+
+    @property
+    def realizable(self) -> bool:
+        return all(self.winning[a, v] for a, v in self.game.initial_states())
+
+    @property
+    def winning_states(self) -> int:
+        return int(self.winning.sum())
+
+    def is_winning(self, agent: int, value: int) -> bool:
+        return bool(self.winning[agent, value])
+
+    # the agent's strategy ------------------------------------------------------------------------
+    def safe_moves(self, agent: int, value_next: int, goal: int | None = None,
+                   value: int | None = None) -> np.ndarray:
+        """Agent moves l' that keep (l', v') in W (and, with a goal index and the current value,
+        make progress towards goal ``goal``); ``value_next`` is the value after the target's move.
+        """
+        succ = self.game.agent_successors(agent)
+        ok = succ[self.winning[succ, value_next]]
+        if goal is None or not self.goal_ranks or value is None:
+            return ok
+        rank = self.goal_ranks[goal]
+        here = rank[agent, value]
+        if here <= 1:  # at a goal state: anything inside W will do
+            return ok
+        return ok[rank[ok, value_next] < here]
+
+    def agent_move(self, agent: int, value_next: int, goal: int = 0,
+                   value: int | None = None, prefer_stay: bool = True) -> int:
+        """One winning move (the lowest-index one, or staying when allowed and ``prefer_stay``)."""
+        moves = self.safe_moves(agent, value_next, goal if self.goal_ranks else None, value)
+        if len(moves) == 0:
+            raise ValueError(f"no winning move from location {agent} for value {value_next}")
+        if prefer_stay and agent in moves:
+            return agent
+        return int(moves[0])
+
+    # the target's counter-play -----------------------------------------------------------------
+    def counter_move(self, agent: int, value: int) -> int:
+        """From a losing state of a safety game: a target move (a successor value) after which
+        every agent move lands in a state removed earlier, so the violation is forced."""
+        if self.removed_at is None:
+            raise ValueError("counter-play is computed for safety objectives")
+        r = self.removed_at[agent, value]
+        if r == UNREACHED:
+            raise ValueError("the state is winning for the agent")
+        succ_a = self.game.agent_successors(agent)
+        for v2 in self.game.env_successors(agent, value):
+            if (self.removed_at[succ_a, v2] < r).all():
+                return int(v2)
+        raise AssertionError("inconsistent ranks")  # pragma: no cover
+
+    def counter_play(self, agent: int, value: int, agent_policy=None, max_steps: int = 10_000
+                     ) -> list[tuple[int, int]]:
+        """A play from a losing state that ends in a violation of S, with the target playing
+        :meth:`counter_move` and the agent ``agent_policy(l, v') -> l'`` (default: the move that
+        stays longest in Z)."""
+        path = [(agent, value)]
+        while self.safe[agent, value] and len(path) < max_steps:
+            v2 = self.counter_move(agent, value)
+            succ_a = self.game.agent_successors(agent)
+            if agent_policy is None:
+                agent = int(succ_a[np.argmax(self.removed_at[succ_a, v2])])
+            else:
+                agent = int(agent_policy(agent, v2))
+            value = v2
+            path.append((agent, value))
+        return path
+
+
+def solve_safety(game: BeliefGame, safe: np.ndarray | None = None) -> Solution:
+    """W = nu Z. S & CPre(Z) with S = p_k (default)."""
+    t0 = time.perf_counter()
+    S = game.safe if safe is None else safe
+    cpre = _CPre(game)
+    removed_at = np.where(S, UNREACHED, 0).astype(np.int32)
+    Z = S.copy()
+    it = 0
+    while True:
+        it += 1
+        Znew = Z & cpre(Z)
+        dropped = Z & ~Znew
+        if not dropped.any():
+            break
+        removed_at[dropped] = it
+        Z = Znew
+    return Solution(game, "G", Z, S, [], it, time.perf_counter() - t0, removed_at=removed_at)
+
+
+def solve_gr1(game: BeliefGame, goals: list[np.ndarray], safe: np.ndarray | None = None,
+              objective: str = "GR1") -> Solution:
+    """W = nu Z. AND_j mu Y. S & ((g_j & CPre(Z)) | CPre(Y)); S defaults to "true"."""
+    t0 = time.perf_counter()
+    S = np.ones((game.n, game.n_values), dtype=bool) if safe is None else safe
+    if not goals:
+        goals = [np.ones_like(S)]
+    cpre = _CPre(game)
+    Z = S.copy()
+    it = 0
+    while True:
+        Znew = S.copy()
+        ranks = []
+        cz = cpre(Z)
+        for g in goals:
+            base = S & g & cz
+            rank = np.where(base, 1, UNREACHED).astype(np.int32)
+            Y = base
+            level = 1
+            while True:
+                it += 1
+                level += 1
+                Ynew = Y | (S & cpre(Y))
+                grown = Ynew & ~Y
+                if not grown.any():
+                    break
+                rank[grown] = level
+                Y = Ynew
+            Znew &= Y
+            ranks.append(rank)
+        if np.array_equal(Znew, Z):
+            break
+        Z = Znew
+    return Solution(game, objective, Z, S, goals, it, time.perf_counter() - t0, goal_ranks=ranks)
+
+
+def solve(game: BeliefGame, objective: str = "G", k_live: int | None = None,
+          agent_goals: list[np.ndarray] | None = None) -> Solution:
+    """Solve a surveillance objective on the IR.
+
+    ``objective``: ``"G"`` (G p_k), ``"GF"`` (GF p_k), or ``"G+GF"`` (G p_k and GF p_k_live).
+    ``agent_goals``: further GR(1) goals as boolean location masks ("GF agent in REGION").
+    """
+    goal_masks = [np.broadcast_to(m[:, None], (game.n, game.n_values)) for m in agent_goals or []]
+    if objective == "G" and not goal_masks:
+        return solve_safety(game)
+    if objective == "G":
+        return solve_gr1(game, goal_masks, safe=game.safe, objective="G")
+    if objective == "GF":
+        return solve_gr1(game, [game.p(k_live)] + goal_masks, objective="GF")
+    if objective == "G+GF":
+        return solve_gr1(game, [game.p(k_live)] + goal_masks, safe=game.safe, objective="G+GF")
+    raise ValueError(f"unknown objective {objective!r}")

@@ -1,0 +1,45 @@
+#include "bddwrap.hpp"
+
+#include "limits.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+
+BF makeCube(const std::vector<int> &vars) {
+    BF c = BF::t();
+    for (auto it = vars.rbegin(); it != vars.rend(); ++it) c &= BF::var(*it);
+    return c;
+}
+
+static void onBddError(int code) {
+    if (code == BDD_MEMORY || code == BDD_NODENUM) limitExceeded(LimitKind::Memory);
+    std::fprintf(stderr, "Error: BDD library failure: %s\n", bdd_errstring(code));
+    std::fflush(stderr);
+    std::exit(1);
+}
+
+static void onGc(int pre, bddGbcStat *) {
+    if (!pre) checkMemoryLimit();
+}
+
+void bddStart(int numVars, const BddSettings &s) {
+    int cache = s.initialNodes / (s.cacheRatio > 0 ? s.cacheRatio : 4);
+    if (cache < 1024) cache = 1024;
+    bdd_init(s.initialNodes, cache);
+    bdd_error_hook(onBddError);
+    bdd_gbc_hook(onGc);
+    bdd_resize_hook(nullptr);
+    bdd_reorder_verbose(0);
+    if (s.cacheRatio > 0) bdd_setcacheratio(s.cacheRatio);
+    bdd_setmaxincrease(s.maxIncrease);
+    if (s.maxNodes > 0) bdd_setmaxnodenum(static_cast<int>(s.maxNodes));
+    bdd_setvarnum(numVars < 2 ? 2 : numVars);
+    bdd_autoreorder(BDD_REORDER_NONE);
+}
+
+void bddEnablePairReordering(int numPairs) {
+    for (int k = 0; k < numPairs; ++k) bdd_intaddvarblock(2 * k, 2 * k + 1, BDD_REORDER_FIXED);
+    bdd_autoreorder(BDD_REORDER_SIFT);
+}
+
+long bddAllocatedNodes() { return bdd_getallocnum(); }

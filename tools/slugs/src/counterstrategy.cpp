@@ -1,0 +1,2 @@
+#include "features.hpp"
+void writeCounterStrategy(const Run &, std::FILE *) {}

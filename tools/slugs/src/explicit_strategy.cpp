@@ -1,0 +1,2 @@
+#include "features.hpp"
+void writeExplicitStrategy(const Run &, std::FILE *) {}

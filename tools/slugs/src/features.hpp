@@ -1,0 +1,53 @@
+// Shared context of a run and the entry points of the optional features, one file each:
+// winning_region.cpp, json_summary.cpp, symbolic_strategy.cpp, explicit_strategy.cpp,
+// counterstrategy.cpp.
+#pragma once
+#include "gr1.hpp"
+#include "parser.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+struct Options {
+    std::string input, outputFile;
+    bool robotics = false;
+    std::string winningRegionFile, symbolicStrategyFile;
+    bool explicitStrategy = false, jsonOutput = false, counterStrategy = false;
+    bool jsonSummary = false;
+    long explicitStateLimit = 1000000;
+};
+
+struct Phases {
+    std::vector<std::pair<std::string, double>> seconds;
+    std::chrono::steady_clock::time_point mark = std::chrono::steady_clock::now();
+    void lap(const std::string &name) {
+        auto now = std::chrono::steady_clock::now();
+        seconds.emplace_back(name, std::chrono::duration<double>(now - mark).count());
+        mark = now;
+    }
+};
+
+struct Run {
+    const Options &opt;
+    const Spec &spec;
+    GR1Game &game;
+    BF W;
+    bool realizable = false;
+    Phases phases;
+    std::chrono::steady_clock::time_point start;
+};
+
+// Opens the output file (or stdout); throws std::runtime_error("Error: ...") on failure.
+std::FILE *openOutput(const std::string &path);
+
+void writeWinningRegion(const Run &run, const std::string &path);
+void writeSymbolicStrategy(const Run &run, const std::string &path);
+void writeExplicitStrategy(const Run &run, std::FILE *out);
+void writeCounterStrategy(const Run &run, std::FILE *out);
+void printJsonSummary(const Run &run, std::FILE *out);
+// Constraint "every integer variable inside its declared range" over unprimed bits
+// (true when the spec has no `## Variable limits` comments).
+BF validRange(const Spec &spec);

@@ -1,0 +1,77 @@
+// The GR(1) core: builds the game's BDDs from a parsed Spec and computes the winning region
+//   W = nu Z. AND_j mu Y. OR_i nu X. cox((G_j & Z') | Y' | (!A_i & X'))
+//   cox(T) = forall x'. (rho_e -> exists y'. rho_s & T)
+// with upstream slugs' semantics (environment moves first, Mealy system, a deadlocked
+// environment loses), and the realizability check under both initial-state semantics.
+//
+// Implementation levers (each switchable, see GR1Options):
+//  * relational products bdd_appex / bdd_appall instead of separate and/exists/forall;
+//  * exists y' distributes over the disjunction in cox, so exists y'.rho_s&(G_j&Z') is computed
+//    once per goal and exists y'.rho_s&Y' incrementally from the frontier of Y;
+//  * a conjunctively partitioned rho_s with early quantification of the y' bits;
+//  * Gauss-Seidel update of Z after each goal (Z := Z & Y_j), still the same greatest fixpoint;
+//  * fixpoint recycling: the nu X iterations of a Z round start from the previous round's X;
+//  * optional early termination once the initial condition fails on the current Z.
+#pragma once
+#include "bddwrap.hpp"
+#include "parser.hpp"
+
+#include <vector>
+
+struct GR1Options {
+    bool recycling = true;
+    bool frontier = true;        // distribute exists y' over the cox disjunction
+    bool partitioned = false;    // conjunctively partitioned rho_s
+    int clusterNodes = 2000;     // partition cluster size (BDD nodes)
+    bool earlyTermination = false;
+    bool gaussSeidel = true;
+    bool robotics = false;       // --sysInitRoboticsSemantics
+};
+
+// Strategy layers of one goal at the final Z = W: Y[k] is the k-th iterate of mu Y
+// (Y[0] = false) and X[k][i] the nu X fixpoint that produced Y[k+1] for assumption i.
+struct GoalLayers {
+    std::vector<BF> Y;
+    std::vector<std::vector<BF>> X;
+};
+
+struct GR1Stats {
+    int zRounds = 0, yIterations = 0, xIterations = 0;
+    bool stoppedEarly = false;
+};
+
+class GR1Game {
+public:
+    GR1Game(const Spec &spec, const GR1Options &opt);
+
+    const Spec &spec;
+    const VarManager &vm;
+    GR1Options opt;
+    BF initEnv, initSys, transEnv, transSys;
+    std::vector<BF> envLive, sysLive;  // assumptions A_i, guarantees G_j (never empty)
+    GR1Stats stats;
+
+    // exists y'. rho_s & T
+    BF existsSysMove(const BF &T) const;
+    // forall x'. rho_e -> E
+    BF forallEnvMove(const BF &E) const;
+    BF cox(const BF &T) const { return forallEnvMove(existsSysMove(T)); }
+
+    BF winningRegion();
+    bool realizable(const BF &W) const;
+    // Recompute the layers of goal j relative to a fixed Z (normally W).
+    GoalLayers goalLayers(int j, const BF &Z) const;
+
+private:
+    struct Part {
+        BF rel;
+        BF quantifyAfter;  // y' bits whose last occurrence is this part
+    };
+    std::vector<Part> parts_;
+    BF quantifyFirst_;  // y' bits in no part
+    void buildPartition();
+    // mu Y for goal j at Z; if `layers` is non-null, records them.
+    BF goalFixpoint(int j, const BF &Z, std::vector<std::vector<BF>> *recycle,
+                    GoalLayers *layers) const;
+    mutable GR1Stats *statsPtr_;
+};

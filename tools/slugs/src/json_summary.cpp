@@ -1,0 +1,114 @@
+// --json: a one-line machine-readable summary of the run on stdout.
+#include "features.hpp"
+
+#include "limits.hpp"
+
+#include <string>
+
+namespace {
+
+std::string jsonString(const std::string &s) {
+    std::string r = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') {
+            r += '\\';
+            r += c;
+        } else if (static_cast<unsigned char>(c) < 0x20) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\u%04x", c);
+            r += buf;
+        } else {
+            r += c;
+        }
+    }
+    return r + "\"";
+}
+
+// Unsigned integer count BDD satisfying assignments (exact below 2^53).
+std::string count(double x) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.0f", x);
+    return buf;
+}
+
+int findDecl(const Spec &spec, const std::string &name) {
+    auto it = spec.vars.byName.find(name);
+    return it == spec.vars.byName.end() ? -1 : it->second;
+}
+
+}  // namespace
+
+BF validRange(const Spec &spec) {
+    BF r = BF::t();
+    for (const auto &lim : spec.limits) {
+        // Bits: name@0.lo.hi, name@1, name@2, ... (least significant first).
+        int d0 = findDecl(spec, lim.name + "@0." + std::to_string(lim.lo) + "." + std::to_string(lim.hi));
+        if (d0 < 0) continue;
+        std::vector<int> bits{VarManager::unprimedVar(d0)};
+        for (int k = 1;; ++k) {
+            int d = findDecl(spec, lim.name + "@" + std::to_string(k));
+            if (d < 0) break;
+            bits.push_back(VarManager::unprimedVar(d));
+        }
+        long c = lim.hi - lim.lo;  // value - lo <= c
+        BF le = BF::t();           // bits[0..i] <= c[0..i]
+        for (size_t i = 0; i < bits.size(); ++i) {
+            BF x = BF::var(bits[i]);
+            bool ci = i < 63 && ((c >> i) & 1);
+            le = ci ? ((!x) | le) : ((!x) & le);
+        }
+        if (bits.size() < 63 && (c >> bits.size()) != 0) le = BF::t();
+        r &= le;
+    }
+    return r;
+}
+
+void printJsonSummary(const Run &run, std::FILE *out) {
+    const VarManager &vm = run.spec.vars;
+    const GR1Game &g = run.game;
+    BF valid = validRange(run.spec);
+    double win = run.W.satCount(vm.cubeUnprimed);
+    double total = BF::t().satCount(vm.cubeUnprimed);
+    double winValid = (run.W & valid).satCount(vm.cubeUnprimed);
+    double totalValid = valid.satCount(vm.cubeUnprimed);
+    int nin = 0;
+    for (const auto &d : vm.decls) nin += d.input ? 1 : 0;
+    double totalSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - run.start).count();
+
+    std::string s = "{";
+    s += "\"realizable\": " + std::string(run.realizable ? "true" : "false");
+    s += ", \"semantics\": " + jsonString(run.opt.robotics ? "robotics" : "default");
+    s += ", \"file\": " + jsonString(run.opt.input);
+    s += ", \"winning_states\": " + count(win);
+    s += ", \"winning_all_encodings\": " + count(win);
+    s += ", \"total_all_encodings\": " + count(total);
+    s += ", \"winning_valid_range\": " + count(winValid);
+    s += ", \"total_valid_range\": " + count(totalValid);
+    s += ", \"range_limits\": " + std::to_string(run.spec.limits.size());
+    s += ", \"inputs\": " + std::to_string(nin);
+    s += ", \"outputs\": " + std::to_string(vm.numPairs() - nin);
+    s += ", \"env_liveness\": " + std::to_string(run.spec.formulas[S_ENV_LIVENESS].size());
+    s += ", \"sys_liveness\": " + std::to_string(run.spec.formulas[S_SYS_LIVENESS].size());
+    s += ", \"bdd_nodes\": {\"winning_region\": " + std::to_string(run.W.nodeCount()) +
+         ", \"env_trans\": " + std::to_string(g.transEnv.nodeCount()) +
+         ", \"sys_trans\": " + std::to_string(g.transSys.nodeCount()) +
+         ", \"table_allocated\": " + std::to_string(bddAllocatedNodes()) + "}";
+    s += ", \"iterations\": {\"z\": " + std::to_string(g.stats.zRounds) +
+         ", \"y\": " + std::to_string(g.stats.yIterations) +
+         ", \"x\": " + std::to_string(g.stats.xIterations) + "}";
+    s += ", \"stopped_early\": " + std::string(g.stats.stoppedEarly ? "true" : "false");
+    s += ", \"phase_seconds\": {";
+    for (size_t i = 0; i < run.phases.seconds.size(); ++i) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.6f", run.phases.seconds[i].second);
+        s += (i ? ", " : "") + jsonString(run.phases.seconds[i].first) + ": " + buf;
+    }
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "}, \"seconds\": %.6f, \"peak_memory_mb\": %.1f", totalSeconds,
+                  peakRssKB() / 1024.0);
+    s += buf;
+    s += ", \"backend\": \"native\"}";
+    std::fprintf(out, "%s\n", s.c_str());
+    std::fflush(out);
+}

@@ -1,0 +1,154 @@
+// slugs-compatible GR(1) synthesis tool on BuDDy.
+//   slugs [options] spec.slugsin [output file]
+// Prints `RESULT: Specification is realizable.` / `... unrealizable.` on stderr and exits 0
+// either way (1 on an error); see --help for the options.
+#include "bddwrap.hpp"
+#include "exitcodes.hpp"
+#include "features.hpp"
+#include "gr1.hpp"
+#include "limits.hpp"
+#include "parser.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+namespace {
+
+const char *kUsage =
+    "Usage: slugs [options] spec.slugsin [output file]\n"
+    "Semantics and outputs (upstream-compatible):\n"
+    "  --sysInitRoboticsSemantics  every state in ENV_INIT & SYS_INIT must be winning\n"
+    "  --explicitStrategy          explicit (Mealy) strategy to the output file or stdout\n"
+    "  --jsonOutput                  ... in JSON\n"
+    "  --symbolicStrategy FILE     strategy BDD as DDDMP text\n"
+    "  --counterStrategy           explicit environment counter-play when unrealizable\n"
+    "  --fixedPointRecycling       accepted; recycling is on by default\n"
+    "Native extensions:\n"
+    "  --winning-region FILE       winning region W (unprimed variables) as DDDMP text\n"
+    "  --json                      one-line JSON summary on stdout\n"
+    "  --distinctExitCodes         exit 10 realizable, 20 unrealizable, 1 error,\n"
+    "                              3 time limit, 4 memory limit\n"
+    "  --timeLimit SECONDS         stop with a message after SECONDS wall-clock time\n"
+    "  --memoryLimit MB            stop with a message beyond MB of memory\n"
+    "  --explicitStateLimit N      refuse explicit strategies with more than N states\n"
+    "Tuning (for benchmarks):\n"
+    "  --noRecycling --noFrontier --jacobi --partitioned [--clusterNodes N]\n"
+    "  --earlyTermination (W is then only an over-approximation when unrealizable)\n"
+    "  --reorder (dynamic sifting, v/v' kept adjacent) --nodes N --cacheRatio N --maxIncrease N\n";
+
+[[noreturn]] void usageError(const std::string &msg) {
+    std::fprintf(stderr, "Error: %s\n%s", msg.c_str(), kUsage);
+    std::exit(EXIT_ERROR);
+}
+
+long parseNumber(const std::string &opt, const char *s) {
+    char *e = nullptr;
+    double v = std::strtod(s, &e);
+    if (!*s || *e || v < 0) usageError("option " + opt + " needs a non-negative number, got '" + s + "'");
+    return static_cast<long>(v);
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    Options opt;
+    GR1Options gopt;
+    BddSettings bs;
+    Limits lim;
+    std::vector<std::string> positional;
+    for (int i = 1; i < argc; ++i) {
+        std::string a = argv[i];
+        auto value = [&]() -> const char * {
+            if (i + 1 >= argc) usageError("option " + a + " needs an argument");
+            return argv[++i];
+        };
+        if (a == "--help" || a == "-h") {
+            std::fputs(kUsage, stdout);
+            return EXIT_OK;
+        } else if (a == "--sysInitRoboticsSemantics") opt.robotics = true;
+        else if (a == "--explicitStrategy") opt.explicitStrategy = true;
+        else if (a == "--jsonOutput") opt.jsonOutput = true;
+        else if (a == "--symbolicStrategy") opt.symbolicStrategyFile = value();
+        else if (a == "--counterStrategy") opt.counterStrategy = true;
+        else if (a == "--fixedPointRecycling") gopt.recycling = true;
+        else if (a == "--winning-region" || a == "--winningRegion") opt.winningRegionFile = value();
+        else if (a == "--json") opt.jsonSummary = true;
+        else if (a == "--distinctExitCodes") lim.distinctExitCodes = true;
+        else if (a == "--timeLimit") {
+            const char *v = value();
+            char *e = nullptr;
+            lim.timeSeconds = std::strtod(v, &e);
+            if (!*v || *e || lim.timeSeconds < 0) usageError("option --timeLimit needs a number of seconds");
+        } else if (a == "--memoryLimit") lim.memoryMB = parseNumber(a, value());
+        else if (a == "--explicitStateLimit") opt.explicitStateLimit = parseNumber(a, value());
+        else if (a == "--noRecycling") gopt.recycling = false;
+        else if (a == "--noFrontier") gopt.frontier = false;
+        else if (a == "--jacobi") gopt.gaussSeidel = false;
+        else if (a == "--partitioned") gopt.partitioned = true;
+        else if (a == "--clusterNodes") gopt.clusterNodes = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--earlyTermination") gopt.earlyTermination = true;
+        else if (a == "--reorder") bs.reorder = true;
+        else if (a == "--nodes") bs.initialNodes = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--cacheRatio") bs.cacheRatio = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--maxIncrease") bs.maxIncrease = static_cast<int>(parseNumber(a, value()));
+        else if (a.size() > 1 && a[0] == '-' && a != "-") usageError("unknown option '" + a + "'");
+        else positional.push_back(a);
+    }
+    if (positional.empty()) usageError("no input file given");
+    if (positional.size() > 2) usageError("too many file arguments");
+    opt.input = positional[0];
+    if (positional.size() == 2) opt.outputFile = positional[1];
+    gopt.robotics = opt.robotics;
+    installLimits(lim);
+    if (lim.memoryMB > 0) {
+        bs.maxNodes = maxNodesForMemory(lim.memoryMB);
+        if (bs.initialNodes > bs.maxNodes) bs.initialNodes = static_cast<int>(bs.maxNodes);
+    }
+
+    auto start = std::chrono::steady_clock::now();
+    Phases phases;
+    try {
+        Spec spec = parseSlugsin(opt.input);
+        phases.lap("parse");
+        bddStart(2 * spec.vars.numPairs() + 64, bs);
+        spec.vars.setupBdd();
+        if (bs.reorder) bddEnablePairReordering(spec.vars.numPairs());
+        GR1Game game(spec, gopt);
+        phases.lap("build");
+        Run run{opt, spec, game, BF(), false, phases, start};
+        run.W = game.winningRegion();
+        run.phases.lap("fixpoint");
+        run.realizable = game.realizable(run.W);
+        run.phases.lap("realizability");
+        std::fprintf(stderr, "RESULT: Specification is %s.\n", run.realizable ? "realizable" : "unrealizable");
+        std::fflush(stderr);
+        if (game.stats.stoppedEarly)
+            std::fprintf(stderr, "Note: --earlyTermination stopped the fixpoint early; W is over-approximated.\n");
+
+        if (!opt.winningRegionFile.empty()) writeWinningRegion(run, opt.winningRegionFile);
+        if (run.realizable && !opt.symbolicStrategyFile.empty()) writeSymbolicStrategy(run, opt.symbolicStrategyFile);
+        if (run.realizable && opt.explicitStrategy) {
+            std::FILE *f = openOutput(opt.outputFile);
+            writeExplicitStrategy(run, f);
+            if (f != stdout) std::fclose(f);
+        }
+        if (!run.realizable && opt.counterStrategy) {
+            std::FILE *f = openOutput(opt.outputFile);
+            writeCounterStrategy(run, f);
+            if (f != stdout) std::fclose(f);
+        }
+        run.phases.lap("output");
+        if (opt.jsonSummary) printJsonSummary(run, stdout);
+        std::fflush(stdout);
+        int code = lim.distinctExitCodes ? (run.realizable ? EXIT_REALIZABLE : EXIT_UNREALIZABLE) : EXIT_OK;
+        std::_Exit(code);  // skip destructors of BDD handles: BuDDy's tables are released by exit
+    } catch (const std::exception &e) {
+        std::fflush(stdout);
+        std::fprintf(stderr, "%s\n", e.what());
+        std::fflush(stderr);
+        std::_Exit(EXIT_ERROR);
+    }
+}

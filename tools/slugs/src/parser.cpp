@@ -1,0 +1,225 @@
+#include "parser.hpp"
+
+#include <cctype>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace {
+
+const char *kSectionNames[S_COUNT] = {"[INPUT]", "[OUTPUT]", "[ENV_INIT]", "[SYS_INIT]",
+                                      "[ENV_TRANS]", "[SYS_TRANS]", "[ENV_LIVENESS]",
+                                      "[SYS_LIVENESS]"};
+
+[[noreturn]] void fail(int line, const std::string &what) {
+    throw ParseError("Error: " + what + " in line " + std::to_string(line) + ".");
+}
+
+std::vector<std::string> tokenize(const std::string &s) {
+    std::vector<std::string> out;
+    std::istringstream in(s);
+    std::string t;
+    while (in >> t) out.push_back(t);
+    return out;
+}
+
+bool isNumber(const std::string &s) {
+    if (s.empty()) return false;
+    for (char c : s)
+        if (!std::isdigit(static_cast<unsigned char>(c))) return false;
+    return true;
+}
+
+bool validName(const std::string &s) {
+    if (s.empty() || isNumber(s)) return false;
+    if (s.find('\'') != std::string::npos) return false;
+    static const std::string reserved = "!&|^$?[]#";
+    if (s.size() == 1 && reserved.find(s[0]) != std::string::npos) return false;
+    if (s[0] == '[' || s[0] == '#') return false;
+    return true;
+}
+
+// Is a (primed) variable allowed in a formula section?
+bool allowed(Section s, bool input, bool primed) {
+    switch (s) {
+    case S_ENV_INIT: return input && !primed;
+    case S_SYS_INIT: return !primed;
+    case S_ENV_TRANS: return !primed || input;
+    default: return true;
+    }
+}
+
+class FormulaParser {
+public:
+    FormulaParser(Spec &spec, const std::vector<std::string> &toks, int line, Section sec)
+        : spec_(spec), toks_(toks), line_(line), sec_(sec) {}
+
+    int parseLine() {
+        int root = parse();
+        if (pos_ != toks_.size())
+            fail(line_, "stray token '" + toks_[pos_] + "' after the end of the formula");
+        return root;
+    }
+
+private:
+    Spec &spec_;
+    const std::vector<std::string> &toks_;
+    size_t pos_ = 0;
+    int line_;
+    Section sec_;
+    std::vector<std::vector<int>> buffers_;
+
+    int add(FNode n) {
+        spec_.nodes.push_back(n);
+        return static_cast<int>(spec_.nodes.size()) - 1;
+    }
+    const std::string &next() {
+        if (pos_ >= toks_.size()) fail(line_, "premature end of line (formula incomplete)");
+        return toks_[pos_++];
+    }
+    long number(const char *what) {
+        const std::string &t = next();
+        if (!isNumber(t)) fail(line_, std::string("expected a number after '") + what + "', found '" + t + "'");
+        if (t.size() > 9) fail(line_, std::string("number after '") + what + "' is too large");
+        return std::atol(t.c_str());
+    }
+
+    int parse() {
+        const std::string t = next();
+        if (t == "!") {
+            int a = parse();
+            return add({'!', a, -1, -1});
+        }
+        if (t == "&" || t == "|" || t == "^") {
+            int a = parse();
+            int b = parse();
+            return add({t[0], a, b, -1});
+        }
+        if (t == "0" || t == "1") return add({t[0], -1, -1, -1});
+        if (t == "$") {
+            long n = number("$");
+            if (n == 0) fail(line_, "memoization buffer '$ 0' is empty");
+            buffers_.emplace_back();
+            for (long i = 0; i < n; ++i) {
+                int e = parse();
+                buffers_.back().push_back(e);
+            }
+            int last = buffers_.back().back();
+            buffers_.pop_back();
+            return last;
+        }
+        if (t == "?") {
+            long i = number("?");
+            if (buffers_.empty()) fail(line_, "buffer reference '? " + std::to_string(i) + "' outside a '$' buffer");
+            const auto &b = buffers_.back();
+            if (i >= static_cast<long>(b.size()))
+                fail(line_, "bad buffer reference '? " + std::to_string(i) + "' (only " +
+                                std::to_string(b.size()) + " element(s) defined so far)");
+            return b[i];
+        }
+        bool primed = !t.empty() && t.back() == '\'';
+        std::string name = primed ? t.substr(0, t.size() - 1) : t;
+        auto it = spec_.vars.byName.find(name);
+        if (it == spec_.vars.byName.end()) fail(line_, "undeclared variable '" + t + "'");
+        const Declared &d = spec_.vars.decls[it->second];
+        if (!allowed(sec_, d.input, primed))
+            fail(line_, "variable '" + t + "' is not allowed in section " + kSectionNames[sec_]);
+        int v = primed ? VarManager::primedVar(it->second) : VarManager::unprimedVar(it->second);
+        return add({'v', -1, -1, v});
+    }
+};
+
+void parseLimitComment(const std::string &line, Spec &spec) {
+    const std::string key = "Variable limits:";
+    size_t p = line.find(key);
+    if (p == std::string::npos) return;
+    std::string rest = line.substr(p + key.size());
+    std::string compact;
+    for (char c : rest)
+        if (!std::isspace(static_cast<unsigned char>(c))) compact += c;
+    size_t a = compact.find("<=");
+    size_t b = compact.rfind("<=");
+    if (a == std::string::npos || b == a) return;
+    std::string lo = compact.substr(0, a), name = compact.substr(a + 2, b - a - 2), hi = compact.substr(b + 2);
+    if (!name.empty() && name.back() == '\'') name.pop_back();
+    char *e1 = nullptr, *e2 = nullptr;
+    long l = std::strtol(lo.c_str(), &e1, 10), h = std::strtol(hi.c_str(), &e2, 10);
+    if (lo.empty() || hi.empty() || *e1 || *e2 || name.empty()) return;
+    for (const auto &r : spec.limits)
+        if (r.name == name) return;
+    spec.limits.push_back({name, l, h});
+}
+
+}  // namespace
+
+Spec parseSlugsin(const std::string &path) {
+    std::ifstream in(path);
+    if (!in) throw ParseError("Error: cannot open input file '" + path + "'.");
+    Spec spec;
+    Section sec = S_NONE;
+    std::string raw;
+    int line = 0;
+    while (std::getline(in, raw)) {
+        ++line;
+        if (!raw.empty() && raw.back() == '\r') raw.pop_back();
+        size_t s = raw.find_first_not_of(" \t");
+        if (s == std::string::npos) continue;
+        if (raw[s] == '#') {
+            parseLimitComment(raw, spec);
+            continue;
+        }
+        std::vector<std::string> toks = tokenize(raw);
+        if (toks[0][0] == '[') {
+            int found = -1;
+            for (int i = 0; i < S_COUNT; ++i)
+                if (toks[0] == kSectionNames[i]) found = i;
+            if (found < 0) fail(line, "unknown section '" + toks[0] + "'");
+            if (toks.size() > 1) fail(line, "stray token '" + toks[1] + "' after the section name");
+            sec = static_cast<Section>(found);
+            continue;
+        }
+        if (sec == S_NONE) fail(line, "text '" + toks[0] + "' outside of any section");
+        if (sec == S_INPUT || sec == S_OUTPUT) {
+            if (toks.size() > 1) fail(line, "stray token '" + toks[1] + "' after the variable name");
+            const std::string &name = toks[0];
+            if (!validName(name)) fail(line, "invalid variable name '" + name + "'");
+            auto it = spec.vars.byName.find(name);
+            if (it != spec.vars.byName.end())
+                fail(line, "duplicate variable '" + name + "' (first declared in line " +
+                               std::to_string(spec.vars.decls[it->second].line) + ")");
+            spec.vars.byName[name] = spec.vars.numPairs();
+            spec.vars.decls.push_back({name, sec == S_INPUT, line});
+            continue;
+        }
+        int first = static_cast<int>(spec.nodes.size());
+        FormulaParser fp(spec, toks, line, sec);
+        int root = fp.parseLine();
+        spec.formulas[sec].push_back({first, root, line});
+    }
+    return spec;
+}
+
+BF Spec::build(const Formula &f) const {
+    std::vector<BF> memo(f.root - f.first + 1);
+    for (int i = f.first; i <= f.root; ++i) {
+        const FNode &n = nodes[i];
+        BF r;
+        switch (n.op) {
+        case '0': r = BF::f(); break;
+        case '1': r = BF::t(); break;
+        case 'v': r = BF::var(n.var); break;
+        case '!': r = !memo[n.a - f.first]; break;
+        case '&': r = memo[n.a - f.first] & memo[n.b - f.first]; break;
+        case '|': r = memo[n.a - f.first] | memo[n.b - f.first]; break;
+        default: r = memo[n.a - f.first] ^ memo[n.b - f.first]; break;
+        }
+        memo[i - f.first] = r;
+    }
+    return memo.back();
+}
+
+BF Spec::conjunction(Section s) const {
+    BF r = BF::t();
+    for (const auto &f : formulas[s]) r &= build(f);
+    return r;
+}

@@ -1,0 +1,2 @@
+#include "features.hpp"
+void writeSymbolicStrategy(const Run &, const std::string &) {}
