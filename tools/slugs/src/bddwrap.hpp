@@ -3,6 +3,18 @@
 // library can be swapped without touching the parser or the GR(1) core.
 #pragma once
 #include <bdd.h>
+// bdd.h switches to BuDDy's own C++ class when compiled as C++; this layer uses the C API
+// on raw node numbers instead, so undo its redirecting macros.
+#undef bddtrue
+#undef bddfalse
+#undef bdd_init
+#undef bdd_ithvar
+#undef bdd_nithvar
+#undef bdd_makeset
+#undef bdd_ibuildcube
+#undef bdd_anodecount
+constexpr BDD bddfalse = 0;  // BuDDy's terminal nodes
+constexpr BDD bddtrue = 1;
 
 #include <string>
 #include <vector>
