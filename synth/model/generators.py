@@ -167,3 +167,26 @@ GENERATORS = {"city": city_map, "rooms": rooms_map, "clutter": clutter_map}
 def generate(family: str, height: int, width: int | None = None, seed: int = 0) -> GridMap:
     """Generate a map of a named family (``city``, ``rooms``, ``clutter``)."""
     return GENERATORS[family](height, width, seed=seed)
+
+
+def arena_map(size: int = 128, block: int = 4, seed: int = 7, n_buildings: int = 14) -> GridMap:
+    """An arena modelled on the paper's Fig. 1: a few large buildings in open streets and squares.
+
+    Buildings are rectangles aligned to ``block`` x ``block`` blocks (so the block abstraction of
+    paper section VI loses no free space), 2 to 6 blocks on a side, kept at least two blocks apart
+    so that streets are wide.  ``size`` should be a multiple of ``block``.
+    """
+    rng = np.random.default_rng(seed)
+    nb = size // block
+    occ = np.zeros((nb, nb), dtype=bool)
+    placed, tries = 0, 0
+    while placed < n_buildings and tries < 5000:
+        tries += 1
+        h, w = int(rng.integers(2, 7)), int(rng.integers(2, 7))
+        r, c = int(rng.integers(1, nb - h)), int(rng.integers(1, nb - w))
+        if occ[max(0, r - 2) : r + h + 2, max(0, c - 2) : c + w + 2].any():
+            continue
+        occ[r : r + h, c : c + w] = True
+        placed += 1
+    free = ~np.kron(occ, np.ones((block, block), dtype=bool))
+    return GridMap(largest_component(free), name=f"arena_{size}_s{seed}")

@@ -1,0 +1,179 @@
+"""Front end for slugs-compatible GR(1) solvers: the native one and upstream binaries.
+
+API (used by ``synth solve --backend native|slugs``)::
+
+    solve_slugsin(path, backend="native", slugs_path=None, robotics=False,
+                  timeout=None, extra_args=()) -> SlugsResult
+
+* ``backend="native"`` runs the project's solver, by default ``tools/slugs/build/slugs``
+  (built by ``make -C tools/slugs``; ``slugs_path`` overrides it), with ``--json`` and
+  ``--winning-region``, and loads W from the DDDMP file with :func:`load_dddmp` (the header's
+  names are declared first).
+* ``backend="slugs"`` runs an upstream slugs binary (``slugs_path``, else ``$SLUGS``) for the
+  verdict.  Upstream writes no winning region, and a projection of its strategy onto the
+  unprimed variables is only a superset of W (DESIGN section 4), so W is recovered exactly by
+  recomputing the GR(1) fixpoint on the spec in dd.cudd (:mod:`synth.solve.gr1_dd`).
+
+Both give a :class:`SlugsResult`: the verdict, W as a dd.cudd BDD over the unprimed
+variables (``variables``, declaration order), counts of winning states over all encodings
+and over valid integer ranges (``## Variable limits`` comments of compiled structured specs;
+equal to the former when there are none), the solver's wall-clock seconds, and for the
+native backend its JSON summary.  Failures raise :class:`SlugsError` (message of the
+solver's ``Error:`` line); a time or memory limit raises :class:`SlugsLimitError`.
+
+Semantics (upstream slugs): positions are valuations of the unprimed variables; the
+environment moves first, the Mealy system answers having seen the inputs, a deadlocked
+environment loses.  Default realizability: ``forall x. theta_e -> exists y. theta_s & W``;
+``robotics=True`` (``--sysInitRoboticsSemantics``): ``theta_e & theta_s -> W``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dd import cudd
+
+from synth.solve import gr1_dd
+from synth.solve.dddmp import load_dddmp
+from synth.solve.slugsin import read_slugsin
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+NATIVE_BINARY = REPO_ROOT / "tools" / "slugs" / "build" / "slugs"
+RESULT_REALIZABLE = "RESULT: Specification is realizable."
+RESULT_UNREALIZABLE = "RESULT: Specification is unrealizable."
+
+
+class SlugsError(RuntimeError):
+    """The solver rejected the input or failed."""
+
+
+class SlugsLimitError(SlugsError):
+    """The solver stopped at its time or memory limit."""
+
+
+@dataclass
+class SlugsResult:
+    realizable: bool
+    bdd: cudd.BDD
+    winning: cudd.Function
+    variables: list[str]
+    winning_states: int
+    total_states: int
+    winning_states_valid: int
+    total_states_valid: int
+    seconds: float
+    backend: str
+    binary: str
+    summary: dict = field(default_factory=dict)
+    stderr: str = ""
+
+    def to_json(self) -> dict:
+        return {
+            "realizable": self.realizable,
+            "winning_states": self.winning_states,
+            "winning_states_valid_range": self.winning_states_valid,
+            "total_states": self.total_states,
+            "total_states_valid_range": self.total_states_valid,
+            "seconds": self.seconds,
+            "backend": self.backend,
+        }
+
+
+def native_binary(slugs_path: str | os.PathLike | None = None) -> Path:
+    return Path(slugs_path) if slugs_path else NATIVE_BINARY
+
+
+def upstream_binary(slugs_path: str | os.PathLike | None = None) -> Path:
+    p = slugs_path or os.environ.get("SLUGS")
+    if not p:
+        raise SlugsError("no upstream slugs binary: pass slugs_path or set SLUGS=/path/to/slugs")
+    return Path(p)
+
+
+def parse_verdict(stderr: str) -> bool:
+    """The verdict from upstream's ``RESULT:`` line; raises SlugsError on an error."""
+    lines = stderr.splitlines()
+    if RESULT_REALIZABLE in lines:
+        return True
+    if RESULT_UNREALIZABLE in lines:
+        return False
+    errors = [ln for ln in lines if ln.startswith("Error")]
+    msg = errors[0] if errors else (stderr.strip().splitlines() or ["no RESULT line"])[-1]
+    if "limit" in msg and "exceeded" in msg:
+        raise SlugsLimitError(msg)
+    raise SlugsError(msg)
+
+
+def _run(cmd: list[str], timeout: float | None) -> tuple[subprocess.CompletedProcess, float]:
+    if not Path(cmd[0]).exists():
+        hint = " (build it with `make -C tools/slugs`)" if Path(cmd[0]) == NATIVE_BINARY else ""
+        raise SlugsError(f"solver binary not found: {cmd[0]}{hint}")
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as e:
+        raise SlugsLimitError(f"{cmd[0]} timed out after {timeout} s") from e
+    return proc, time.perf_counter() - t0
+
+
+def _counts(bdd: cudd.BDD, w: cudd.Function, spec, nvars: int) -> tuple[int, int, int, int]:
+    valid = gr1_dd.valid_range(spec, bdd)
+    return (
+        int(bdd.count(w, nvars=nvars)) if w != bdd.false else 0,
+        2**nvars,
+        int(bdd.count(w & valid, nvars=nvars)) if (w & valid) != bdd.false else 0,
+        int(bdd.count(valid, nvars=nvars)) if valid != bdd.false else 0,
+    )
+
+
+def solve_slugsin(
+    path: str | os.PathLike,
+    backend: str = "native",
+    slugs_path: str | os.PathLike | None = None,
+    robotics: bool = False,
+    timeout: float | None = None,
+    extra_args: tuple[str, ...] | list[str] = (),
+) -> SlugsResult:
+    """Solve a ``.slugsin`` file; see the module docstring."""
+    path = Path(path)
+    spec = read_slugsin(path)
+    sem = ["--sysInitRoboticsSemantics"] if robotics else []
+    if backend == "native":
+        binary = native_binary(slugs_path)
+        with tempfile.TemporaryDirectory(prefix="slugs-") as tmp:
+            wfile = Path(tmp) / "winning.dddmp"
+            cmd = [str(binary), "--json", "--winning-region", str(wfile), *sem, *extra_args,
+                   str(path)]
+            proc, secs = _run(cmd, timeout)
+            realizable = parse_verdict(proc.stderr)
+            summary = {}
+            for line in proc.stdout.splitlines():
+                if line.startswith("{"):
+                    summary = json.loads(line)
+            bdd = cudd.BDD()
+            bdd.declare(*spec.variables)  # exactly the header's names (checked below)
+            bdd, w, names = load_dddmp(wfile, bdd)
+        if names != spec.variables:
+            raise SlugsError(f"winning-region header names differ from the spec's: {names[:5]}...")
+        secs = float(summary.get("seconds", secs))
+    elif backend == "slugs":
+        binary = upstream_binary(slugs_path)
+        proc, secs = _run([str(binary), *sem, *extra_args, str(path)], timeout)
+        realizable = parse_verdict(proc.stderr)
+        summary = {}
+        game = gr1_dd.build_game(spec)
+        bdd, w = game.bdd, gr1_dd.winning_region(game)
+        if gr1_dd.realizable(game, w, robotics) != realizable:
+            raise SlugsError(f"recovered W disagrees with {binary}'s verdict on {path}")
+    else:
+        raise ValueError(f"unknown backend {backend!r} (native or slugs)")
+    n = len(spec.variables)
+    win, total, win_valid, total_valid = _counts(bdd, w, spec, n)
+    return SlugsResult(realizable, bdd, w, list(spec.variables), win, total, win_valid,
+                       total_valid, secs, backend, str(binary), summary, proc.stderr)
