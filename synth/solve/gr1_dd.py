@@ -70,7 +70,7 @@ def build_game(spec: SlugsSpec, bdd: cudd.BDD | None = None) -> DDGame:
         return bdd.var(prime(n.name) if n.primed else n.name)
 
     ops = {"!": lambda a: ~a, "&": lambda a, b: a & b, "|": lambda a, b: a | b,
-           "^": lambda a, b: a ^ b}
+           "^": lambda a, b: bdd.apply("xor", a, b)}
 
     def build(n: Node) -> cudd.Function:
         return fold(n, leaf, ops)  # type: ignore[return-value]

@@ -159,7 +159,7 @@ def solve_slugsin(
             bdd = cudd.BDD()
             bdd.declare(*spec.variables)  # exactly the header's names (checked below)
             bdd, w, names = load_dddmp(wfile, bdd)
-        if names != spec.variables:
+        if set(names) != set(spec.variables):
             raise SlugsError(f"winning-region header names differ from the spec's: {names[:5]}...")
         secs = float(summary.get("seconds", secs))
     elif backend == "slugs":
@@ -177,3 +177,13 @@ def solve_slugsin(
     win, total, win_valid, total_valid = _counts(bdd, w, spec, n)
     return SlugsResult(realizable, bdd, w, list(spec.variables), win, total, win_valid,
                        total_valid, secs, backend, str(binary), summary, proc.stderr)
+
+
+def ensure_native(build: bool = True) -> Path:
+    """Path of the native binary, running ``make -C tools/slugs`` first if it is missing."""
+    if not NATIVE_BINARY.exists() and build:
+        subprocess.run(["make", "-s", "-C", str(REPO_ROOT / "tools" / "slugs")], check=True,
+                       capture_output=True)
+    if not NATIVE_BINARY.exists():
+        raise SlugsError(f"native solver not built: {NATIVE_BINARY}")
+    return NATIVE_BINARY
