@@ -15,8 +15,9 @@ current, pre-move location l_a):
     then the agent moves l_a -> l_a' in succ_a(l_a), knowing the new value.
 
 ``p_k`` holds in (l_a, v) iff |gamma(v) minus V(l_a)| <= k (and, under the ``forbidden``
-collision rule, not v == l_a for a concrete value).  Only beliefs that can actually arise are
-values: the closure of alpha(T minus V(l)) over all states, seeded with the initial knowledge.
+collision rule, not gamma(v) = {l_a}: the target is known to stand on the agent's cell).
+Only beliefs that can actually arise are values: the closure of alpha(T minus V(l)) over all
+states, seeded with the initial knowledge.
 
 Arrays (all immutable numpy):
 
@@ -121,7 +122,20 @@ class BeliefGame:
         k = self.k if k is None else k
         out = self.hidden <= k
         if self.collision == "forbidden":
-            out[np.arange(self.n), np.arange(self.n)] = False
+            v = np.arange(self.n_values)
+            where = self.singleton_location()
+            out[where[where >= 0], v[where >= 0]] = False
+        return out
+
+    def singleton_location(self) -> np.ndarray:
+        """For every value, the location l if gamma(v) = {l}, else -1."""
+        out = -np.ones(self.n_values, dtype=np.int64)
+        out[: self.n] = np.arange(self.n)
+        sizes = np.bincount(self.regions, minlength=self.n_regions)
+        for i, mask in enumerate(self.beliefs):
+            qs = [q for q in range(self.n_regions) if int(mask) >> q & 1]
+            if len(qs) == 1 and sizes[qs[0]] == 1:
+                out[self.n + i] = int(np.flatnonzero(self.regions == qs[0])[0])
         return out
 
     @property
