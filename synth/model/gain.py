@@ -70,7 +70,8 @@ def as_seen_mask(seen: object, shape: tuple[int, ...]) -> np.ndarray:
     if arr.dtype.kind == "f" and np.isnan(arr).any():
         raise ValueError("the seen set contains NaN; expected a boolean array (True = seen)")
     if arr.dtype != np.bool_:
-        raise TypeError(f"the seen set must be a boolean array (True = seen), got dtype {arr.dtype}")
+        raise TypeError(
+            f"the seen set must be a boolean array (True = seen), got dtype {arr.dtype}")
     if arr.shape != tuple(shape):
         raise ValueError(f"the seen set has shape {arr.shape}, the map has shape {tuple(shape)}")
     return arr
@@ -149,8 +150,8 @@ def visibility_counts(grid: object, model: VisibilityModel | None = None) -> np.
     """``|V(l)|`` for every cell (0 on obstacles): the gain for an empty seen set, an int32 grid.
 
     It depends on the map only, so it can be computed once per map (offline) and handed to
-    :class:`GainField` or :func:`exact_gain` (``counts=``): then ``g = |V(l)| - |V(l) n Omega|`` needs
-    one field of view per *seen* cell only.
+    :class:`GainField` or :func:`exact_gain` (``counts=``): then ``g = |V(l)| - |V(l) n Omega|``
+    needs one field of view per *seen* cell only.
     """
     free = as_free_grid(grid)
     total = np.zeros(free.shape, dtype=np.int32)
@@ -171,8 +172,8 @@ def exact_gain(
 
     ``grid``: boolean array (True = free) or a GridMap; ``seen``: boolean array of the same shape,
     the set Omega.  ``candidates``: optional boolean mask or iterable of (row, col); the result is
-    then only computed there (zero elsewhere).  ``counts``: optional :func:`visibility_counts` of the
-    map (enables the ``complement`` method).  ``method``: ``auto`` (fewest fields of view),
+    then only computed there (zero elsewhere).  ``counts``: optional :func:`visibility_counts` of
+    the map (enables the ``complement`` method).  ``method``: ``auto`` (fewest fields of view),
     ``symmetric`` (one per unseen cell), ``direct`` (one per candidate) or ``complement`` (one per
     seen cell, needs ``counts``).  Returns a float64 array of the map's shape, zero off free cells.
     """
