@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from scipy import ndimage
 
 from synth.errors import GameError
 from synth.model.arena import Arena
 from synth.model.grid import GridMap
-from synth.model.moves import reach_within
 from synth.model.visibility import VisibilityModel, visibility_table
 
 
@@ -56,23 +56,9 @@ def block_arena(
         raise GameError(f"speeds must be >= 1 (agent {agent_speed}, target {target_speed})")
     block_of_free, coords = block_partition(grid, block)
     nf, nb = len(block_of_free), len(coords)
-    member = sp.csr_matrix(
-        (np.ones(nf, dtype=np.int32), (np.arange(nf), block_of_free)), shape=(nf, nb)
-    )
-    size = np.bincount(block_of_free, minlength=nb)
 
-    fine_agent = reach_within(grid.free, agent_speed * block).astype(np.int32)
-    reaches_block = (fine_agent @ member) > 0  # a -> some cell of B'
-    agent_count = member.T @ reaches_block.astype(np.int32)  # how many a in A reach B'
-    agent_count = sp.csr_matrix(agent_count)
-    rows, cols = agent_count.nonzero()
-    keep = np.asarray(agent_count[rows, cols]).ravel() == size[rows]
-    agent_moves = sp.csr_matrix(
-        (np.ones(int(keep.sum()), bool), (rows[keep], cols[keep])), shape=(nb, nb)
-    )
-
-    fine_target = reach_within(grid.free, target_speed * block).astype(np.int32)
-    target_moves = ((member.T @ fine_target @ member) > 0).tocsr()
+    agent_moves = _block_moves(grid, block_of_free, coords, block, agent_speed * block, "all")
+    target_moves = _block_moves(grid, block_of_free, coords, block, target_speed * block, "any")
 
     table = visibility_table(grid.free, visibility)
     order = np.argsort(block_of_free, kind="stable")
@@ -92,7 +78,7 @@ def block_arena(
     return Arena(
         shape=shape,
         coords=coords,
-        agent_moves=agent_moves.tocsr(),
+        agent_moves=agent_moves,
         target_moves=target_moves,
         vis=vis,
         name=f"{grid.name}/{block}",
@@ -100,3 +86,38 @@ def block_arena(
         fine_shape=grid.shape,
         members=members,
     )
+
+
+def _block_moves(grid: GridMap, block_of_free: np.ndarray, coords: np.ndarray, block: int,
+                 reach: int, quantifier: str) -> sp.csr_matrix:
+    """Abstract moves B -> B' under the "all" (agent) or "any" (target) rule.
+
+    Moves are symmetric on the fine grid, so a fine cell a reaches some cell of B' within
+    ``reach`` steps iff a lies in the ``reach``-step dilation of B' through free cells.  One
+    masked dilation per target block B' (inside a window around it) gives a whole column of the
+    abstract relation.
+    """
+    nb = len(coords)
+    h, w = grid.shape
+    block_grid = -np.ones(h * w, dtype=np.int64)
+    block_grid[grid.free_cells()] = block_of_free
+    block_grid = block_grid.reshape(h, w)
+    size = np.bincount(block_of_free, minlength=nb)
+    cross = ndimage.generate_binary_structure(2, 1)
+    rows, cols = [], []
+    for b2 in range(nb):
+        br, bc = coords[b2]
+        r0, r1 = max(0, br * block - reach), min(h, (br + 1) * block + reach)
+        c0, c1 = max(0, bc * block - reach), min(w, (bc + 1) * block + reach)
+        win_blocks = block_grid[r0:r1, c0:c1]
+        seed = win_blocks == b2
+        zone = ndimage.binary_dilation(seed, cross, iterations=reach, mask=win_blocks >= 0)
+        hit = win_blocks[zone]
+        counts = np.bincount(hit, minlength=nb)
+        src = np.flatnonzero(counts == size) if quantifier == "all" else np.flatnonzero(counts)
+        rows.append(src)
+        cols.append(np.full(len(src), b2))
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    out = sp.csr_matrix((np.ones(len(r), dtype=bool), (r, c)), shape=(nb, nb))
+    out.sort_indices()
+    return out

@@ -22,6 +22,7 @@ the set V(l_i) over the map's free cells in index order, packed with ``np.packbi
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -148,17 +149,50 @@ class VisibilityTable:
         return np.unpackbits(self.bits, axis=1, count=self.n).sum(axis=1)
 
 
+def _rows(free: np.ndarray, model: VisibilityModel, cells: np.ndarray, lo: int, hi: int
+          ) -> np.ndarray:
+    w = free.shape[1]
+    out = np.zeros((hi - lo, len(cells)), dtype=bool)
+    for i in range(lo, hi):
+        out[i - lo] = visible_from(free, divmod(int(cells[i]), w), model).ravel()[cells]
+    return out
+
+
+def _rows_job(args: tuple) -> np.ndarray:
+    return np.packbits(_rows(*args), axis=1)
+
+
 def visibility_table(
-    free: np.ndarray, model: VisibilityModel | None = None, *, symmetrise: bool = True
+    free: np.ndarray,
+    model: VisibilityModel | None = None,
+    *,
+    symmetrise: bool = True,
+    workers: int | None = None,
 ) -> VisibilityTable:
-    """Compute V(l) of every free cell of ``free`` (memory n^2/8 bytes for n free cells)."""
+    """Compute V(l) of every free cell of ``free`` (memory n^2/8 bytes for n free cells).
+
+    ``workers``: processes for the fields of view (default: the environment variable
+    ``SYNTH_WORKERS``, else 1; maps with fewer than 4000 free cells always use 1).  The result
+    does not depend on it.
+    """
     model = model or VisibilityModel()
     cells = np.flatnonzero(free.ravel())
     n = len(cells)
-    w = free.shape[1]
-    dense = np.zeros((n, n), dtype=bool)
-    for i, idx in enumerate(cells):
-        dense[i] = visible_from(free, divmod(int(idx), w), model).ravel()[cells]
+    if workers is None:
+        workers = int(os.environ.get("SYNTH_WORKERS", "1"))
+    if n < 4000:
+        workers = 1
+    if workers > 1:
+        import multiprocessing as mp
+
+        bounds = np.linspace(0, n, 4 * workers + 1).astype(int)
+        pairs = zip(bounds[:-1], bounds[1:], strict=True)
+        jobs = [(free, model, cells, int(lo), int(hi)) for lo, hi in pairs]
+        with mp.get_context("fork").Pool(workers) as pool:
+            packed = np.concatenate(pool.map(_rows_job, jobs))
+        dense = np.unpackbits(packed, axis=1, count=n).astype(bool)
+    else:
+        dense = _rows(free, model, cells, 0, n)
     if symmetrise:
         dense &= dense.T
     return VisibilityTable(free.shape, cells, np.packbits(dense, axis=1), model)
