@@ -23,16 +23,22 @@ static void onGc(int pre, bddGbcStat *) {
 }
 
 void bddStart(int numVars, const BddSettings &s) {
-    int cache = s.initialNodes / (s.cacheRatio > 0 ? s.cacheRatio : 4);
+    int nodes = s.initialNodes;
+    if (s.maxNodes > 0 && nodes > s.maxNodes / 2) nodes = static_cast<int>(s.maxNodes / 2);
+    if (nodes < 1000) nodes = 1000;
+    int cache = nodes / (s.cacheRatio > 0 ? s.cacheRatio : 4);
     if (cache < 1024) cache = 1024;
-    bdd_init(s.initialNodes, cache);
+    bdd_init(nodes, cache);
     bdd_error_hook(onBddError);
     bdd_gbc_hook(onGc);
     bdd_resize_hook(nullptr);
     bdd_reorder_verbose(0);
     if (s.cacheRatio > 0) bdd_setcacheratio(s.cacheRatio);
     bdd_setmaxincrease(s.maxIncrease);
-    if (s.maxNodes > 0) bdd_setmaxnodenum(static_cast<int>(s.maxNodes));
+    if (s.maxNodes > 0) {
+        long cap = s.maxNodes < bdd_getallocnum() ? bdd_getallocnum() : s.maxNodes;
+        bdd_setmaxnodenum(static_cast<int>(cap));
+    }
     bdd_setvarnum(numVars < 2 ? 2 : numVars);
     bdd_autoreorder(BDD_REORDER_NONE);
 }
