@@ -24,7 +24,7 @@ from scipy import ndimage
 from synth.errors import GameError
 from synth.model.arena import Arena
 from synth.model.grid import GridMap
-from synth.model.visibility import VisibilityModel, visibility_table
+from synth.model.visibility import VisibilityModel, visible_from
 
 
 def block_partition(grid: GridMap, block: int) -> tuple[np.ndarray, np.ndarray]:
@@ -60,18 +60,11 @@ def block_arena(
     agent_moves = _block_moves(grid, block_of_free, coords, block, agent_speed * block, "all")
     target_moves = _block_moves(grid, block_of_free, coords, block, target_speed * block, "any")
 
-    table = visibility_table(grid.free, visibility)
-    order = np.argsort(block_of_free, kind="stable")
-    starts = np.searchsorted(block_of_free[order], np.arange(nb))
-    vis = np.zeros((nb, nb), dtype=bool)
-    for b in range(nb):
-        rows_b = np.flatnonzero(block_of_free == b)
-        seen_by_all = np.bitwise_and.reduce(table.bits[rows_b], axis=0)
-        seen = np.unpackbits(seen_by_all, count=nf).astype(bool)[order]
-        vis[b] = np.logical_and.reduceat(seen, starts)
-    vis &= vis.T  # already symmetric (vis is); keeps the invariant explicit
+    vis = _block_visibility(grid, block_of_free, nb, visibility)
 
     cells = grid.free_cells()
+    order = np.argsort(block_of_free, kind="stable")
+    starts = np.searchsorted(block_of_free[order], np.arange(nb))
     members = tuple(cells[order[starts[b] : (starts[b + 1] if b + 1 < nb else nf)]]
                     for b in range(nb))
     shape = (-(-grid.height // block), -(-grid.width // block))
@@ -121,3 +114,26 @@ def _block_moves(grid: GridMap, block_of_free: np.ndarray, coords: np.ndarray, b
     out = sp.csr_matrix((np.ones(len(r), dtype=bool), (r, c)), shape=(nb, nb))
     out.sort_indices()
     return out
+
+
+def _block_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
+                      visibility: VisibilityModel | None) -> np.ndarray:
+    """vis_psi(A, T) iff every free a in A sees every free t in T ("for all" rule).
+
+    Per block A the visible sets V(a) of its cells are intersected on the grid; T is then fully
+    seen iff all its cells are in the intersection.  Memory stays O(fine cells), one field of view
+    per fine free cell.
+    """
+    cells = grid.free_cells()
+    order = np.argsort(block_of_free, kind="stable")
+    starts = np.searchsorted(block_of_free[order], np.arange(nb))
+    ordered_cells = cells[order]
+    rr, cc = np.divmod(ordered_cells, grid.width)
+    vis = np.zeros((nb, nb), dtype=bool)
+    for b in range(nb):
+        stop = starts[b + 1] if b + 1 < nb else len(cells)
+        acc = visible_from(grid.free, (rr[starts[b]], cc[starts[b]]), visibility).ravel()
+        for i in range(starts[b] + 1, stop):
+            acc &= visible_from(grid.free, (rr[i], cc[i]), visibility).ravel()
+        vis[b] = np.logical_and.reduceat(acc[ordered_cells], starts)
+    return vis & vis.T
