@@ -1,5 +1,5 @@
-"""The U-Net g_theta of paper section V-C (after Ly and Tsai, "Autonomous exploration, reconstruction,
-and surveillance of 3D environments aided by deep learning", ICRA 2019).
+"""The U-Net g_theta of paper section V-C (after Ly and Tsai, "Autonomous exploration,
+reconstruction, and surveillance of 3D environments aided by deep learning", ICRA 2019).
 
 Architecture, exactly as the paper states it: nineteen 3x3 convolutions, each followed by batch norm
 and leaky ReLU; six of them have stride 2 (downsampling), six are preceded by bilinear upsampling;

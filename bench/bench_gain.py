@@ -1,0 +1,115 @@
+"""Benchmark: whole-map gain g of paper eq. 1, exact and CNN, 64^2 .. 1024^2 city maps, printed
+side by side with the paper's Table I (DESIGN.md section 3; their hardware, ours differs).
+
+Scenario per size: ``city_map(N, seed=1)``, Omega = V(l_0) for one seeded random free cell l_0 (the
+first step of an exploration; most cells are unseen, the worst case for the symmetric method).
+
+Columns (seconds):
+  exact cold    exact_gain(grid, Omega) from scratch: one field of view per unseen cell (symmetry)
+  exact warm    the same with the map's visibility counts |V(l)| precomputed (a per-map, offline
+                quantity): one field of view per *seen* cell, g = |V(l)| - |V(l) n Omega|
+  exact incr.   GainField.visit: the incremental update of the whole-map gain for one more
+                vantage point (one field of view per newly seen cell), median of 5 greedy steps
+  R* 500        exact gain on 500 candidate cells only (direct method; the planner's case)
+  CNN           GainModel.predict (shipped weights), median of 3 after a warm-up
+Sizes above --max-exact (default 256) run the cold column on a random sample of 2000 unseen cells
+and extrapolate linearly (marked "~"); pass --full to measure them completely (1024^2 takes tens
+of minutes).  ``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--threads 2]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from synth.model.gain import GainField, exact_gain, seen_from, visibility_counts  # noqa: E402
+from synth.model.generators import city_map  # noqa: E402
+
+PAPER = {64: (0.499, 0.058), 128: (2.565, 0.071), 256: (36.234, 0.126), 512: (597.797, 0.334),
+         1024: (8105.750, 1.194)}
+
+
+def timed(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def bench_size(n: int, args, model) -> dict:
+    free = city_map(n, seed=1).free
+    cells = np.argwhere(free)
+    rng = np.random.default_rng(0)
+    l0 = tuple(int(v) for v in cells[rng.integers(len(cells))])
+    seen = seen_from(free, [l0])
+    unseen = np.argwhere(free & ~seen)
+    row: dict = {"n": n, "free": len(cells), "unseen": len(unseen)}
+    if n <= args.max_exact or args.full:
+        row["cold"] = timed(lambda: exact_gain(free, seen))
+        row["cold_est"] = False
+    else:
+        sample = unseen[rng.choice(len(unseen), size=min(2000, len(unseen)), replace=False)]
+        mask = np.zeros(free.shape, dtype=bool)
+        mask[sample[:, 0], sample[:, 1]] = True
+        t = timed(lambda: exact_gain(free, ~mask, method="symmetric"))
+        row["cold"] = t * len(unseen) / len(sample)
+        row["cold_est"] = True
+    counts = (visibility_counts(free) if n <= args.max_exact or args.full
+              else np.zeros(free.shape, dtype=np.int32))  # timing does not depend on the values
+    row["warm"] = timed(lambda: exact_gain(free, seen, counts=counts, method="complement"))
+    field = GainField(free, counts=counts)
+    field.visit(l0)
+    steps = []
+    for _ in range(5):
+        nxt = np.unravel_index(int(np.argmax(np.where(free & ~field.seen, 1, 0) *
+                                             rng.random(free.shape))), free.shape)
+        steps.append(timed(lambda c=nxt: field.visit(c)))
+    row["incr"] = statistics.median(steps)
+    cand = cells[rng.choice(len(cells), size=min(500, len(cells)), replace=False)]
+    row["cand"] = timed(lambda: exact_gain(free, seen, [tuple(c) for c in cand], method="direct"))
+    if model is not None:
+        model.predict(free, seen)
+        row["cnn"] = statistics.median(timed(lambda: model.predict(free, seen)) for _ in range(3))
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[64, 128, 256, 512, 1024])
+    ap.add_argument("--max-exact", type=int, default=256)
+    ap.add_argument("--full", action="store_true")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--no-cnn", action="store_true")
+    args = ap.parse_args()
+    model = None
+    if not args.no_cnn:
+        from gain_model import GainModel
+
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always")
+            model = GainModel.load(threads=args.threads)
+        if model.backend != "cnn":
+            print("no shipped weights: CNN column skipped", *(str(x.message) for x in w))
+            model = None
+    print(f"{'grid':>6} {'free':>7} {'unseen':>7} | {'paper exact':>11} {'exact cold':>11} "
+          f"{'speedup':>8} {'exact warm':>10} {'exact incr':>10} {'R* 500':>8} | "
+          f"{'paper CNN':>9} {'CNN':>7}")
+    for n in args.sizes:
+        r = bench_size(n, args, model)
+        pe, pc = PAPER.get(n, (float("nan"), float("nan")))
+        cold = ("~" if r["cold_est"] else " ") + f"{r['cold']:.3f}"
+        cnn = f"{r['cnn']:.3f}" if "cnn" in r else "-"
+        print(f"{n:>4}^2 {r['free']:>7} {r['unseen']:>7} | {pe:>11.3f} {cold:>11} "
+              f"{pe / r['cold']:>7.1f}x {r['warm']:>10.3f} {r['incr']:>10.3f} {r['cand']:>8.3f} | "
+              f"{pc:>9.3f} {cnn:>7}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,159 @@
+"""Training data: greedy exact-gain explorations of generated city maps (paper section V-C).
+
+For each training map a random start l_0 is drawn and the agent explores greedily,
+``l_i = argmax_l g(l; Omega_0^{i-1})`` (the paper's rule), the exact gain being kept up to date
+incrementally by :class:`synth.model.gain.GainField`.  Every state along the way gives one pair
+(inputs of Omega, normalized exact gain).  Two documented additions diversify the states:
+
+* with probability ``explore_eps`` (default 0.2) the next vantage point is instead drawn uniformly
+  from the free cells of positive gain;
+* a fraction ``window_frac`` (default 0.3) of the explorations use the receding window K = 5 of
+  the planner (paper VII-A) instead of K = infinity, so the network also sees windowed seen sets.
+
+An exploration stops at 99.5 % coverage (or after ``max_steps``).  Maps: ``city_map`` of a random
+size 64..128 and random block scale 0.6..1.4, seeded by ``seed + map index``, cropped at random to
+``size x size`` and reduced to its largest connected free component.  Stored compactly in one
+``.npz``: the free masks and seen masks bit-packed, the labels as uint8 (``round(255 g / max g)``),
+the index of each sample's map.  Deterministic for a given seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from synth.model.gain import GainField
+from synth.model.generators import city_map, largest_component
+from synth.model.grid import atomic_write_bytes
+
+from .features import normalized_label
+
+
+@dataclass
+class Exploration:
+    """A greedy exploration: vantage points, and before each of them the seen set and the gain."""
+
+    path: list[tuple[int, int]]
+    seen: list[np.ndarray]
+    gain: list[np.ndarray]
+    coverage: list[float]
+
+
+def greedy_exploration(free: np.ndarray, start: tuple[int, int], *, K: int | None = None,
+                       max_steps: int = 40, stop_coverage: float = 0.995,
+                       rng: np.random.Generator | None = None,
+                       explore_eps: float = 0.0) -> Exploration:
+    """Explore from ``start`` with l_i = argmax g (exact); records the states after each visit."""
+    field = GainField(free, K)
+    out = Exploration([], [], [], [])
+    cell = start
+    for _ in range(max_steps):
+        field.visit(cell)
+        out.path.append(cell)
+        out.coverage.append(field.coverage)
+        gain = field.gain
+        if gain.max() <= 0 or (K is None and field.coverage >= stop_coverage):
+            break
+        out.seen.append(field.seen)
+        out.gain.append(gain)
+        if rng is not None and explore_eps > 0 and rng.random() < explore_eps:
+            pos = np.argwhere(gain > 0)
+            cell = tuple(int(v) for v in pos[rng.integers(len(pos))])
+        else:
+            cell = tuple(int(v) for v in np.unravel_index(int(np.argmax(gain)), gain.shape))
+    return out
+
+
+def training_map(seed: int, size: int) -> np.ndarray:
+    """One training map: a random crop of a seeded city map (see the module docstring)."""
+    rng = np.random.default_rng([seed, 7])
+    big = int(rng.integers(size, 2 * size + 1))
+    scale = float(rng.uniform(0.6, 1.4))
+    free = city_map(big, seed=seed, scale=scale).free
+    r0, c0 = rng.integers(0, big - size + 1, size=2)
+    crop = largest_component(free[r0 : r0 + size, c0 : c0 + size])
+    return crop
+
+
+def generate(n_maps: int, size: int, seed: int, *, explore_eps: float = 0.2,
+             window_frac: float = 0.3, progress: bool = True) -> dict[str, np.ndarray]:
+    """Generate the data set as arrays (see the module docstring for the layout)."""
+    from tqdm import tqdm
+
+    frees, seens, labels, map_idx = [], [], [], []
+    for i in tqdm(range(n_maps), desc="maps", disable=not progress):
+        free = training_map(seed + i, size)
+        if free.sum() < 16:
+            continue
+        rng = np.random.default_rng([seed + i, 11])
+        cells = np.argwhere(free)
+        start = tuple(int(v) for v in cells[rng.integers(len(cells))])
+        K = 5 if rng.random() < window_frac else None
+        ex = greedy_exploration(free, start, K=K, max_steps=25 if K else 40, rng=rng,
+                                explore_eps=explore_eps)
+        frees.append(np.packbits(free))
+        for seen, gain in zip(ex.seen, ex.gain, strict=True):
+            seens.append(np.packbits(seen & free))
+            labels.append(np.round(255 * normalized_label(gain)).astype(np.uint8))
+            map_idx.append(len(frees) - 1)
+    return {
+        "size": np.array(size),
+        "free": np.stack(frees),
+        "seen": np.stack(seens),
+        "label": np.stack(labels),
+        "map": np.array(map_idx, dtype=np.int32),
+    }
+
+
+def save(data: dict[str, np.ndarray], path: str | Path) -> None:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **data)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+class GainDataset:
+    """The stored pairs, unpacked on access: ``x`` (3, S, S) float32 inputs, ``y`` (S, S) labels."""
+
+    def __init__(self, path: str | Path) -> None:
+        with np.load(path) as z:
+            self.size = int(z["size"])
+            self.free = z["free"]
+            self.seen = z["seen"]
+            self.label = z["label"]
+            self.map = z["map"]
+
+    def __len__(self) -> int:
+        return len(self.seen)
+
+    def masks(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        s = self.size
+        free = np.unpackbits(self.free[self.map[i]], count=s * s).reshape(s, s).astype(bool)
+        seen = np.unpackbits(self.seen[i], count=s * s).reshape(s, s).astype(bool)
+        return free, seen
+
+    def label_of(self, i: int) -> np.ndarray:
+        return self.label[i].astype(np.float32) / 255.0
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m gain_model.data",
+                                 description=__doc__.split("\n")[0])
+    ap.add_argument("--maps", type=int, default=1500)
+    ap.add_argument("--size", type=int, default=64)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="out/gain_data/train.npz")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    data = generate(args.maps, args.size, args.seed)
+    save(data, args.out)
+    print(f"{len(data['seen'])} samples from {len(data['free'])} maps -> {args.out} "
+          f"({time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,247 @@
+"""Evaluate the gain U-Net on held-out maps: ``python -m gain_model.evaluate`` (paper VII-C).
+
+Held-out maps (another family and other seeds than training, plus real footprints): generated
+``rooms`` maps, ``city`` maps with seeds >= 90000 (training uses 0..999 with crops), and the
+authors' real 128x128 and 32x32 Chicago building footprints (``../shared/reference/maps``).
+
+Metrics, per map and start:
+
+* **residual decay** (paper VII-C): greedy exploration with l_i = argmax of the exact gain and with
+  l_i = argmax of the CNN prediction (previous vantage points excluded, so a wrong prediction cannot
+  repeat itself forever), coverage ``|Omega| / |L|`` (K = infinity) after each vantage point, and
+  the number of vantage points needed for 90 %, 95 %, 99 % coverage;
+* **rank correlation**: Spearman's rho between the predicted and the exact gain over the free cells,
+  at the states of the exact exploration, for the CNN and for the frontier-density heuristic
+  (number of shadow-boundary cells in a 17x17 box around l);
+* **argmax quality**: exact gain at the predicted argmax divided by the maximal exact gain.
+
+Writes ``OUT/results.json`` and a PNG per map (map, seen set, exact gain, predicted gain).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy import ndimage, stats
+
+from synth.model.gain import GainField, visible_window
+from synth.model.generators import city_map, rooms_map
+from synth.model.grid import atomic_write_bytes, load_map
+
+from .features import shadow_boundary
+
+REFERENCE_MAPS = Path(__file__).resolve().parents[1] / ".." / "shared" / "reference" / "maps"
+THRESHOLDS = (0.90, 0.95, 0.99)
+
+
+def heldout_maps(reference_dir: Path | None = None, quick: bool = False
+                 ) -> list[tuple[str, np.ndarray]]:
+    maps = [(f"rooms_128_s{s}", rooms_map(128, seed=s).free) for s in (1000, 1001)]
+    maps += [(f"city_128_s{s}", city_map(128, seed=s).free) for s in (90000, 90001)]
+    ref = reference_dir or REFERENCE_MAPS
+    for name in ("chicago4_45_2454_5673_128.png", "chicago4_45_2454_5673_32.png"):
+        if (ref / name).exists():
+            maps.append((Path(name).stem, load_map(ref / name).free))
+    if quick:
+        maps = [maps[0], maps[2]] + maps[4:]
+    return maps
+
+
+def frontier_heuristic(free: np.ndarray, seen: np.ndarray, radius: int = 8) -> np.ndarray:
+    """Baseline: shadow-boundary cells within a (2r+1)^2 box around each free cell."""
+    band = shadow_boundary(free, seen).astype(np.float64)
+    h = ndimage.uniform_filter(band, size=2 * radius + 1, mode="constant")
+    return np.where(free, h, 0.0)
+
+
+def steps_to(coverage: list[float], threshold: float) -> int | None:
+    for i, c in enumerate(coverage):
+        if c >= threshold - 1e-12:
+            return i + 1
+    return None
+
+
+def exact_run(free: np.ndarray, start: tuple[int, int], max_steps: int):
+    """Greedy exact exploration; returns (path, coverage list, [(seen, gain)] states)."""
+    field = GainField(free)
+    path, cov, states = [], [], []
+    cell = start
+    for _ in range(max_steps):
+        field.visit(cell)
+        path.append(cell)
+        cov.append(field.coverage)
+        gain = field.gain
+        if gain.max() <= 0 or field.coverage >= THRESHOLDS[-1]:
+            break
+        states.append((field.seen, gain))
+        cell = tuple(int(v) for v in np.unravel_index(int(np.argmax(gain)), gain.shape))
+    return path, cov, states
+
+
+def predicted_run(free: np.ndarray, start: tuple[int, int], predict, max_steps: int):
+    """Greedy exploration on a predicted gain (visited vantage points excluded)."""
+    seen = np.zeros(free.shape, dtype=bool)
+    n = int(free.sum())
+    visited = np.zeros(free.shape, dtype=bool)
+    cov, cell = [], start
+    for _ in range(max_steps):
+        win, sub = visible_window(free, cell)
+        seen[win] |= sub
+        visited[cell] = True
+        cov.append(float(seen.sum()) / n)
+        if cov[-1] >= THRESHOLDS[-1]:
+            break
+        score = np.where(free & ~visited, predict(free, seen), -1.0)
+        cell = tuple(int(v) for v in np.unravel_index(int(np.argmax(score)), score.shape))
+    return cov
+
+
+def spearman(a: np.ndarray, b: np.ndarray) -> float:
+    if np.all(a == a[0]) or np.all(b == b[0]):
+        return float("nan")
+    return float(stats.spearmanr(a, b).statistic)
+
+
+def picture(path: Path, name: str, free: np.ndarray, seen: np.ndarray, exact: np.ndarray,
+            pred: np.ndarray) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 4, figsize=(13, 3.6), dpi=100)
+    seen_img = np.where(free, np.where(seen, 1.0, 0.55), 0.0)
+    ex = np.ma.masked_where(~free, exact / max(exact.max(), 1e-9))
+    pr = np.ma.masked_where(~free, pred / max(pred.max(), 1e-9))
+    panels = [(free.astype(float), "map (white = free)", "gray"),
+              (seen_img, "seen set (white), unseen (grey)", "gray"),
+              (ex, "exact gain (normalized)", "viridis"), (pr, "CNN prediction", "viridis")]
+    for ax, (img, title, cmap) in zip(axes, panels, strict=True):
+        ax.imshow(img, cmap=cmap, vmin=0, vmax=1, interpolation="nearest")
+        ax.set_title(title, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    for ax, g in ((axes[2], exact), (axes[3], pred)):
+        r, c = np.unravel_index(int(np.argmax(g)), g.shape)
+        ax.plot(c, r, "r+", ms=10, mew=2)
+    fig.suptitle(name, fontsize=10)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 200,
+             img_dir: Path | None = None) -> dict:
+    rng = np.random.default_rng(seed)
+    per_map = []
+    for name, free in maps:
+        cells = np.argwhere(free)
+        runs = []
+        for s in range(starts):
+            start = tuple(int(v) for v in cells[rng.integers(len(cells))])
+            t0 = time.perf_counter()
+            _, cov_e, states = exact_run(free, start, max_steps)
+            t1 = time.perf_counter()
+            cov_c = predicted_run(free, start, model.predict, max_steps)
+            t2 = time.perf_counter()
+            rho_c, rho_h, quality = [], [], []
+            for seen, gain in states:
+                m = free
+                pred = model.predict(free, seen)
+                rho_c.append(spearman(pred[m], gain[m]))
+                rho_h.append(spearman(frontier_heuristic(free, seen)[m], gain[m]))
+                quality.append(float(gain.flat[int(np.argmax(pred))] / gain.max()))
+            runs.append({
+                "start": list(start),
+                "exact_steps": {f"{t:.2f}": steps_to(cov_e, t) for t in THRESHOLDS},
+                "cnn_steps": {f"{t:.2f}": steps_to(cov_c, t) for t in THRESHOLDS},
+                "spearman_cnn": float(np.nanmean(rho_c)) if rho_c else None,
+                "spearman_frontier": float(np.nanmean(rho_h)) if rho_h else None,
+                "argmax_quality": float(np.mean(quality)) if quality else None,
+                "exact_seconds": t1 - t0, "cnn_seconds": t2 - t1,
+            })
+            if s == 0 and img_dir is not None and states:
+                seen, gain = states[min(2, len(states) - 1)]
+                picture(img_dir / f"gain_eval_{name}.png", f"{name}: state after "
+                        f"{min(3, len(states))} exact greedy vantage points", free, seen, gain,
+                        model.predict(free, seen))
+        per_map.append({"map": name, "shape": list(free.shape), "free": int(free.sum()),
+                        "runs": runs})
+    return {"maps": per_map, "summary": summarize(per_map)}
+
+
+def summarize(per_map: list[dict]) -> dict:
+    runs = [r for m in per_map for r in m["runs"]]
+    out: dict = {"runs": len(runs)}
+    for t in THRESHOLDS:
+        key = f"{t:.2f}"
+        ex = [r["exact_steps"][key] for r in runs]
+        cn = [r["cnn_steps"][key] for r in runs]
+        ok = [(e, c) for e, c in zip(ex, cn, strict=True) if e is not None and c is not None]
+        out[f"steps_{key}"] = {
+            "exact_total": sum(e for e, _ in ok), "cnn_total": sum(c for _, c in ok),
+            "ratio": (sum(c for _, c in ok) / sum(e for e, _ in ok)) if ok else None,
+            "cnn_failed": sum(1 for e, c in zip(ex, cn, strict=True) if e and c is None),
+        }
+    for k in ("spearman_cnn", "spearman_frontier", "argmax_quality"):
+        vals = [r[k] for r in runs if r[k] is not None]
+        out[k] = float(np.mean(vals)) if vals else None
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    from .model import GainModel
+
+    ap = argparse.ArgumentParser(prog="python -m gain_model.evaluate", description=__doc__.split(
+        "\n")[0])
+    ap.add_argument("--weights", default=None, help="weights file (default: shipped)")
+    ap.add_argument("--out", default="out/gain_eval")
+    ap.add_argument("--img-dir", default="docs/img", help="where the PNGs go ('' = --out)")
+    ap.add_argument("--starts", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--quick", action="store_true", help="fewer maps")
+    ap.add_argument("--threads", type=int, default=None)
+    args = ap.parse_args(argv)
+    model = GainModel.load(args.weights, threads=args.threads)
+    out = Path(args.out)
+    img = Path(args.img_dir) if args.img_dir else out
+    res = evaluate(model, heldout_maps(quick=args.quick), starts=args.starts, seed=args.seed,
+                   img_dir=img)
+    res["backend"] = model.backend
+    atomic_write_bytes(out / "results.json", json.dumps(res, indent=1).encode())
+    print_table(res)
+
+
+def print_table(res: dict) -> None:
+    print(f"{'map':34s} {'start':>10s} | exact steps 90/95/99 | cnn steps 90/95/99 | "
+          "rho cnn | rho frontier | argmax q")
+    for m in res["maps"]:
+        for r in m["runs"]:
+            e = "/".join(str(r["exact_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
+            c = "/".join(str(r["cnn_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
+            print(f"{m['map']:34s} {str(tuple(r['start'])):>10s} | {e:>20s} | {c:>18s} | "
+                  f"{_f(r['spearman_cnn'])} | {_f(r['spearman_frontier']):>12s} | "
+                  f"{_f(r['argmax_quality'])}")
+    s = res["summary"]
+    for t in THRESHOLDS:
+        k = f"steps_{t:.2f}"
+        print(f"{int(t * 100)} % coverage: exact {s[k]['exact_total']} steps, cnn "
+              f"{s[k]['cnn_total']} steps, ratio {_f(s[k]['ratio'])}, cnn never reached: "
+              f"{s[k]['cnn_failed']}")
+    print(f"mean Spearman rho: cnn {_f(s['spearman_cnn'])}, frontier heuristic "
+          f"{_f(s['spearman_frontier'])}; mean argmax quality {_f(s['argmax_quality'])}")
+
+
+def _f(v) -> str:
+    return "   -   " if v is None else f"{v:7.3f}"
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,158 @@
+"""``GainModel``: the trained U-Net behind the planner's gain (paper section V-C), numpy in and out.
+
+``GainModel.load()`` reads the shipped weights ``gain_model/weights/gain_unet.pt`` (CPU, thread
+count set deliberately); without weights it falls back to the exact gain with a warning.
+``model.predict(grid, seen)`` returns the *normalized* gain estimate in [0, 1] (an estimate of
+``g / max_L g``, paper V-C trains on that), zero off free cells; the planner only needs its argmax.
+The exact fallback returns the normalized exact gain, so both backends share one scale.
+
+Weights file: ``torch.save`` of a dict ``{"format": "gain_model/1", "widths": [...],
+"channels": [...], "state_dict": {...}, "card": {...}}`` loaded with ``weights_only=True``.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from synth.errors import SynthError
+from synth.model.gain import as_free_grid, as_seen_mask, exact_gain
+from synth.model.grid import atomic_write_bytes
+
+from .features import CHANNELS, input_stack, normalized_label, pad, padded_shape
+
+FORMAT = "gain_model/1"
+WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
+DEFAULT_WEIGHTS = WEIGHTS_DIR / "gain_unet.pt"
+
+
+class WeightsError(SynthError):
+    """A weights file that is missing, corrupt or does not match the network."""
+
+
+def default_threads() -> int:
+    """Thread count: ``$GAIN_MODEL_THREADS`` if set, else min(2, number of CPUs)."""
+    env = os.environ.get("GAIN_MODEL_THREADS")
+    if env:
+        try:
+            n = int(env)
+        except ValueError:
+            raise ValueError(f"GAIN_MODEL_THREADS must be an integer, got {env!r}") from None
+        if n < 1:
+            raise ValueError(f"GAIN_MODEL_THREADS must be >= 1, got {n}")
+        return n
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def save_weights(net, path: str | Path, card: dict | None = None) -> None:
+    """Write the network's weights atomically in the format above."""
+    import torch
+
+    blob = {
+        "format": FORMAT,
+        "widths": list(net.widths),
+        "channels": list(CHANNELS),
+        "state_dict": {k: v.detach().cpu() for k, v in net.state_dict().items()},
+        "card": card or {},
+    }
+    buf = io.BytesIO()
+    torch.save(blob, buf)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_network(path: str | Path):
+    """Read a weights file into a :class:`~gain_model.unet.GainUNet` (eval mode, CPU)."""
+    import torch
+
+    from .unet import GainUNet
+
+    path = Path(path)
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError:
+        raise WeightsError("weights file not found", file=str(path)) from None
+    except Exception as exc:  # torch raises many types for a damaged file
+        raise WeightsError(f"corrupt or unreadable weights file ({type(exc).__name__}: {exc})",
+                           file=str(path)) from None
+    if not isinstance(blob, dict) or blob.get("format") != FORMAT:
+        got = blob.get("format") if isinstance(blob, dict) else type(blob).__name__
+        raise WeightsError(f"not a gain_model weights file (format {got!r}, expected {FORMAT!r})",
+                           file=str(path))
+    if list(blob.get("channels", [])) != list(CHANNELS):
+        raise WeightsError(f"weights expect input channels {blob.get('channels')}, this code "
+                           f"builds {list(CHANNELS)}", file=str(path))
+    try:
+        net = GainUNet(len(CHANNELS), tuple(blob["widths"]))
+        net.load_state_dict(blob["state_dict"], strict=True)
+    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+        msg = str(exc).splitlines()[0]
+        raise WeightsError(f"weights do not match the network: {msg}", file=str(path)) from None
+    net.eval()
+    net.card = blob.get("card", {})  # type: ignore[attr-defined]
+    return net
+
+
+class GainModel:
+    """The planner's gain: the CNN (``backend == "cnn"``) or the exact fallback (``"exact"``)."""
+
+    def __init__(self, net=None, threads: int | None = None) -> None:
+        self.net = net
+        self.threads = threads or default_threads()
+        if net is not None:
+            import torch
+
+            torch.set_num_threads(self.threads)
+
+    @property
+    def backend(self) -> str:
+        return "exact" if self.net is None else "cnn"
+
+    @property
+    def card(self) -> dict:
+        return getattr(self.net, "card", {}) if self.net is not None else {}
+
+    @classmethod
+    def load(cls, path: str | Path | None = None, *, threads: int | None = None,
+             fallback: bool = True) -> GainModel:
+        """Load the shipped (or the given) weights.  A missing default file falls back to the exact
+        gain with a warning (``fallback=False``: raise instead); a corrupt or mismatched file, or a
+        missing explicitly given one, raises :class:`WeightsError`."""
+        target = Path(path) if path is not None else DEFAULT_WEIGHTS
+        if not target.exists() and path is None and fallback:
+            warnings.warn(f"no gain model weights at {target}; falling back to the exact gain "
+                          "(slow on large maps)", RuntimeWarning, stacklevel=2)
+            return cls(None, threads)
+        return cls(load_network(target), threads)
+
+    def predict(self, grid: object, seen: object, candidates: np.ndarray | None = None
+                ) -> np.ndarray:
+        """Normalized gain estimate in [0, 1] for every free cell (zero elsewhere, and outside
+        ``candidates`` if given).  ``grid``: bool (True = free), ``seen``: bool Omega."""
+        free = as_free_grid(grid)
+        seen_mask = as_seen_mask(seen, free.shape)
+        if self.net is None:
+            out = normalized_label(exact_gain(free, seen_mask, candidates)).astype(np.float64)
+        else:
+            out = self._forward(free, seen_mask)
+            if candidates is not None:
+                cand = np.asarray(candidates, dtype=bool)
+                if cand.shape != free.shape:
+                    raise ValueError(f"candidate mask shape {cand.shape} != map {free.shape}")
+                out[~cand] = 0.0
+        return out
+
+    def _forward(self, free: np.ndarray, seen: np.ndarray) -> np.ndarray:
+        import torch
+
+        torch.set_num_threads(self.threads)
+        x = pad(input_stack(free, seen), padded_shape(free.shape))
+        with torch.inference_mode():
+            logit = self.net(torch.from_numpy(x)[None])[0]
+            prob = torch.sigmoid(logit).numpy()
+        out = prob[: free.shape[0], : free.shape[1]].astype(np.float64)
+        out[~free] = 0.0
+        return out

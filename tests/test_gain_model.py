@@ -1,0 +1,198 @@
+"""The gain U-Net (paper V-C): architecture, data, training, checkpoints, weights, shipped model."""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+
+import numpy as np
+import pytest
+import torch
+
+import gain_model
+from gain_model import GainModel, exact_gain
+from gain_model import model as model_mod
+from gain_model.data import GainDataset, generate, greedy_exploration, save
+from gain_model.evaluate import frontier_heuristic, spearman
+from gain_model.features import input_stack, shadow_boundary
+from gain_model.model import WeightsError, load_network, save_weights
+from gain_model.train import parser, train
+from gain_model.unet import GainUNet, count_layers
+from synth.model.generators import rooms_map
+
+SMALL = (4, 4, 8, 8, 8, 8, 8)
+
+
+def test_unet_layer_counts():
+    net = GainUNet()
+    counts = count_layers(net)
+    assert counts["conv3x3"] == 19
+    assert counts["stride2"] == 6
+    assert counts["batchnorm"] == 19 and counts["leaky_relu"] == 19
+    calls = []
+    orig = torch.nn.functional.interpolate
+
+    def spy(*a, **k):
+        calls.append(k.get("mode"))
+        return orig(*a, **k)
+
+    torch.nn.functional.interpolate = spy
+    try:
+        net.eval()
+        with torch.inference_mode():
+            y = net(torch.zeros(1, 3, 64, 64))
+    finally:
+        torch.nn.functional.interpolate = orig
+    assert calls == ["bilinear"] * 6
+    assert y.shape == (1, 64, 64)
+    with pytest.raises(ValueError, match="multiple of 64"):
+        net(torch.zeros(1, 3, 48, 64))
+
+
+def test_shadow_boundary_excludes_obstacles():
+    free = np.ones((5, 6), dtype=bool)
+    free[:, 3] = False  # wall between seen (left) and unseen (right): no frontier
+    seen = np.zeros_like(free)
+    seen[:, :3] = True
+    assert not shadow_boundary(free, seen).any()
+    free[2, 3] = True  # a door: frontier on both sides of it
+    band = shadow_boundary(free, seen)
+    assert band[2, 2] and band[2, 3] and not band[0, 0]
+    x = input_stack(free, seen)
+    assert x.shape == (3, 5, 6) and x.dtype == np.float32
+
+
+def _tiny_args(tmp_path, data, **kw):
+    args = parser().parse_args(
+        ["--data", str(data), "--out", str(tmp_path / "run"), "--export", str(tmp_path / "w.pt"),
+         "--steps", "12", "--batch", "8", "--threads", "1", "--log-every", "4", "--val-every",
+         "4", "--checkpoint-every", "6", "--lr", "3e-3", "--widths", *map(str, SMALL)])
+    for k, v in kw.items():
+        setattr(args, k, v)
+    return args
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory):
+    path = tmp_path_factory.mktemp("data") / "d.npz"
+    save(generate(8, 64, seed=123, progress=False), path)
+    return path
+
+
+def test_data_labels_are_normalized_exact_gain(tiny_data):
+    ds = GainDataset(tiny_data)
+    assert len(ds) > 20
+    free, seen = ds.masks(3)
+    exact = exact_gain(free, seen)
+    assert np.allclose(ds.label_of(3), exact / exact.max(), atol=1 / 255)
+
+
+def test_greedy_exploration_increases_coverage():
+    free = rooms_map(32, seed=1).free
+    ex = greedy_exploration(free, tuple(np.argwhere(free)[0]))
+    assert all(b > a for a, b in zip(ex.coverage, ex.coverage[1:], strict=False))
+    assert ex.coverage[-1] >= 0.99
+
+
+def test_short_training_lowers_the_loss_and_resume_is_exact(tiny_data, tmp_path):
+    card = train(_tiny_args(tmp_path / "a", tiny_data))
+    hist = card["history"]
+    assert hist[-1]["val"] < hist[0]["val"]
+    assert (tmp_path / "a" / "run" / "loss_curve.png").exists()
+    net = load_network(tmp_path / "a" / "w.pt")
+    # interrupted after 6 steps (the checkpoint), then resumed: the same weights as straight
+    b = _tiny_args(tmp_path / "b", tiny_data, steps=12)
+    argsb = argparse.Namespace(**vars(b))
+    argsb.steps = 12
+    # run to the first checkpoint by a run whose loop we cut with a fake KeyboardInterrupt
+    calls = {"n": 0}
+    orig_step = torch.optim.AdamW.step
+
+    def step(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 7:
+            raise KeyboardInterrupt
+        return orig_step(self, *a, **k)
+
+    torch.optim.AdamW.step = step
+    try:
+        with pytest.raises(SystemExit, match="checkpoint of step 6"):
+            train(argsb)
+    finally:
+        torch.optim.AdamW.step = orig_step
+    argsb.resume = True
+    train(argsb)
+    net_b = load_network(tmp_path / "b" / "w.pt")
+    for (k, va), vb in zip(net.state_dict().items(), net_b.state_dict().values(), strict=True):
+        assert torch.equal(va, vb), k
+
+
+def test_weights_errors(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"this is not a torch file")
+    with pytest.raises(WeightsError, match="corrupt"):
+        GainModel.load(bad)
+    with pytest.raises(WeightsError, match="not found"):
+        GainModel.load(tmp_path / "missing.pt")
+    net = GainUNet(3, SMALL)
+    save_weights(net, tmp_path / "ok.pt")
+    blob = torch.load(tmp_path / "ok.pt", weights_only=True)
+    blob["widths"] = [8, 8, 8, 8, 8, 8, 8]
+    torch.save(blob, tmp_path / "mismatch.pt")
+    with pytest.raises(WeightsError, match="do not match"):
+        GainModel.load(tmp_path / "mismatch.pt")
+    blob["format"] = "other"
+    torch.save(blob, tmp_path / "fmt.pt")
+    with pytest.raises(WeightsError, match="not a gain_model weights file"):
+        GainModel.load(tmp_path / "fmt.pt")
+
+
+def test_missing_weights_fall_back_to_exact(monkeypatch, tmp_path):
+    monkeypatch.setattr(model_mod, "DEFAULT_WEIGHTS", tmp_path / "none.pt")
+    with pytest.warns(RuntimeWarning, match="falling back to the exact gain"):
+        m = GainModel.load()
+    assert m.backend == "exact"
+    free = rooms_map(20, seed=2).free
+    seen = np.zeros_like(free)
+    seen[:10] = True
+    g = exact_gain(free, seen)
+    assert np.allclose(m.predict(free, seen), g / g.max())
+
+
+def test_predict_any_size_and_bad_input(tmp_path):
+    save_weights(GainUNet(3, SMALL), tmp_path / "w.pt")
+    m = GainModel.load(tmp_path / "w.pt", threads=1)
+    free = rooms_map(37, 50, seed=3).free
+    seen = np.zeros_like(free)
+    out = m.predict(free, seen)
+    assert out.shape == (37, 50) and out.dtype == np.float64
+    assert np.all(out[~free] == 0) and np.all((out >= 0) & (out <= 1))
+    with pytest.raises(TypeError, match="boolean"):
+        m.predict(free.astype(np.uint8), seen)
+    with pytest.raises(ValueError, match="NaN"):
+        m.predict(np.full(free.shape, np.nan), seen)
+    with pytest.raises(ValueError, match="shape"):
+        m.predict(free, seen[:, :10])
+
+
+def test_shipped_weights_beat_the_frontier_heuristic():
+    if not model_mod.DEFAULT_WEIGHTS.exists():
+        pytest.skip("no shipped weights yet")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m = GainModel.load(threads=2)
+    assert m.backend == "cnn"
+    rho_cnn, rho_h = [], []
+    for seed in (5001, 5002, 5003):  # rooms: a family never used in training
+        free = rooms_map(64, seed=seed).free
+        ex = greedy_exploration(free, tuple(np.argwhere(free)[len(np.argwhere(free)) // 2]),
+                                max_steps=4)
+        for seen, gain in zip(ex.seen, ex.gain, strict=True):
+            rho_cnn.append(spearman(m.predict(free, seen)[free], gain[free]))
+            rho_h.append(spearman(frontier_heuristic(free, seen)[free], gain[free]))
+    assert np.nanmean(rho_cnn) > np.nanmean(rho_h)
+
+
+def test_package_exports():
+    assert gain_model.exact_gain is exact_gain
+    assert gain_model.GainModel is GainModel
