@@ -1,0 +1,152 @@
+"""The maximal reach set R* (paper section V-B, eq. 2; the reading of DESIGN.md section 2).
+
+The paper's recursion has typos; we read it as follows.  From the current state (l_a, b):
+
+    R^0 = {l_a},  S_0 = {b}
+    S_j = U { succ_env(l, s) : l in R^(j-1), s in S_(j-1) }          (what the target may know)
+    R^j = { l' in succ_a(l) for some l in R^(j-1) : (l', s') in W for every s' in S_j }
+
+R* is the union of R^1, R^2, ... up to the first j where R^j is empty or (R^j, S_j) equals
+(R^(j-1), S_(j-1)).  Every l' in R^j has a parent in R^(j-1); the chain of parents is its witness
+path.  Following a witness path without reacting to the target keeps every visited state in W:
+after j steps the agent stands on some l' in R^j and the target's knowledge is some s' in S_j
+(S_j over-approximates it, whatever path the agent took), and (l', s') is in W by construction.
+
+This is conservative on purpose: the same l' must be safe for every s' in S_j, where S_j also
+collects what the target may know when the agent had walked *another* path.
+
+``mode="path"`` is a tighter version that stays sound: every location l' in R^j keeps one
+witness path and its own knowledge set, computed along that path only,
+
+    S_j(l') = U { succ_env(l, s) : s in S_(j-1)(l) }     for the chosen parent l of l',
+
+and l' enters R^j when (l', s') is in W for every s' in S_j(l'); among several parents the one
+with the smallest knowledge set is kept.  Following the witness path, the true knowledge after
+i steps lies in S_i of the path's i-th location, so every visited state is in W.  Both readings are
+tested for exactly that property (tests/test_reach.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synth.model.game import BeliefGame
+
+
+@dataclass
+class ReachSet:
+    """R* with its layers and witness paths."""
+
+    layers: list[np.ndarray]
+    knowledge: list[np.ndarray]
+    parent: list[dict[int, int]] = field(repr=False)
+
+    @property
+    def cells(self) -> np.ndarray:
+        """R* itself: every location in some layer R^j, j >= 1 (sorted)."""
+        if not self.layers:
+            return np.zeros(0, dtype=np.int64)
+        return np.unique(np.concatenate(self.layers))
+
+    @property
+    def depth(self) -> int:
+        return len(self.layers)
+
+    def first_layer(self, loc: int) -> int:
+        """The smallest j >= 1 with loc in R^j (-1 if loc is not in R*)."""
+        for j, layer in enumerate(self.layers, start=1):
+            if loc in set(layer.tolist()):
+                return j
+        return -1
+
+    def path_to(self, loc: int, layer: int | None = None) -> list[int]:
+        """Witness path [l_1, ..., l_j = loc] with l_i in R^i (l_0, the start, not included)."""
+        j = self.first_layer(loc) if layer is None else layer
+        if j < 1:
+            raise KeyError(f"location {loc} is not in R*")
+        path = [loc]
+        for i in range(j, 1, -1):  # parent[i] maps R^i to R^(i-1)
+            path.append(self.parent[i][path[-1]])
+        return path[::-1]
+
+
+def env_image(game: BeliefGame, agents: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The set of successor values of all states (l, s), l in ``agents``, s in ``values``."""
+    states = (agents[:, None] * game.n_values + values[None, :]).ravel()
+    starts, stops = game.env_ptr[states], game.env_ptr[states + 1]
+    lengths = stops - starts
+    idx = np.repeat(starts - np.cumsum(lengths) + lengths, lengths) + np.arange(lengths.sum())
+    out = np.zeros(game.n_values, dtype=bool)
+    out[game.env_succ[idx]] = True
+    return np.flatnonzero(out)
+
+
+def maximal_reach_set(game: BeliefGame, winning: np.ndarray, agent: int, value: int,
+                      max_depth: int | None = None, mode: str = "paper") -> ReachSet:
+    """R*(l_a, b) over the winning region ``winning`` ((n, n_values) boolean matrix).
+
+    ``mode``: ``"paper"`` (the reading above) or ``"path"`` (per-path knowledge, tighter).
+    """
+    if mode == "path":
+        return _path_reach_set(game, winning, agent, value, max_depth or 64)
+    if mode != "paper":
+        raise ValueError(f"unknown R* mode {mode!r}")
+    am = game.arena.agent_moves
+    R = np.array([agent], dtype=np.int64)
+    S = np.array([value], dtype=np.int64)
+    layers: list[np.ndarray] = []
+    knowledge: list[np.ndarray] = []
+    parents: list[dict[int, int]] = [{}]
+    max_depth = max_depth or game.n + 1
+    for _ in range(max_depth):
+        S_next = env_image(game, R, S)
+        ok_for_all = winning[:, S_next].all(axis=1)
+        parent: dict[int, int] = {}
+        for loc in R.tolist():  # one pass over R^(j-1): the first parent found is kept
+            succ = am.indices[am.indptr[loc] : am.indptr[loc + 1]]
+            for nxt in succ[ok_for_all[succ]].tolist():
+                parent.setdefault(nxt, loc)
+        R_next = np.array(sorted(parent), dtype=np.int64)
+        if len(R_next) == 0:
+            break
+        if layers and np.array_equal(R_next, R) and np.array_equal(S_next, S):
+            break
+        layers.append(R_next)
+        knowledge.append(S_next)
+        parents.append(parent)
+        R, S = R_next, S_next
+    return ReachSet(layers, knowledge, parents)
+
+
+def _path_reach_set(game: BeliefGame, winning: np.ndarray, agent: int, value: int,
+                    max_depth: int) -> ReachSet:
+    am = game.arena.agent_moves
+    frontier: dict[int, np.ndarray] = {agent: np.array([value], dtype=np.int64)}
+    layers: list[np.ndarray] = []
+    knowledge: list[np.ndarray] = []
+    parents: list[dict[int, int]] = [{}]
+    for _ in range(max_depth):
+        best: dict[int, tuple[int, np.ndarray]] = {}
+        for loc, S in frontier.items():
+            S_next = env_image(game, np.array([loc]), S)
+            succ = am.indices[am.indptr[loc] : am.indptr[loc + 1]]
+            ok = succ[winning[np.ix_(succ, S_next)].all(axis=1)]
+            for nxt in ok.tolist():
+                old = best.get(nxt)
+                if old is None or len(S_next) < len(old[1]):
+                    best[nxt] = (loc, S_next)
+        if not best:
+            break
+        new_frontier = {loc: S for loc, (_, S) in best.items()}
+        if frontier.keys() == new_frontier.keys() and all(
+            np.array_equal(frontier[k], new_frontier[k]) for k in frontier
+        ):
+            break
+        layers.append(np.array(sorted(best), dtype=np.int64))
+        all_s = np.unique(np.concatenate(list(new_frontier.values())))
+        knowledge.append(all_s)
+        parents.append({loc: par for loc, (par, _) in best.items()})
+        frontier = new_frontier
+    return ReachSet(layers, knowledge, parents)
