@@ -35,7 +35,10 @@ class WeightsError(SynthError):
 
 
 def default_threads() -> int:
-    """Thread count: ``$GAIN_MODEL_THREADS`` if set, else min(2, number of CPUs)."""
+    """Thread count, chosen deliberately: ``$GAIN_MODEL_THREADS`` if set; else up to 2 threads,
+    minus the cores other processes keep busy (1-minute load average), at least 1.  On a shared
+    2-core machine a second thread that competes with another process makes convolutions several
+    times slower (DESIGN.md section 5; measured again for this model, docs/gain-model.md)."""
     env = os.environ.get("GAIN_MODEL_THREADS")
     if env:
         try:
@@ -45,7 +48,12 @@ def default_threads() -> int:
         if n < 1:
             raise ValueError(f"GAIN_MODEL_THREADS must be >= 1, got {n}")
         return n
-    return max(1, min(2, os.cpu_count() or 1))
+    cpus = os.cpu_count() or 1
+    try:
+        busy = int(round(os.getloadavg()[0]))
+    except OSError:
+        busy = 0
+    return max(1, min(2, cpus - busy))
 
 
 def save_weights(net, path: str | Path, card: dict | None = None) -> None:
@@ -96,16 +104,42 @@ def load_network(path: str | Path):
     return net
 
 
+def fuse_batchnorm(net):
+    """An inference copy of ``net`` with every batch norm folded into its convolution:
+    ``BN(W * x) = (gamma / sigma) W * x + (beta - gamma mu / sigma)`` (eval-mode statistics)."""
+    import copy
+
+    import torch
+    from torch import nn
+
+    from .unet import ConvBNAct
+
+    fused = copy.deepcopy(net).eval()
+    with torch.no_grad():
+        for mod in fused.modules():
+            if isinstance(mod, ConvBNAct):
+                conv, bn = mod[0], mod[1]
+                scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+                new = nn.Conv2d(conv.in_channels, conv.out_channels, 3, stride=conv.stride,
+                                padding=conv.padding, bias=True)
+                new.weight.copy_(conv.weight * scale[:, None, None, None])
+                new.bias.copy_(bn.bias - bn.running_mean * scale)
+                mod[0], mod[1] = new, nn.Identity()
+    return fused
+
+
 class GainModel:
     """The planner's gain: the CNN (``backend == "cnn"``) or the exact fallback (``"exact"``)."""
 
     def __init__(self, net=None, threads: int | None = None) -> None:
         self.net = net
         self.threads = threads or default_threads()
+        self._infer = None
         if net is not None:
             import torch
 
             torch.set_num_threads(self.threads)
+            self._infer = fuse_batchnorm(net)
 
     @property
     def backend(self) -> str:
@@ -151,7 +185,7 @@ class GainModel:
         torch.set_num_threads(self.threads)
         x = pad(input_stack(free, seen), padded_shape(free.shape))
         with torch.inference_mode():
-            logit = self.net(torch.from_numpy(x)[None])[0]
+            logit = self._infer(torch.from_numpy(x)[None])[0]
             prob = torch.sigmoid(logit).numpy()
         out = prob[: free.shape[0], : free.shape[1]].astype(np.float64)
         out[~free] = 0.0

@@ -23,7 +23,7 @@ from torch import nn
 from torch.nn import functional as F
 
 DEPTH = 6
-DEFAULT_WIDTHS = (16, 32, 48, 64, 96, 128, 128)
+DEFAULT_WIDTHS = (8, 16, 32, 64, 96, 128, 128)
 
 
 class ConvBNAct(nn.Sequential):

@@ -77,7 +77,7 @@ def test_candidates_restrict_the_result():
 @pytest.mark.parametrize("family", ["city", "rooms", "clutter"])
 def test_windowed_field_of_view_equals_whole_map(family):
     gen = {"city": city_map, "rooms": rooms_map, "clutter": clutter_map}[family]
-    free = gen(200, seed=5).free  # above the size where windows are used
+    free = gen(260, seed=5).free  # above the size where windows are used
     cells = np.argwhere(free)
     rng = np.random.default_rng(0)
     for k in rng.choice(len(cells), 60, replace=False):
@@ -151,3 +151,14 @@ def test_bad_method_and_field_arguments():
     free[1, 1] = False
     with pytest.raises(ValueError, match="not a free cell"):
         GainField(free).visit((1, 1))
+
+
+def test_reused_fov_structure_equals_visible_from():
+    from synth.model.gain import _PermissiveFov
+
+    free = city_map(48, seed=8).free
+    fov = _PermissiveFov(free)
+    cells = np.argwhere(free)
+    for k in np.random.default_rng(3).permutation(len(cells))[:150]:
+        cell = (int(cells[k][0]), int(cells[k][1]))
+        assert np.array_equal(fov(*cell), visible_from(free, cell)), cell

@@ -196,3 +196,18 @@ def test_shipped_weights_beat_the_frontier_heuristic():
 def test_package_exports():
     assert gain_model.exact_gain is exact_gain
     assert gain_model.GainModel is GainModel
+
+
+def test_fused_inference_network_matches_the_trained_one():
+    from gain_model.model import fuse_batchnorm
+
+    net = GainUNet(3, SMALL)
+    torch.manual_seed(0)
+    net.train()
+    with torch.no_grad():  # give the batch norms non-trivial running statistics
+        for _ in range(3):
+            net(torch.rand(4, 3, 64, 64))
+    net.eval()
+    x = torch.rand(2, 3, 64, 128)
+    with torch.inference_mode():
+        assert torch.allclose(net(x), fuse_batchnorm(net)(x), atol=1e-4)

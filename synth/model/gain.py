@@ -44,7 +44,7 @@ from synth.model.visibility import VisibilityModel, visible_from
 Cell = tuple[int, int]
 
 _WINDOW_START = 32  # initial half-size of a field-of-view window
-_WINDOW_MIN_MAP = 128 * 128  # below this area the whole map is as cheap as a window
+_WINDOW_MIN_MAP = 256 * 256  # up to this area the whole map is as cheap as a window
 
 
 # input validation ----------------------------------------------------------------------------
@@ -135,15 +135,71 @@ def visible_window(
             return (slice(r0, r1), slice(c0, c1)), sub
 
 
+class _PermissiveFov:
+    """``tcod.map.compute_fov(free, (r, c), 0, False, FOV_PERMISSIVE_8)`` with the map structure
+    built once per map instead of once per call: the same libtcod call on the same cells (tcod's
+    own implementation of ``compute_fov``, minus the per-call allocation and copy); libtcod
+    clears the ``fov`` flags at the start of every computation (tested against
+    :func:`~synth.model.visibility.visible_from`)."""
+
+    def __init__(self, free: np.ndarray) -> None:
+        from tcod._libtcod import ffi, lib
+
+        h, w = free.shape
+        self._buf = np.empty(free.shape, dtype=[("transparent", bool), ("walkable", bool),
+                                                ("fov", bool)])
+        self._buf["transparent"] = free
+        self._buf["walkable"] = free
+        self._cdata = ffi.new("struct TCOD_Map*", (
+            w, h, w * h, ffi.from_buffer("struct TCOD_MapCell*", self._buf)))
+        self._compute = lib.TCOD_map_compute_fov
+        self._algo = tcod.constants.FOV_PERMISSIVE_8
+        self.fov = self._buf["fov"]
+
+    def __call__(self, r: int, c: int) -> np.ndarray:
+        """V((r, c)) as a view that the next call overwrites."""
+        self._compute(self._cdata, c, r, 0, False, self._algo)
+        return self.fov
+
+
 def _accumulate(total: np.ndarray, free: np.ndarray, cells: np.ndarray, sign: int,
                 model: VisibilityModel) -> None:
     """``total += sign * sum_{u in cells} 1[V(u)]`` (int32 grid), one field of view per cell."""
+    h, w = free.shape
+    if model.model == "permissive" and model.radius is None and h * w <= _WINDOW_MIN_MAP:
+        _accumulate_small(total, free, cells, sign)
+        return
     for r, c in cells:
         win, sub = visible_window(free, (int(r), int(c)), model)
         if sign > 0:
             total[win] += sub
         else:
             total[win] -= sub
+
+
+def _accumulate_small(total: np.ndarray, free: np.ndarray, cells: np.ndarray, sign: int,
+                      batch: int = 64) -> None:
+    """The hot loop of :func:`_accumulate` on small maps: the very call of
+    :func:`~synth.model.visibility.visible_from` for the permissive model (tcod, obstacles opaque
+    and never lit), with the per-call numpy work batched: fields of view are stacked and summed
+    ``batch`` at a time, and the mask ``& free`` is applied once to the sum."""
+    buf = np.empty((batch,) + free.shape, dtype=bool)
+    fov = _PermissiveFov(free)
+    part = np.zeros(free.shape, dtype=np.int32)
+    k = 0
+    for r, c in cells.tolist():
+        buf[k] = fov(r, c)
+        k += 1
+        if k == batch:
+            part += buf.sum(axis=0, dtype=np.int32)
+            k = 0
+    if k:
+        part += buf[:k].sum(axis=0, dtype=np.int32)
+    part[~free] = 0
+    if sign > 0:
+        total += part
+    else:
+        total -= part
 
 
 def visibility_counts(grid: object, model: VisibilityModel | None = None) -> np.ndarray:
