@@ -1,0 +1,356 @@
+"""From a parsed spec to a :class:`Problem`: the arena, the belief game IR, the objective and goals.
+
+Reading of the spec's cells under a spatial abstraction with block size s (docs/spec-language.md,
+"Cells and sets"): cells ``(r, c)`` are always *map* cells; ``block (r, c)`` names a cell of the
+game grid (a block).  A set of cells S (a union of terms, free cells only) becomes a set of game
+locations in the direction that keeps an abstract win a concrete win:
+
+* the target's start ("anywhere in S", an existential choice of the target):
+  the locations (blocks) that *meet* S;
+* an agent goal ``always eventually agent in S``: the locations (blocks) *contained* in S, i.e.
+  every free cell of the block lies in S (the abstract goal then implies the concrete one);
+* the agent's start: the location containing the start cell (the abstract agent's moves hold for
+  every cell of its block, paper section VI).
+
+Without an abstraction locations are the free cells and both directions coincide.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from synth.compile.spec import (
+    Anywhere,
+    Cell,
+    CellList,
+    CellSet,
+    Pos,
+    Rect,
+    RegionRef,
+    Spec,
+    load_spec,
+)
+from synth.errors import SpecError
+from synth.model.abstraction import block_arena
+from synth.model.arena import Arena, grid_arena
+from synth.model.game import MAX_REGIONS, BeliefGame, block_regions, build_game
+from synth.model.grid import GridMap, load_map
+from synth.model.visibility import VisibilityModel
+
+
+@dataclass(frozen=True)
+class AgentGoal:
+    """``always eventually agent in S``: ``mask[l]`` iff location l is a goal location."""
+
+    text: str
+    mask: np.ndarray
+    pos: Pos
+
+
+@dataclass
+class Problem:
+    """Everything a spec determines: the game IR and what to synthesise on it.
+
+    * ``objective``: ``"G"`` (G p_k), ``"GF"`` (GF p_k_live) or ``"G+GF"``; agent goals are
+      further GR(1) goals ``GF (agent in S)`` in every case;
+    * ``patrol_window``: the paper's K; ``planner``: the planner defaults of the spec.
+    """
+
+    spec: Spec
+    grid: GridMap
+    arena: Arena
+    game: BeliefGame
+    visibility: VisibilityModel
+    objective: str
+    k: int
+    k_live: int | None
+    goals: list[AgentGoal]
+    patrol_window: int
+    planner: dict[str, object]
+    agent_start_cell: tuple[int, int]
+    target_start_mask: np.ndarray  # over the map's cells (free cells of the start set)
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def n(self) -> int:
+        return self.game.n
+
+    @property
+    def block(self) -> int | None:
+        return None if self.spec.block is None or self.spec.block.value is None \
+            else int(self.spec.block.value)  # type: ignore[arg-type]
+
+    def safety(self) -> np.ndarray | None:
+        """The safety predicate S as an (n, n_values) matrix: p_k for G, G+GF; None for GF."""
+        return self.game.safe if self.objective in ("G", "G+GF") else None
+
+    def liveness(self) -> list[tuple[str, np.ndarray]]:
+        """The GR(1) goals in slugs' order, as (label, (n, n_values) mask) pairs: GF p_k_live
+        first (objectives GF, G+GF), then the agent goals."""
+        out: list[tuple[str, np.ndarray]] = []
+        if self.objective in ("GF", "G+GF"):
+            out.append((f"p_{self.k_live}", self.game.p(self.k_live)))
+        nv = self.game.n_values
+        for g in self.goals:
+            out.append((f"agent in {g.text}", np.repeat(g.mask[:, None], nv, axis=1)))
+        return out
+
+    def solve_explicit(self):
+        """Solve on the IR with :func:`synth.solve.explicit.solve`."""
+        from synth.solve.explicit import solve
+
+        return solve(self.game, self.objective, k_live=self.k_live,
+                     agent_goals=[g.mask for g in self.goals])
+
+    def describe_location(self, loc: int) -> str:
+        """``(r, c)`` for a cell; ``block (R, C) = rows r0..r1, cols c0..c1`` for a block."""
+        r, c = (int(x) for x in self.arena.coords[loc])
+        b = self.block
+        if b is None:
+            return f"({r}, {c})"
+        h, w = self.grid.shape
+        return (f"block ({r}, {c}) = rows {r * b}..{min(h, (r + 1) * b) - 1}, "
+                f"cols {c * b}..{min(w, (c + 1) * b) - 1}")
+
+
+# cells and sets -------------------------------------------------------------------------------
+class _Resolver:
+    def __init__(self, spec: Spec, grid: GridMap, arena: Arena, block: int | None) -> None:
+        self.spec, self.grid, self.arena, self.block = spec, grid, arena, block
+        h, w = grid.shape
+        # location of every map cell (-1 for obstacles); for blocks: of every free cell
+        self.loc_of_cell = -np.ones(h * w, dtype=np.int64)
+        if arena.members is None:
+            flat = arena.coords[:, 0] * w + arena.coords[:, 1]
+            self.loc_of_cell[flat] = np.arange(arena.n)
+        else:
+            for i, m in enumerate(arena.members):
+                self.loc_of_cell[m] = i
+
+    def _check_map_cell(self, c: Cell, must_be_free: bool = True) -> None:
+        h, w = self.grid.shape
+        if not (0 <= c.row < h and 0 <= c.col < w):
+            raise self.spec.error(f"cell ({c.row}, {c.col}) is outside the map "
+                                  f"({h} rows x {w} columns)", c.pos)
+        if must_be_free and not self.grid.free[c.row, c.col]:
+            raise self.spec.error(f"cell ({c.row}, {c.col}) is an obstacle", c.pos)
+
+    def _block_cells(self, c: Cell) -> np.ndarray:
+        gh, gw = self.arena.shape
+        if not (0 <= c.row < gh and 0 <= c.col < gw):
+            raise self.spec.error(f"block ({c.row}, {c.col}) is outside the game grid "
+                                  f"({gh} x {gw})", c.pos)
+        loc = self.arena.location_of(c.row, c.col)
+        if loc < 0:
+            raise self.spec.error(f"block ({c.row}, {c.col}) has no free cell", c.pos)
+        return self.cells_of_location(loc)
+
+    def cells_of_location(self, loc: int) -> np.ndarray:
+        if self.arena.members is None:
+            r, c = self.arena.coords[loc]
+            return np.array([r * self.grid.width + c])
+        return np.asarray(self.arena.members[loc])
+
+    def cell_mask(self, cs: CellSet) -> np.ndarray:
+        """The free map cells of a set, as a flat boolean mask over the map."""
+        h, w = self.grid.shape
+        free = self.grid.free.ravel()
+        out = np.zeros(h * w, dtype=bool)
+        for term in cs.terms:
+            if isinstance(term, Cell):
+                if term.block:
+                    out[self._block_cells(term)] = True
+                else:
+                    self._check_map_cell(term)
+                    out[term.row * w + term.col] = True
+            elif isinstance(term, CellList):
+                for c in term.cells:
+                    if c.block:
+                        out[self._block_cells(c)] = True
+                    else:
+                        self._check_map_cell(c)
+                        out[c.row * w + c.col] = True
+            elif isinstance(term, Rect):
+                for c in (term.corner1, term.corner2):
+                    if c.block:
+                        raise self.spec.error("rect corners are map cells; drop `block`", c.pos)
+                    self._check_map_cell(c, must_be_free=False)
+                r0, r1 = sorted((term.corner1.row, term.corner2.row))
+                c0, c1 = sorted((term.corner1.col, term.corner2.col))
+                m = np.zeros((h, w), dtype=bool)
+                m[r0:r1 + 1, c0:c1 + 1] = True
+                m &= self.grid.free
+                if not m.any():
+                    raise self.spec.error(f"rect ({r0}, {c0}) to ({r1}, {c1}) has no free cell",
+                                          term.pos)
+                out |= m.ravel()
+            elif isinstance(term, Anywhere):
+                out |= free
+            elif isinstance(term, RegionRef):
+                out |= self.cell_mask(self.spec.regions[term.name])
+            else:  # pragma: no cover
+                raise AssertionError(term)
+        return out & free
+
+    def meeting(self, cell_mask: np.ndarray) -> np.ndarray:
+        """Locations that meet the cell set (boolean mask over locations)."""
+        locs = self.loc_of_cell[cell_mask]
+        out = np.zeros(self.arena.n, dtype=bool)
+        out[locs[locs >= 0]] = True
+        return out
+
+    def inside(self, cell_mask: np.ndarray) -> np.ndarray:
+        """Locations all of whose free cells are in the cell set."""
+        return np.array([bool(cell_mask[self.cells_of_location(i)].all())
+                         for i in range(self.arena.n)], dtype=bool)
+
+    def start_location(self, c: Cell) -> int:
+        if c.block:
+            cells = self._block_cells(c)
+            return int(self.loc_of_cell[cells[0]])
+        self._check_map_cell(c)
+        return int(self.loc_of_cell[c.row * self.grid.width + c.col])
+
+
+# belief partition ------------------------------------------------------------------------------
+def _load_labels(path: Path, spec: Spec, pos: Pos) -> np.ndarray:
+    if not path.exists():
+        raise spec.error(f"region image not found: {path}", pos)
+    if path.suffix.lower() == ".png":
+        from PIL import Image, UnidentifiedImageError
+
+        try:
+            with Image.open(path) as img:
+                arr = np.asarray(img.convert("RGBA") if img.mode not in ("L", "I", "P")
+                                 else img)
+        except (UnidentifiedImageError, OSError, ValueError) as exc:
+            raise spec.error(f"unreadable region image {path}: {exc}", pos) from None
+        if arr.ndim == 3:
+            flat = arr.reshape(-1, arr.shape[2])
+            _, labels = np.unique(flat, axis=0, return_inverse=True)
+            return labels.reshape(arr.shape[:2]).astype(np.int64)
+        return arr.astype(np.int64)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise spec.error(f"cannot read region image {path}: {exc}", pos) from None
+    rows = [ln.rstrip() for ln in text.splitlines() if ln.strip() and not ln.startswith(";")]
+    if not rows or len({len(r) for r in rows}) != 1:
+        raise spec.error(f"region image {path}: rows must be non-empty and of equal length",
+                         pos)
+    return np.array([[ord(ch) for ch in r] for r in rows], dtype=np.int64)
+
+
+def _regions(spec: Spec, grid: GridMap, arena: Arena, res: _Resolver) -> np.ndarray | None:
+    if spec.partition is None or spec.partition.value[0] == "one":  # type: ignore[index]
+        return None
+    kind = spec.partition.value[0]  # type: ignore[index]
+    pos = spec.partition.pos
+    if kind == "grid":
+        _, rows, cols = spec.partition.value  # type: ignore[misc]
+        regions = block_regions(arena, rows, cols)
+    else:
+        _, rel, ipos = spec.partition.value  # type: ignore[misc]
+        labels = _load_labels(spec.base_dir / rel, spec, ipos)
+        if labels.shape == grid.shape:
+            flat = labels.ravel()
+            regions = np.empty(arena.n, dtype=np.int64)
+            for i in range(arena.n):
+                vals, counts = np.unique(flat[res.cells_of_location(i)], return_counts=True)
+                regions[i] = vals[np.argmax(counts)]  # majority label; ties -> smallest
+        elif labels.shape == tuple(arena.shape):
+            regions = labels[arena.coords[:, 0], arena.coords[:, 1]]
+        else:
+            lh, lw = labels.shape
+            h, w = grid.shape
+            also = (f" or the {arena.shape[0]} x {arena.shape[1]} game grid"
+                    if arena.members is not None else "")
+            raise spec.error(f"region image is {lh} x {lw}, but the map is {h} x {w}{also}",
+                             ipos)
+    m = len(np.unique(regions))
+    if m > MAX_REGIONS:
+        raise spec.error(f"{m} belief regions; at most {MAX_REGIONS} are supported", pos)
+    return regions
+
+
+# the builder -----------------------------------------------------------------------------------
+def build_problem(spec: Spec) -> Problem:
+    """Load the map, build the arena and the belief game, resolve starts and goals."""
+    seconds: dict[str, float] = {}
+    t0 = time.perf_counter()
+    map_path = spec.base_dir / str(spec.map_path.value)
+    if not map_path.exists():
+        raise spec.error(f"map file not found: {map_path}", spec.map_path.pos)
+    if map_path.is_dir():
+        raise spec.error(f"map path is a folder: {map_path}", spec.map_path.pos)
+    grid = load_map(map_path)
+    seconds["map"] = time.perf_counter() - t0
+
+    vis_model, radius = spec.visibility.value if spec.visibility else ("permissive", None)
+    visibility = VisibilityModel(vis_model, radius)  # type: ignore[arg-type]
+    block = None if spec.block is None or spec.block.value is None \
+        else int(spec.block.value)  # type: ignore[arg-type]
+    va, vt = int(spec.agent_speed.value), int(spec.target_speed.value)  # type: ignore
+    t0 = time.perf_counter()
+    if block is None:
+        arena = grid_arena(grid, va, vt, visibility)
+    else:
+        arena = block_arena(grid, block, va, vt, visibility)
+    seconds["arena"] = time.perf_counter() - t0
+    if arena.n < 2:
+        pos = spec.block.pos if spec.block is not None else spec.map_path.pos
+        raise spec.error(f"the game has {arena.n} location; at least 2 are needed", pos)
+
+    res = _Resolver(spec, grid, arena, block)
+    start_cell = spec.agent_start.single_cell()
+    assert start_cell is not None  # checked by the parser
+    agent_start = res.start_location(start_cell)
+    target_cells = res.cell_mask(spec.target_start)
+    if not target_cells.any():
+        raise spec.error("the target's start set has no free cell", spec.target_start.pos)
+    target_locs = np.flatnonzero(res.meeting(target_cells))
+    goals = []
+    for g in spec.goals:
+        mask = res.inside(res.cell_mask(g.cells))
+        if not mask.any():
+            what = f"whole block of size {block}" if block is not None else "free cell"
+            raise spec.error(f"the goal region contains no {what}: the goal could never hold",
+                             g.cells.pos)
+        goals.append(AgentGoal(g.cells.text, mask, g.pos))
+    regions = _regions(spec, grid, arena, res)
+    collision = str(spec.collision.value) if spec.collision else "allowed"
+
+    t0 = time.perf_counter()
+    game = build_game(arena, k=spec.k, agent_start=agent_start,
+                      target_start=target_locs if len(target_locs) > 1 else int(target_locs[0]),
+                      regions=regions, collision=collision)
+    seconds["game"] = time.perf_counter() - t0
+    sc = start_cell
+    if sc.block:
+        cells = res.cells_of_location(agent_start)
+        sc_cell = divmod(int(cells[0]), grid.width)
+    else:
+        sc_cell = (sc.row, sc.col)
+    return Problem(
+        spec=spec, grid=grid, arena=arena, game=game, visibility=visibility,
+        objective=spec.objective, k=spec.k, k_live=spec.k_live, goals=goals,
+        patrol_window=spec.patrol_k, planner=spec.planner_defaults,
+        agent_start_cell=(int(sc_cell[0]), int(sc_cell[1])),
+        target_start_mask=target_cells.reshape(grid.shape), seconds=seconds,
+    )
+
+
+def load_problem(path: str | Path) -> Problem:
+    """:func:`load_spec` then :func:`build_problem`."""
+    return build_problem(load_spec(path))
+
+
+__all__ = ["AgentGoal", "Problem", "SpecError", "build_problem", "load_problem"]

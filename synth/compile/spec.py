@@ -1,0 +1,594 @@
+"""The surveillance spec language: parsing (lark, ``spec.lark``) and the checks that need no map.
+
+A spec declares one surveillance game and what to synthesise on it (docs/spec-language.md)::
+
+    map "maps/arena_128.txt"          # path relative to the spec file
+    abstraction block 4               # optional spatial abstraction (paper section VI)
+    agent speed 4 start (0, 0)        # speeds in game-grid cells (blocks) per step
+    target speed 1 start (0, 4)       # or a set: "start anywhere", "start rect (0,0) to (9,9)"
+    visibility permissive range 20    # permissive | los, optional range
+    belief partition one              # one | grid R x C | image "labels.png"
+    always belief <= 1                # G p_1
+    always eventually belief <= 2     # GF p_2
+    always eventually agent in depot  # a further GR(1) goal
+    region depot = rect (0, 0) to (7, 7)
+    collision allowed                 # allowed | forbidden
+    patrol window 5                   # the paper's K
+    planner steps 60 gain auto target random seed 0
+
+:func:`parse_spec` returns a :class:`Spec`, a position-carrying AST; every value remembers the
+line and column it came from so that later checks (on the map, in :mod:`synth.compile.problem`)
+can point at it.  Errors are :class:`~synth.errors.SpecError` with ``FILE:LINE:COL``, and the
+offending source line with a caret as ``detail``; unknown keywords get a "did you mean"
+suggestion from :mod:`difflib`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+from lark import Lark, Token, Transformer, Tree, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from synth.errors import SpecError
+
+DEFAULT_PATROL_WINDOW = 5
+DEFAULT_PLANNER = {"steps": 60, "gain": "auto", "target": "random", "seed": 0}
+
+
+# positions and error reporting ----------------------------------------------------------------
+@dataclass(frozen=True)
+class Pos:
+    line: int
+    col: int
+
+
+def caret_detail(text: str, pos: Pos) -> str:
+    """The source line at ``pos`` and a caret under its column (the CLI prints it under the
+    one-line message)."""
+    lines = text.splitlines()
+    if not 1 <= pos.line <= len(lines):
+        return ""
+    src = lines[pos.line - 1].rstrip("\n").expandtabs(1)
+    return f"  {src}\n  {' ' * (max(pos.col, 1) - 1)}^"
+
+
+class SourceText:
+    """A spec's text and file name, for positioned errors."""
+
+    def __init__(self, text: str, file: str | None) -> None:
+        self.text = text
+        self.file = file
+
+    def error(self, message: str, pos: Pos | None) -> SpecError:
+        if pos is None:
+            return SpecError(message, file=self.file)
+        return SpecError(message, file=self.file, line=pos.line, col=pos.col,
+                         detail=caret_detail(self.text, pos) or None)
+
+
+# the AST --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Cell:
+    """``(r, c)``: a map cell; ``block (r, c)``: a cell of the game grid (``block=True``)."""
+
+    row: int
+    col: int
+    pos: Pos
+    block: bool = False
+
+
+@dataclass(frozen=True)
+class Rect:
+    """``rect (r0, c0) to (r1, c1)``: the free map cells of the inclusive rectangle."""
+
+    corner1: Cell
+    corner2: Cell
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class Anywhere:
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class CellList:
+    cells: tuple[Cell, ...]
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class RegionRef:
+    name: str
+    pos: Pos
+
+
+SetTerm = Cell | Rect | Anywhere | CellList | RegionRef
+
+
+@dataclass(frozen=True)
+class CellSet:
+    """A union of terms (``term + term + ...``); its text is kept for comments and messages."""
+
+    terms: tuple[SetTerm, ...]
+    pos: Pos
+    text: str
+
+    def single_cell(self) -> Cell | None:
+        if len(self.terms) == 1 and isinstance(self.terms[0], Cell):
+            return self.terms[0]
+        return None
+
+
+@dataclass(frozen=True)
+class Value:
+    """A scalar with the position it came from."""
+
+    value: object
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class Goal:
+    cells: CellSet
+    pos: Pos
+
+
+@dataclass
+class Spec:
+    """A parsed spec.  Optional parts are ``None`` where the spec leaves them to the defaults
+    (no abstraction, permissive unlimited visibility, one belief region, collisions allowed,
+    patrol window 5, :data:`DEFAULT_PLANNER`)."""
+
+    source: SourceText
+    map_path: Value
+    agent_speed: Value
+    agent_start: CellSet
+    target_speed: Value
+    target_start: CellSet
+    block: Value | None = None
+    visibility: Value | None = None          # ("permissive" | "los", radius | None)
+    partition: Value | None = None           # ("one",) | ("grid", r, c) | ("image", path)
+    safety_k: Value | None = None            # G p_k
+    liveness_k: Value | None = None          # GF p_k
+    goals: list[Goal] = field(default_factory=list)
+    collision: Value | None = None
+    patrol_window: Value | None = None
+    planner: dict[str, Value] = field(default_factory=dict)
+    regions: dict[str, CellSet] = field(default_factory=dict)
+
+    @property
+    def file(self) -> str | None:
+        return self.source.file
+
+    @property
+    def name(self) -> str:
+        return Path(self.file).stem if self.file else "spec"
+
+    @property
+    def base_dir(self) -> Path:
+        return Path(self.file).resolve().parent if self.file else Path.cwd()
+
+    def error(self, message: str, pos: Pos | None) -> SpecError:
+        return self.source.error(message, pos)
+
+    # resolved defaults ---------------------------------------------------------------------------
+    @property
+    def objective(self) -> str:
+        """``"G"`` (only ``always belief <= k``), ``"GF"`` (only ``always eventually``) or
+        ``"G+GF"`` (both); agent goals are added as further GR(1) goals in every case."""
+        if self.safety_k is not None and self.liveness_k is not None:
+            return "G+GF"
+        return "G" if self.safety_k is not None else "GF"
+
+    @property
+    def k(self) -> int:
+        """The game's k: the safety bound, else the liveness bound."""
+        v = self.safety_k if self.safety_k is not None else self.liveness_k
+        assert v is not None
+        return int(v.value)  # type: ignore[arg-type]
+
+    @property
+    def k_live(self) -> int | None:
+        return None if self.liveness_k is None else int(self.liveness_k.value)  # type: ignore
+
+    @property
+    def planner_defaults(self) -> dict[str, object]:
+        out = dict(DEFAULT_PLANNER)
+        out.update({k: v.value for k, v in self.planner.items()})
+        return out
+
+    @property
+    def patrol_k(self) -> int:
+        if self.patrol_window is None:
+            return DEFAULT_PATROL_WINDOW
+        return int(self.patrol_window.value)  # type: ignore[arg-type]
+
+
+# the parser ----------------------------------------------------------------------------------
+_WORD = re.compile(r"[A-Za-z0-9_]")
+_current_text: list[str] = [""]  # the text being lexed, for the keyword boundary check
+
+
+class _GluedKeyword(Exception):
+    """A keyword immediately followed by identifier characters (``mapp``, ``agent2``)."""
+
+    def __init__(self, token: Token) -> None:
+        super().__init__(str(token))
+        self.token = token
+
+
+def _keyword_boundary(tok: Token) -> Token:
+    text = _current_text[0]
+    end = tok.end_pos if tok.end_pos is not None else tok.start_pos + len(tok)
+    if end < len(text) and _WORD.match(text[end]):
+        raise _GluedKeyword(tok)
+    return tok
+
+
+def _grammar() -> str:
+    return resources.files("synth.compile").joinpath("spec.lark").read_text(encoding="utf-8")
+
+
+def _alternatives(pattern_value: str) -> list[str]:
+    return re.findall(r"[A-Za-z]+", pattern_value)
+
+
+@lru_cache(maxsize=1)
+def _parser() -> Lark:
+    plain = Lark(_grammar(), parser="lalr")
+    words = [t.name for t in plain.terminals
+             if (t.pattern.type == "str" and t.pattern.value.isalpha())
+             or t.name in _KEYWORD_SETS]
+    words = [w for w in words if w != "X"]  # "grid 3x3" stays legal
+    callbacks = {name: _keyword_boundary for name in words}
+    return Lark(_grammar(), parser="lalr", propagate_positions=True,
+                maybe_placeholders=False, lexer_callbacks=callbacks)
+
+
+_KEYWORD_SETS = ("VIS_MODEL", "COLLISION", "GAIN", "TARGET_POLICY")
+_TERMINAL_WORDS = {
+    "INT": "an integer", "NUMBER": "a number", "STRING": 'a quoted path ("...")',
+    "NAME": "a name", "_NL": "end of line", "$END": "end of file",
+}
+
+
+def keywords() -> list[str]:
+    """Every keyword and symbol of the language (for "did you mean" and the docs' test)."""
+    out = set()
+    for t in _parser().terminals:
+        p = t.pattern
+        if p.type == "str":
+            out.add(p.value)
+        elif t.name in _KEYWORD_SETS:
+            out.update(_alternatives(p.value))
+    return sorted(out)
+
+
+def _expected_words(names: set[str]) -> list[str]:
+    out = []
+    parser = _parser()
+    for name in names:
+        if name in _TERMINAL_WORDS:
+            out.append(_TERMINAL_WORDS[name])
+            continue
+        try:
+            pat = parser.get_terminal(name).pattern
+        except KeyError:
+            continue
+        if pat.type == "str":
+            out.append(f"'{pat.value}'")
+        elif name in _KEYWORD_SETS:
+            out.extend(f"'{w}'" for w in _alternatives(pat.value))
+    return sorted(set(out), key=lambda w: (w.startswith("a") or w.startswith("end"), w))
+
+
+def _syntax_error(src: SourceText, exc: UnexpectedInput) -> SpecError:
+    line, col = exc.line, exc.column
+    if isinstance(exc, UnexpectedEOF) or line is None or line < 1:
+        lines = src.text.splitlines() or [""]
+        line, col = len(lines), len(lines[-1]) + 1
+    pos = Pos(line, col)
+    if isinstance(exc, UnexpectedToken):
+        expected = set(exc.expected)
+        tok = exc.token
+        found = str(tok).strip() or ("end of line" if tok.type == "_NL" else tok.type)
+    elif isinstance(exc, UnexpectedCharacters):
+        expected = set(exc.allowed or ())
+        found = ""
+    else:
+        expected, found = set(), ""
+    text_line = src.text.splitlines()[line - 1] if line <= len(src.text.splitlines()) else ""
+    m = re.match(r"[A-Za-z_][A-Za-z0-9_]*|\S+", text_line[col - 1:])
+    word = m.group(0) if m else found
+    words = _expected_words(expected)
+    literal = [w.strip("'") for w in words if w.startswith("'")]
+    if word and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", word) and literal:
+        close = difflib.get_close_matches(word, literal, n=1, cutoff=0.6)
+        if word not in literal:
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            what = "unknown keyword" if not any(w == "a name" for w in words) else "unexpected"
+            msg = f"{what} '{word}'{hint}"
+            if not close:
+                msg += "; expected " + _join(words)
+            return src.error(msg, pos)
+    if word in ("", "\n") or found == "end of line":
+        return src.error("unexpected end of line; expected " + _join(words), pos)
+    return src.error(f"unexpected '{word}'; expected " + _join(words), pos)
+
+
+def _join(words: list[str]) -> str:
+    if not words:
+        return "something else"
+    if len(words) == 1:
+        return words[0]
+    return ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def _pos(x: Token | Tree) -> Pos:
+    if isinstance(x, Token):
+        return Pos(x.line, x.column)
+    return Pos(x.meta.line, x.meta.column)
+
+
+class _ToAst(Transformer):
+    """Tree -> lists of (statement kind, payload, position)."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__()
+        self.text = text
+
+    @v_args(tree=True)
+    def cell(self, tree: Tree) -> Cell:
+        r, c = tree.children
+        return Cell(int(r), int(c), _pos(tree))
+
+    @v_args(tree=True)
+    def block_cell(self, tree: Tree) -> Cell:
+        (c,) = tree.children
+        return Cell(c.row, c.col, _pos(tree), block=True)
+
+    @v_args(tree=True)
+    def rect(self, tree: Tree) -> Rect:
+        a, b = tree.children
+        return Rect(a, b, _pos(tree))
+
+    def anywhere(self, children: list[Token]) -> Anywhere:
+        return Anywhere(_pos(children[0]))
+
+    @v_args(tree=True)
+    def cell_list(self, tree: Tree) -> CellList:
+        return CellList(tuple(tree.children), _pos(tree))
+
+    def region_ref(self, children: list[Token]) -> RegionRef:
+        (tok,) = children
+        return RegionRef(str(tok), _pos(tok))
+
+    @v_args(tree=True)
+    def cellset(self, tree: Tree) -> CellSet:
+        m = tree.meta
+        start, end = m.start_pos, m.end_pos
+        return CellSet(tuple(tree.children), _pos(tree), " ".join(self.text[start:end].split()))
+
+
+_PLAYER_ITEMS = ("speed", "start")
+
+
+def parse_spec(text: str, file: str | None = None) -> Spec:
+    """Parse and check a spec (checks that need the map are in :mod:`synth.compile.problem`)."""
+    src = SourceText(text, file)
+    if not text.endswith("\n"):
+        text = text + "\n"
+    _current_text[0] = text
+    try:
+        tree = _parser().parse(text)
+    except UnexpectedInput as exc:
+        raise _syntax_error(src, exc) from None
+    except _GluedKeyword as exc:
+        tok = exc.token
+        m = re.match(r"[A-Za-z0-9_]+", text[tok.start_pos:])
+        word = m.group(0) if m else str(tok)
+        close = difflib.get_close_matches(word, keywords(), n=1, cutoff=0.6)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise src.error(f"unknown keyword '{word}'{hint}", Pos(tok.line, tok.column)) from None
+    finally:
+        _current_text[0] = ""
+    tree = _ToAst(text).transform(tree)
+    return _build(src, tree)
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Read and parse a spec file."""
+    path = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError("spec file not found", file=path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SpecError(f"cannot read spec: {exc}", file=path) from None
+    return parse_spec(text, file=path)
+
+
+class _Collector:
+    """Builds a :class:`Spec` from the statements, checking duplicates and ranges."""
+
+    def __init__(self, src: SourceText) -> None:
+        self.src = src
+        self.fields: dict[str, object] = {}
+        self.first: dict[str, Pos] = {}
+        self.goals: list[Goal] = []
+        self.regions: dict[str, CellSet] = {}
+        self.region_pos: dict[str, Pos] = {}
+        self.planner: dict[str, Value] = {}
+        self.later: dict[str, Pos] = {}  # every region definition, for "used before" messages
+
+    def once(self, key: str, what: str, value: object, pos: Pos) -> None:
+        if key in self.fields:
+            first = self.first[key]
+            raise self.src.error(f"{what} given twice (first on line {first.line})", pos)
+        self.fields[key] = value
+        self.first[key] = pos
+
+    def at_least(self, v: Value, lo: int, what: str) -> None:
+        if int(v.value) < lo:  # type: ignore[arg-type]
+            raise self.src.error(f"{what} must be >= {lo}, got {v.value}", v.pos)
+
+    def check_refs(self, cs: CellSet) -> None:
+        for term in cs.terms:
+            if isinstance(term, RegionRef) and term.name not in self.regions:
+                if term.name in self.later:
+                    line = self.later[term.name].line
+                    raise self.src.error(f"region '{term.name}' is used before its definition "
+                                         f"on line {line}", term.pos)
+                known = sorted(self.later)
+                close = difflib.get_close_matches(term.name, known, n=1, cutoff=0.6)
+                hint = f" (did you mean '{close[0]}'?)" if close else (
+                    " (define it first with `region NAME = ...`)" if not known else
+                    f" (known: {', '.join(known)})")
+                raise self.src.error(f"unknown region '{term.name}'{hint}", term.pos)
+
+
+def _build(src: SourceText, tree: Tree) -> Spec:
+    col = _Collector(src)
+    kws = set(keywords())
+    for st in tree.children:
+        if st.data == "region_stmt":
+            col.later.setdefault(str(st.children[0]), _pos(st.children[0]))
+    for st in tree.children:
+        kind = st.data
+        pos = _pos(st)
+        ch = st.children
+        if kind == "map_stmt":
+            tok = ch[0]
+            col.once("map_path", "map", Value(str(tok)[1:-1], _pos(tok)), pos)
+        elif kind == "abstraction_block":
+            v = Value(int(ch[0]), _pos(ch[0]))
+            col.at_least(v, 1, "block size")
+            col.once("block", "abstraction", v, pos)
+        elif kind == "abstraction_none":
+            col.once("block", "abstraction", None, pos)
+        elif kind in ("agent_stmt", "target_stmt"):
+            who = "agent" if kind == "agent_stmt" else "target"
+            for item in ch:
+                ipos = _pos(item)
+                if item.data == "speed":
+                    v = Value(int(item.children[0]), _pos(item.children[0]))
+                    col.at_least(v, 1, f"{who} speed")
+                    col.once(f"{who}_speed", f"{who} speed", v, ipos)
+                else:
+                    cs = item.children[0]
+                    col.check_refs(cs)
+                    if who == "agent" and cs.single_cell() is None:
+                        raise src.error("the agent starts on one cell: use `start (row, col)`",
+                                        cs.pos)
+                    col.once(f"{who}_start", f"{who} start", cs, ipos)
+        elif kind == "visibility_stmt":
+            model = str(ch[0])
+            radius = float(ch[1]) if len(ch) > 1 else None
+            if radius is not None and radius < 0:
+                raise src.error(f"visibility range must be >= 0, got {ch[1]}", _pos(ch[1]))
+            col.once("visibility", "visibility", Value((model, radius), pos), pos)
+        elif kind == "partition_stmt":
+            p = ch[0]
+            if p.data == "partition_one":
+                val: tuple = ("one",)
+            elif p.data == "partition_grid":
+                r, c = (Value(int(x), _pos(x)) for x in p.children)
+                col.at_least(r, 1, "partition rows")
+                col.at_least(c, 1, "partition columns")
+                val = ("grid", int(r.value), int(c.value))  # type: ignore[arg-type]
+            else:
+                tok = p.children[0]
+                val = ("image", str(tok)[1:-1], _pos(tok))
+            col.once("partition", "belief partition", Value(val, _pos(p)), pos)
+        elif kind == "always_stmt":
+            req = ch[0]
+            if req.data == "safety":
+                v = Value(int(req.children[0]), _pos(req.children[0]))
+                col.at_least(v, 1, "k")
+                col.once("safety_k", "`always belief <= k`", v, pos)
+            elif req.data == "liveness":
+                v = Value(int(req.children[0]), _pos(req.children[0]))
+                col.at_least(v, 1, "k")
+                col.once("liveness_k", "`always eventually belief <= k`", v, pos)
+            else:
+                cs = req.children[0]
+                col.check_refs(cs)
+                col.goals.append(Goal(cs, pos))
+        elif kind == "collision_stmt":
+            col.once("collision", "collision", Value(str(ch[0]), _pos(ch[0])), pos)
+        elif kind == "patrol_stmt":
+            v = Value(int(ch[0]), _pos(ch[0]))
+            col.at_least(v, 1, "patrol window")
+            col.once("patrol_window", "patrol window", v, pos)
+        elif kind == "planner_stmt":
+            for item in ch:
+                key = {"planner_steps": "steps", "planner_gain": "gain",
+                       "planner_target": "target", "planner_scripted": "target",
+                       "planner_seed": "seed"}[item.data]
+                tok = item.children[0]
+                if key in ("steps", "seed"):
+                    v = Value(int(tok), _pos(tok))
+                    col.at_least(v, 0 if key == "seed" else 1, f"planner {key}")
+                elif item.data == "planner_scripted":
+                    v = Value(f"scripted:{str(tok)[1:-1]}", _pos(tok))
+                else:
+                    v = Value(str(tok), _pos(tok))
+                if key in col.planner:
+                    first = col.planner[key].pos
+                    raise src.error(f"planner {key} given twice (first on line {first.line})",
+                                    _pos(item))
+                col.planner[key] = v
+        elif kind == "region_stmt":
+            name_tok, cs = ch
+            name = str(name_tok)
+            if name in kws:
+                raise src.error(f"'{name}' is a keyword and cannot name a region",
+                                _pos(name_tok))
+            if name in col.regions:
+                first = col.region_pos[name]
+                raise src.error(f"region '{name}' defined twice (first on line {first.line})",
+                                _pos(name_tok))
+            col.check_refs(cs)
+            col.regions[name] = cs
+            col.region_pos[name] = _pos(name_tok)
+        else:  # pragma: no cover - the grammar has no other statement
+            raise src.error(f"unsupported statement {kind}", pos)
+
+    f = col.fields
+    end = Pos(1, 1)
+    required = (("map_path", 'a map: `map "maps/NAME.txt"`'),
+                ("agent_speed", "the agent's speed: `agent speed 1`"),
+                ("agent_start", "the agent's start: `agent start (0, 0)`"),
+                ("target_speed", "the target's speed: `target speed 1`"),
+                ("target_start", "the target's start: `target start (1, 1)` or `start anywhere`"))
+    for key, what in required:
+        if key not in f:
+            raise src.error(f"missing {what}", end)
+    if "safety_k" not in f and "liveness_k" not in f:
+        raise src.error("missing a surveillance requirement: `always belief <= k` or "
+                        "`always eventually belief <= k`", end)
+    return Spec(
+        source=src,
+        map_path=f["map_path"],  # type: ignore[arg-type]
+        agent_speed=f["agent_speed"],  # type: ignore[arg-type]
+        agent_start=f["agent_start"],  # type: ignore[arg-type]
+        target_speed=f["target_speed"],  # type: ignore[arg-type]
+        target_start=f["target_start"],  # type: ignore[arg-type]
+        block=f.get("block"),  # type: ignore[arg-type]
+        visibility=f.get("visibility"),  # type: ignore[arg-type]
+        partition=f.get("partition"),  # type: ignore[arg-type]
+        safety_k=f.get("safety_k"),  # type: ignore[arg-type]
+        liveness_k=f.get("liveness_k"),  # type: ignore[arg-type]
+        goals=col.goals,
+        collision=f.get("collision"),  # type: ignore[arg-type]
+        patrol_window=f.get("patrol_window"),  # type: ignore[arg-type]
+        planner=col.planner,
+        regions=col.regions,
+    )
