@@ -6,10 +6,11 @@ authors' real 128x128 and 32x32 Chicago building footprints (``../shared/referen
 
 Metrics, per map and start:
 
-* **residual decay** (paper VII-C): greedy exploration with l_i = argmax of the exact gain and with
-  l_i = argmax of the CNN prediction (previous vantage points excluded, so a wrong prediction cannot
-  repeat itself forever), coverage ``|Omega| / |L|`` (K = infinity) after each vantage point, and
-  the number of vantage points needed for 90 %, 95 %, 99 % coverage;
+* **residual decay** (paper VII-C): greedy exploration with l_i = argmax of the exact gain, of the
+  CNN prediction and of the frontier heuristic below (for the last two previous vantage points are
+  excluded, so a wrong prediction cannot repeat itself forever; at most 200 steps), coverage
+  ``|Omega| / |L|`` (K = infinity) after each vantage point, and the number of vantage points
+  needed for 90 %, 95 %, 99 % coverage;
 * **rank correlation**: Spearman's rho between the predicted and the exact gain over the free cells,
   at the states of the exact exploration, for the CNN and for the frontier-density heuristic
   (number of shadow-boundary cells in a 17x17 box around l);
@@ -122,7 +123,9 @@ def picture(path: Path, name: str, free: np.ndarray, seen: np.ndarray, exact: np
               (seen_img, "seen set (white), unseen (grey)", "gray"),
               (ex, "exact gain (normalized)", "viridis"), (pr, "CNN prediction", "viridis")]
     for ax, (img, title, cmap) in zip(axes, panels, strict=True):
-        ax.imshow(img, cmap=cmap, vmin=0, vmax=1, interpolation="nearest")
+        cm = matplotlib.colormaps[cmap].copy()
+        cm.set_bad("black")  # obstacles
+        ax.imshow(img, cmap=cm, vmin=0, vmax=1, interpolation="nearest")
         ax.set_title(title, fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])
@@ -151,6 +154,7 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
             t1 = time.perf_counter()
             cov_c = predicted_run(free, start, model.predict, max_steps)
             t2 = time.perf_counter()
+            cov_h = predicted_run(free, start, frontier_heuristic, max_steps)
             rho_c, rho_h, quality = [], [], []
             for seen, gain in states:
                 m = free
@@ -162,6 +166,7 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
                 "start": list(start),
                 "exact_steps": {f"{t:.2f}": steps_to(cov_e, t) for t in THRESHOLDS},
                 "cnn_steps": {f"{t:.2f}": steps_to(cov_c, t) for t in THRESHOLDS},
+                "frontier_steps": {f"{t:.2f}": steps_to(cov_h, t) for t in THRESHOLDS},
                 "spearman_cnn": float(np.nanmean(rho_c)) if rho_c else None,
                 "spearman_frontier": float(np.nanmean(rho_h)) if rho_h else None,
                 "argmax_quality": float(np.mean(quality)) if quality else None,
@@ -185,10 +190,14 @@ def summarize(per_map: list[dict]) -> dict:
         ex = [r["exact_steps"][key] for r in runs]
         cn = [r["cnn_steps"][key] for r in runs]
         ok = [(e, c) for e, c in zip(ex, cn, strict=True) if e is not None and c is not None]
+        fr = [r["frontier_steps"][key] for r in runs]
+        okf = [(e, f) for e, f in zip(ex, fr, strict=True) if e is not None and f is not None]
         out[f"steps_{key}"] = {
             "exact_total": sum(e for e, _ in ok), "cnn_total": sum(c for _, c in ok),
             "ratio": (sum(c for _, c in ok) / sum(e for e, _ in ok)) if ok else None,
             "cnn_failed": sum(1 for e, c in zip(ex, cn, strict=True) if e and c is None),
+            "frontier_ratio": (sum(f for _, f in okf) / sum(e for e, _ in okf)) if okf else None,
+            "frontier_failed": sum(1 for e, f in zip(ex, fr, strict=True) if e and f is None),
         }
     for k in ("spearman_cnn", "spearman_frontier", "argmax_quality"):
         vals = [r[k] for r in runs if r[k] is not None]
@@ -220,13 +229,15 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def print_table(res: dict) -> None:
-    print(f"{'map':34s} {'start':>10s} | exact steps 90/95/99 | cnn steps 90/95/99 | "
+    print(f"{'map':28s} {'start':>10s} | exact 90/95/99 | cnn 90/95/99 | frontier 90/95/99 | "
           "rho cnn | rho frontier | argmax q")
     for m in res["maps"]:
         for r in m["runs"]:
             e = "/".join(str(r["exact_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
             c = "/".join(str(r["cnn_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
-            print(f"{m['map']:34s} {str(tuple(r['start'])):>10s} | {e:>20s} | {c:>18s} | "
+            f = "/".join(str(r["frontier_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
+            print(f"{m['map'][:28]:28s} {str(tuple(r['start'])):>10s} | {e:>14s} | {c:>12s} | "
+                  f"{f:>17s} | "
                   f"{_f(r['spearman_cnn'])} | {_f(r['spearman_frontier']):>12s} | "
                   f"{_f(r['argmax_quality'])}")
     s = res["summary"]
@@ -234,7 +245,8 @@ def print_table(res: dict) -> None:
         k = f"steps_{t:.2f}"
         print(f"{int(t * 100)} % coverage: exact {s[k]['exact_total']} steps, cnn "
               f"{s[k]['cnn_total']} steps, ratio {_f(s[k]['ratio'])}, cnn never reached: "
-              f"{s[k]['cnn_failed']}")
+              f"{s[k]['cnn_failed']}; frontier ratio {_f(s[k]['frontier_ratio'])}, never "
+              f"reached: {s[k]['frontier_failed']}")
     print(f"mean Spearman rho: cnn {_f(s['spearman_cnn'])}, frontier heuristic "
           f"{_f(s['spearman_frontier'])}; mean argmax quality {_f(s['argmax_quality'])}")
 
