@@ -232,9 +232,19 @@ def run_solve(args: argparse.Namespace) -> int:
 
 
 # main ------------------------------------------------------------------------------------------
+def _load_extensions() -> None:
+    """Register the subcommands of :mod:`synth.commands` (reach, check, simulate, main)."""
+    try:
+        import synth.commands  # noqa: F401
+    except ModuleNotFoundError as exc:  # pragma: no cover - while it does not exist yet
+        if exc.name != "synth.commands":
+            raise
+
+
 def build_parser() -> argparse.ArgumentParser:
     from synth import __version__
 
+    _load_extensions()
     parser = argparse.ArgumentParser(
         prog="synth", description="Surveillance-evasion strategy synthesis (Bharadwaj et al., "
                                   "CDC 2019): specs, slugs compilation, solving.")
@@ -268,4 +278,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run the registry of the importable module (extensions register there), not __main__'s
+    from synth.cli import main as _main
+
+    sys.exit(_main())
