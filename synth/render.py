@@ -1,0 +1,153 @@
+"""Pictures a person would rather look at than read: maps, winning regions, R*, runs (PNG/GIF).
+
+All images are written atomically (rendered to memory, then temporary file and rename).  Colours:
+obstacles dark grey, free cells white, seen cells light yellow, agent blue, target orange, R* and
+witness paths green, the winning share of each agent location in a blue scale.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
+
+from synth.model.game import BeliefGame  # noqa: E402
+from synth.model.grid import GridMap, atomic_write_bytes  # noqa: E402
+
+OBSTACLE = (0.25, 0.25, 0.28)
+FREE = (1.0, 1.0, 1.0)
+SEEN = (1.0, 0.96, 0.70)
+AGENT = "#1f5fbf"
+TARGET = "#f07f1a"
+REACH = "#2ca02c"
+
+
+def _save(fig, path: str | Path, fmt: str = "png") -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+    return Path(path)
+
+
+def _base(ax, free: np.ndarray, seen: np.ndarray | None = None) -> None:
+    img = np.where(free, 1, 0)
+    if seen is not None:
+        img = np.where(free & seen, 2, img)
+    ax.imshow(img, cmap=ListedColormap([OBSTACLE, FREE, SEEN]), vmin=0, vmax=2,
+              interpolation="nearest")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def render_map(grid: GridMap, path: str | Path, title: str | None = None) -> Path:
+    fig, ax = plt.subplots(figsize=(5, 5))
+    _base(ax, grid.free)
+    ax.set_title(title or f"{grid.name} ({grid.height}x{grid.width}, {grid.n_free} free)")
+    return _save(fig, path)
+
+
+def winning_share(game: BeliefGame, winning: np.ndarray) -> np.ndarray:
+    """Per game-grid cell: the share of "target seen at c" values from which the agent wins."""
+    share = winning[:, : game.n].mean(axis=1)
+    out = np.full(game.arena.shape, np.nan)
+    out[game.arena.coords[:, 0], game.arena.coords[:, 1]] = share
+    return out
+
+
+def render_winning_region(game: BeliefGame, winning: np.ndarray, path: str | Path,
+                          title: str = "winning region") -> Path:
+    fig, ax = plt.subplots(figsize=(5.5, 5))
+    _base(ax, game.arena.free_grid())
+    im = ax.imshow(winning_share(game, winning), cmap="Blues", vmin=0, vmax=1,
+                   interpolation="nearest")
+    fig.colorbar(im, ax=ax, fraction=0.046, label="share of target cells winning")
+    a = game.init_agent
+    ax.plot(*game.arena.coords[a][::-1], "o", color=AGENT, ms=8, mec="k", label="agent start")
+    ts = game.arena.coords[game.target_start]
+    ax.plot(ts[:, 1], ts[:, 0], "o", color=TARGET, ms=6, mec="k", label="target start")
+    ax.legend(loc="lower right", fontsize=7)
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def render_reach(game: BeliefGame, reach, agent: int, target: int | None, path: str | Path,
+                 title: str = "maximal reach set R*") -> Path:
+    fig, ax = plt.subplots(figsize=(5, 5))
+    _base(ax, game.arena.free_grid())
+    coords = game.arena.coords
+    cells = coords[reach.cells] if len(reach.cells) else np.zeros((0, 2))
+    ax.scatter(cells[:, 1], cells[:, 0], s=30, c=REACH, marker="s", alpha=0.5, label="R*")
+    for j, layer in enumerate(reach.layers, start=1):
+        for loc in layer.tolist():
+            p = [agent] + reach.path_to(loc, layer=j)
+            xy = coords[p]
+            ax.plot(xy[:, 1], xy[:, 0], "-", color=REACH, lw=0.6, alpha=0.6)
+    ax.plot(coords[agent][1], coords[agent][0], "o", color=AGENT, ms=9, mec="k", label="agent")
+    if target is not None and target < game.n:
+        ax.plot(coords[target][1], coords[target][0], "o", color=TARGET, ms=8, mec="k",
+                label="target")
+    ax.legend(loc="lower right", fontsize=7)
+    ax.set_title(f"{title}: {len(reach.cells)} cells, depth {reach.depth}")
+    return _save(fig, path)
+
+
+def _run_frame(ax, vantage_map: GridMap, result, step: int, K: int, seen_fn) -> None:
+    ax.clear()
+    hist = result.agent[max(0, step - K + 1) : step + 1]
+    seen = seen_fn(hist)
+    _base(ax, vantage_map.free, seen)
+    cells = result.cells
+    trail = cells[result.agent[: step + 1]]
+    ax.plot(trail[:, 1], trail[:, 0], "-", color=AGENT, lw=0.8, alpha=0.5)
+    for s, d in result.decisions:
+        if s <= step < s + max(1, len(d.path)) and d.path:
+            p = cells[[result.agent[s]] + d.path]
+            ax.plot(p[:, 1], p[:, 0], "-", color=REACH, lw=2)
+            ax.plot(p[-1, 1], p[-1, 0], "s", color=REACH, ms=7)
+    a, t = cells[result.agent[step]], cells[result.target[step]]
+    lost = result.values[step] >= len(cells)
+    ax.plot(t[1], t[0], "o", color=TARGET, ms=11, mec="k", alpha=0.4 if lost else 1.0)
+    ax.plot(a[1], a[0], "o", color=AGENT, ms=7, mec="k")
+    ax.set_title(f"step {step}  receding gain {result.receding[step]:.3f}"
+                 + ("  (target hidden)" if lost else ""))
+
+
+def render_run(vantage_map: GridMap, result, out_dir: str | Path, K: int, seen_fn,
+               name: str = "run", gif: bool = True, max_frames: int = 120) -> dict[str, Path]:
+    """The last frame as PNG, every frame as a GIF, and the receding gain plot."""
+    import imageio.v2 as imageio
+
+    out_dir = Path(out_dir)
+    files: dict[str, Path] = {}
+    fig, ax = plt.subplots(figsize=(5, 5))
+    _run_frame(ax, vantage_map, result, result.steps, K, seen_fn)
+    files["png"] = _save(fig, out_dir / f"{name}.png")
+    if gif:
+        frames = []
+        steps = np.linspace(0, result.steps, min(max_frames, result.steps + 1)).astype(int)
+        fig, ax = plt.subplots(figsize=(4, 4))
+        for s in steps:
+            _run_frame(ax, vantage_map, result, int(s), K, seen_fn)
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=70)
+            buf.seek(0)
+            frames.append(imageio.imread(buf))
+        plt.close(fig)
+        gbuf = io.BytesIO()
+        imageio.mimsave(gbuf, frames, format="GIF", duration=0.2, loop=0)
+        atomic_write_bytes(out_dir / f"{name}.gif", gbuf.getvalue())
+        files["gif"] = out_dir / f"{name}.gif"
+    fig, ax = plt.subplots(figsize=(6, 2.5))
+    ax.plot(result.receding, color=AGENT)
+    ax.set_xlabel("time step")
+    ax.set_ylabel("receding gain")
+    ax.set_title(f"sum {result.receding.sum():.2f}")
+    files["gain"] = _save(fig, out_dir / f"{name}_gain.png")
+    return files
