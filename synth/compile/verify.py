@@ -65,14 +65,22 @@ def expected(problem: Problem) -> Expected:
     init_sys[game.init_agent] = safe[game.init_agent]
     sol = problem.solve_explicit()
     W = np.asarray(sol.winning, dtype=bool)
-    # CPre(W)(a, v): every successor value v' has an agent move a' with (a', v') in W
-    reach = agent.astype(np.int32) @ W.astype(np.int32) > 0      # [a, v']
-    cpre = np.ones((n, nv), dtype=bool)
-    for a in range(n):
-        for v in range(nv):
-            cpre[a, v] = bool(reach[a, game.env_successors(a, v)].all())
     return Expected(init_t, init_sys, env, agent, safe,
-                    [m for _, m in problem.liveness()], W, cpre, bool(sol.realizable))
+                    [m for _, m in problem.liveness()], W, cpre(game, W), bool(sol.realizable))
+
+
+def cpre(game, Z: np.ndarray) -> np.ndarray:
+    """CPre(Z)(a, v): for every successor value v' of (a, v) some agent move a -> a' has
+    (a', v') in Z (written out here, independently of the explicit solver)."""
+    n, nv = game.n, game.n_values
+    am = game.arena.agent_moves.tocsr().astype(np.int32)
+    reach = (am @ Z.astype(np.int32)) > 0                       # [a, v']
+    counts = np.diff(game.env_ptr)
+    owner_agent = np.repeat(np.arange(n * nv) // nv, counts)
+    ok = reach[owner_agent, game.env_succ]
+    bad = np.zeros(n * nv, dtype=bool)
+    bad[np.repeat(np.arange(n * nv), counts)[~ok]] = True
+    return ~bad.reshape(n, nv)
 
 
 def check_slugsin(problem: Problem, text: str, exp: Expected | None = None,
