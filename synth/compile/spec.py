@@ -441,17 +441,34 @@ class _Collector:
 
     def check_refs(self, cs: CellSet) -> None:
         for term in cs.terms:
-            if isinstance(term, RegionRef) and term.name not in self.regions:
-                if term.name in self.later:
-                    line = self.later[term.name].line
-                    raise self.src.error(f"region '{term.name}' is used before its definition "
-                                         f"on line {line}", term.pos)
+            if isinstance(term, RegionRef) and term.name not in self.later:
                 known = sorted(self.later)
                 close = difflib.get_close_matches(term.name, known, n=1, cutoff=0.6)
                 hint = f" (did you mean '{close[0]}'?)" if close else (
                     " (define it first with `region NAME = ...`)" if not known else
                     f" (known: {', '.join(known)})")
                 raise self.src.error(f"unknown region '{term.name}'{hint}", term.pos)
+
+
+def _check_region_cycles(src: SourceText, regions: dict[str, CellSet]) -> None:
+    """Regions may refer to regions defined anywhere in the spec, but not to themselves."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+
+    def visit(name: str, path: list[str]) -> None:
+        state[name] = 1
+        for term in regions[name].terms:
+            if isinstance(term, RegionRef):
+                if state.get(term.name) == 1:
+                    cycle = " -> ".join(path[path.index(term.name):] + [term.name])
+                    raise src.error(f"regions refer to each other in a cycle: {cycle}",
+                                    term.pos)
+                if state.get(term.name) is None:
+                    visit(term.name, path + [term.name])
+        state[name] = 2
+
+    for name in regions:
+        if name not in state:
+            visit(name, [name])
 
 
 def _build(src: SourceText, tree: Tree) -> Spec:
@@ -561,6 +578,7 @@ def _build(src: SourceText, tree: Tree) -> Spec:
         else:  # pragma: no cover - the grammar has no other statement
             raise src.error(f"unsupported statement {kind}", pos)
 
+    _check_region_cycles(src, col.regions)
     f = col.fields
     end = Pos(1, 1)
     required = (("map_path", 'a map: `map "maps/NAME.txt"`'),
