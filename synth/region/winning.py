@@ -17,30 +17,46 @@ def decode_int(assignment: dict[str, bool], bits: list[str]) -> int:
     return sum(1 << j for j, b in enumerate(bits) if assignment.get(b, False))
 
 
+def _expand(cube: dict[str, bool], bits: list[str]) -> np.ndarray:
+    """All integers whose bits agree with a cube (bits missing from the cube are free)."""
+    fixed = sum(1 << j for j, b in enumerate(bits) if cube.get(b, False))
+    free_j = [j for j, b in enumerate(bits) if b not in cube]
+    combos = np.arange(1 << len(free_j), dtype=np.int64)
+    values = np.full(len(combos), fixed, dtype=np.int64)
+    for i, j in enumerate(free_j):
+        values += ((combos >> i) & 1) << j
+    return values
+
+
 def decode_winning(bdd, winning, agent_bits: list[str], target_bits: list[str], n: int,
                    n_values: int) -> np.ndarray:
     """W as an (n, n_values) boolean matrix (out-of-range encodings dropped).
 
-    The agent bits are cofactored away one location at a time; the remaining function over the
-    target bits is enumerated with ``pick_iter`` (cube by cube, expanded to values).
+    The agent bits are fixed one at a time, most significant first (``let``, a binary tree of
+    cofactors; false branches and out-of-range prefixes are cut); at a leaf, a function of the
+    target bits, the disjoint cubes of ``pick_iter`` are expanded to values.
     """
     out = np.zeros((n, n_values), dtype=bool)
-    t_weights = np.array([1 << j for j in range(len(target_bits))], dtype=np.int64)
-    for a in range(n):
-        assign = {b: bool(a >> j & 1) for j, b in enumerate(agent_bits)}
-        f = bdd.let(assign, winning)
+    target_set = set(target_bits)
+    order = list(range(len(agent_bits)))[::-1]
+
+    def walk(f, depth: int, prefix: int) -> None:
         if f == bdd.false:
-            continue
-        for cube in bdd.pick_iter(f, care_vars=set(target_bits)):
-            fixed = sum(1 << j for j, b in enumerate(target_bits) if cube.get(b, False))
-            if len(cube) == len(target_bits):
-                values = np.array([fixed])
-            else:
-                free_j = [j for j, b in enumerate(target_bits) if b not in cube]
-                combos = np.arange(1 << len(free_j))
-                values = np.full(len(combos), fixed, dtype=np.int64)
-                for i, j in enumerate(free_j):
-                    values += ((combos >> i) & 1) * t_weights[j]
-            values = values[values < n_values]
-            out[a, values] = True
+            return
+        if depth == len(order):
+            for cube in bdd.pick_iter(f):
+                if set(cube) - target_set:
+                    raise ValueError("W depends on variables outside the encoding: "
+                                     f"{sorted(set(cube) - target_set)}")
+                values = _expand(cube, target_bits)
+                out[prefix, values[values < n_values]] = True
+            return
+        j = order[depth]
+        for bit in (0, 1):
+            nxt = prefix | (bit << j)
+            if nxt >= n:  # the remaining (lower) bits only add to it
+                continue
+            walk(bdd.let({agent_bits[j]: bool(bit)}, f), depth + 1, nxt)
+
+    walk(winning, 0, 0)
     return out
