@@ -185,6 +185,10 @@ def table_to_bdd(bdd: cudd.BDD, table: np.ndarray, axes: list[Axis]) -> cudd.Fun
     names = _bit_axes(axes)
     if not names:
         return bdd.true if bool(table.reshape(-1)[0]) else bdd.false
+    if not table.any():
+        return bdd.false
+    if table.all():
+        return bdd.true
     levels = [bdd.level_of_var(x) for x in names]
     perm = list(np.argsort(levels))
     order = [names[i] for i in perm]
@@ -197,7 +201,7 @@ def table_to_bdd(bdd: cudd.BDD, table: np.ndarray, axes: list[Axis]) -> cudd.Fun
         out = lo.copy()
         if diff.any():
             m = len(funcs)
-            keys, inv = np.unique(lo[diff] * m + hi[diff], return_inverse=True)
+            keys, inv = _unique(lo[diff] * m + hi[diff], m * m)
             x = bdd.var(var)
             for key in keys.tolist():
                 low, high = divmod(key, m)
@@ -207,15 +211,33 @@ def table_to_bdd(bdd: cudd.BDD, table: np.ndarray, axes: list[Axis]) -> cudd.Fun
     return funcs[int(ids[0])]
 
 
+def _unique(keys: np.ndarray, space: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)``, by a dense table when the key space is small
+    (the lower levels of a BDD, where the arrays are largest)."""
+    if space <= max(1 << 22, 4 * len(keys)):
+        present = np.zeros(space, dtype=bool)
+        present[keys] = True
+        uniq = np.flatnonzero(present)
+        rank = np.cumsum(present) - 1
+        return uniq, rank[keys]
+    return np.unique(keys, return_inverse=True)
+
+
 def function_to_bdd(bdd: cudd.BDD, fn: np.ndarray, args: list[Axis], result: Axis
                     ) -> cudd.Function:
     """The relation ``result = fn(args)`` (false where ``fn < 0``): defined & AND_j (r_j <->
     bit_j(fn))."""
     rv, primed = result
-    out = table_to_bdd(bdd, fn >= 0, args)
-    safe_fn = np.where(fn >= 0, fn - rv.lo, 0)
+    defined = fn >= 0
+    out = table_to_bdd(bdd, defined, args)
+    safe_fn = np.where(defined, fn - rv.lo, 0)
+    cache: dict[bytes, cudd.Function] = {defined.tobytes(): out}
     for j in range(rv.nbits):
-        bit = table_to_bdd(bdd, ((safe_fn >> j) & 1).astype(bool), args)
+        tab = ((safe_fn >> j) & 1).astype(bool)
+        key = tab.tobytes()
+        bit = cache.get(key)
+        if bit is None:
+            bit = cache[key] = table_to_bdd(bdd, tab, args)
         out &= ~bdd.apply("xor", bdd.var(rv.bit(j, primed)), bit)
     return out
 
