@@ -96,7 +96,8 @@ def run_compile(args: argparse.Namespace) -> int:
     print(f"compiled {args.spec} in {total:.2f} s (model {ph['map'] + ph['arena'] + ph['game']:.2f}"
           f" s: arena {ph['arena']:.2f}, game {ph['game']:.2f}; lowering {lower:.2f} s: "
           f"slugsin {ph['slugsin']:.2f}, structured {ph.get('structured', 0):.2f})")
-    print(f"  {game.n} locations, {game.n_values} values ({game.n_values - game.n} beliefs), "
+    nb = game.n_values - game.n
+    print(f"  {game.n} locations, {game.n_values} values ({nb} belief{'s' if nb != 1 else ''}), "
           f"{game.n_states} states, objective {problem.objective}")
     width = max(len(str(p)) for p in paths.values())
     for k, p in paths.items():
