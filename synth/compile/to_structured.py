@@ -116,8 +116,8 @@ def lower_structured(problem: Problem, enc: Encoding | None = None) -> Structure
             regs = game.belief_regions(v)
             out.append(f"#   {v}: regions {{{', '.join(map(str, regs))}}} "
                        f"({int(game.gamma(v).sum())} locations)")
-    out += ["", "[INPUT]", f"# target knowledge ({T.role})", T.declaration(), "",
-            "[OUTPUT]", f"# agent location ({A.role})", A.declaration(), ""]
+    out += ["", "[INPUT]", f"# t: {T.role} (the environment's)", T.declaration(), "",
+            "[OUTPUT]", f"# a: {A.role} (the system's)", A.declaration(), ""]
 
     init = np.zeros(nv, dtype=bool)
     init[dec.init_values] = True
