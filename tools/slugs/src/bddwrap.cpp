@@ -18,8 +18,16 @@ static void onBddError(int code) {
     std::exit(1);
 }
 
-static void onGc(int pre, bddGbcStat *) {
-    if (!pre) checkMemoryLimit();
+static long g_growTo = 0;
+static int g_minFree = 20;
+
+static void onGc(int pre, bddGbcStat *st) {
+    if (pre) return;
+    checkMemoryLimit();
+    if (g_growTo > 0 && st->nodes >= g_growTo - g_growTo / 8) {
+        bdd_setminfreenodes(g_minFree);  // large enough: back to the normal growth policy
+        g_growTo = 0;
+    }
 }
 
 void bddStart(int numVars, const BddSettings &s) {
@@ -35,6 +43,10 @@ void bddStart(int numVars, const BddSettings &s) {
     bdd_reorder_verbose(0);
     if (s.cacheRatio > 0) bdd_setcacheratio(s.cacheRatio);
     bdd_setmaxincrease(s.maxIncrease);
+    g_minFree = s.minFreeNodes;
+    g_growTo = s.growTo;
+    if (s.maxNodes > 0 && g_growTo > s.maxNodes) g_growTo = s.maxNodes;
+    bdd_setminfreenodes(g_growTo > nodes ? 99 : s.minFreeNodes);
     if (s.maxNodes > 0) {
         long cap = s.maxNodes < bdd_getallocnum() ? bdd_getallocnum() : s.maxNodes;
         bdd_setmaxnodenum(static_cast<int>(cap));

@@ -93,6 +93,10 @@ struct BddSettings {
     int initialNodes = 1 << 20;
     int cacheRatio = 4;       // nodes per cache entry (bdd_setcacheratio)
     int maxIncrease = 1 << 22;
+    int minFreeNodes = 20;     // percent free after a GC below which the table grows
+    // Eager growth: until the table holds this many nodes, every garbage collection grows it
+    // (BuDDy clears its operator caches at each GC, so fewer GCs keep the caches warm).
+    long growTo = 8L << 20;
     long maxNodes = 0;         // 0: unlimited
     bool reorder = false;      // dynamic reordering (sifting) with v/v' kept together
 };

@@ -105,8 +105,8 @@ void printJsonSummary(const Run &run, std::FILE *out) {
         s += (i ? ", " : "") + jsonString(run.phases.seconds[i].first) + ": " + buf;
     }
     char buf[128];
-    std::snprintf(buf, sizeof buf, "}, \"seconds\": %.6f, \"peak_memory_mb\": %.1f", totalSeconds,
-                  peakRssKB() / 1024.0);
+    std::snprintf(buf, sizeof buf, "}, \"seconds\": %.6f, \"cpu_seconds\": %.6f, \"peak_memory_mb\": %.1f",
+                  totalSeconds, cpuSeconds(), peakRssKB() / 1024.0);
     s += buf;
     s += ", \"backend\": \"native\"}";
     std::fprintf(out, "%s\n", s.c_str());

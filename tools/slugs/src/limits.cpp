@@ -18,6 +18,12 @@ long peakRssKB() {
     return ru.ru_maxrss;
 }
 
+double cpuSeconds() {
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    return ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
 static long currentRssKB() {
     FILE *f = std::fopen("/proc/self/statm", "r");
     if (!f) return peakRssKB();

@@ -15,5 +15,6 @@ void installLimits(const Limits &l);
 [[noreturn]] void limitExceeded(LimitKind k);
 void checkMemoryLimit();
 long peakRssKB();
+double cpuSeconds();
 // Node-table cap derived from the memory limit (0 when unlimited).
 long maxNodesForMemory(long memoryMB);

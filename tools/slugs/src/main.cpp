@@ -37,7 +37,8 @@ const char *kUsage =
     "Tuning (for benchmarks):\n"
     "  --noRecycling --noFrontier --jacobi --partitioned [--clusterNodes N]\n"
     "  --earlyTermination (W is then only an over-approximation when unrealizable)\n"
-    "  --reorder (dynamic sifting, v/v' kept adjacent) --nodes N --cacheRatio N --maxIncrease N\n";
+    "  --reorder (dynamic sifting, v/v' kept adjacent) --nodes N --cacheRatio N --maxIncrease N\n"
+    "  --minFreeNodes PERCENT --growTo NODES (eager table growth, 0: off)\n";
 
 [[noreturn]] void usageError(const std::string &msg) {
     std::fprintf(stderr, "Error: %s\n%s", msg.c_str(), kUsage);
@@ -93,6 +94,8 @@ int main(int argc, char **argv) {
         else if (a == "--reorder") bs.reorder = true;
         else if (a == "--nodes") bs.initialNodes = static_cast<int>(parseNumber(a, value()));
         else if (a == "--cacheRatio") bs.cacheRatio = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--growTo") bs.growTo = parseNumber(a, value());
+        else if (a == "--minFreeNodes") bs.minFreeNodes = static_cast<int>(parseNumber(a, value()));
         else if (a == "--maxIncrease") bs.maxIncrease = static_cast<int>(parseNumber(a, value()));
         else if (a.size() > 1 && a[0] == '-' && a != "-") usageError("unknown option '" + a + "'");
         else positional.push_back(a);
