@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,9 @@ REFERENCE_MAPS = SHARED / "reference" / "maps"
 CORPUS = SHARED / "corpus" / "slugs-examples"
 SPECS = ROOT / "specs"
 MAPS = SPECS / "maps"
+
+# the arena cache (synth/model/cache.py) lives in a fresh folder per test session
+os.environ.setdefault("SYNTH_CACHE", tempfile.mkdtemp(prefix="synth-cache-"))
 
 settings.register_profile("ci", deadline=None, max_examples=40, derandomize=True)
 settings.load_profile("ci")

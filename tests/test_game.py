@@ -154,3 +154,28 @@ def test_serialisation_round_trip(tmp_path):
     assert (game.arena.agent_moves != back.arena.agent_moves).nnz == 0
     assert back.k == 1 and back.collision == "forbidden" and back.init_agent == 1
     assert np.array_equal(solve(game).winning, solve(back).winning)
+
+
+def test_arena_cache_round_trip(tmp_path, monkeypatch):
+    from synth.model.abstraction import block_arena
+    from synth.model.cache import cached_arena
+
+    monkeypatch.setenv("SYNTH_CACHE", str(tmp_path))
+    grid = random_grid(9, 8, 8)
+    calls = []
+
+    def build():
+        calls.append(1)
+        return block_arena(grid, 2, 1, 1)
+
+    a = cached_arena(grid, build, "block", 2, 1, 1)
+    b = cached_arena(grid, build, "block", 2, 1, 1)
+    assert len(calls) == 1 and b.name == a.name and b.block == 2
+    assert np.array_equal(a.vis, b.vis) and (a.agent_moves != b.agent_moves).nnz == 0
+    assert all(np.array_equal(x, y) for x, y in zip(a.members, b.members, strict=True))
+    (next(tmp_path.glob("arena-*.npz"))).write_bytes(b"damaged")
+    cached_arena(grid, build, "block", 2, 1, 1)
+    assert len(calls) == 2  # a damaged entry is rebuilt
+    monkeypatch.setenv("SYNTH_CACHE", "off")
+    cached_arena(grid, build, "block", 2, 1, 1)
+    assert len(calls) == 3

@@ -37,6 +37,7 @@ from synth.compile.spec import (
 from synth.errors import SpecError
 from synth.model.abstraction import block_arena
 from synth.model.arena import Arena, grid_arena
+from synth.model.cache import cached_arena
 from synth.model.game import MAX_REGIONS, BeliefGame, block_regions, build_game
 from synth.model.grid import GridMap, load_map
 from synth.model.visibility import VisibilityModel
@@ -301,9 +302,11 @@ def build_problem(spec: Spec) -> Problem:
     va, vt = int(spec.agent_speed.value), int(spec.target_speed.value)  # type: ignore
     t0 = time.perf_counter()
     if block is None:
-        arena = grid_arena(grid, va, vt, visibility)
+        arena = cached_arena(grid, lambda: grid_arena(grid, va, vt, visibility),
+                             "grid", va, vt, visibility)
     else:
-        arena = block_arena(grid, block, va, vt, visibility)
+        arena = cached_arena(grid, lambda: block_arena(grid, block, va, vt, visibility),
+                             "block", block, va, vt, visibility)
     seconds["arena"] = time.perf_counter() - t0
     if arena.n < 2:
         pos = spec.block.pos if spec.block is not None else spec.map_path.pos

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+import tcod.map
 from scipy import ndimage
 
 from synth.errors import GameError
@@ -130,10 +131,19 @@ def _block_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
     ordered_cells = cells[order]
     rr, cc = np.divmod(ordered_cells, grid.width)
     vis = np.zeros((nb, nb), dtype=bool)
+    free = grid.free
+    direct = visibility is None or (visibility.model == "permissive" and visibility.radius is None)
+
+    def seen(i: int) -> np.ndarray:
+        if direct:  # the hot path: tcod straight, masked to free cells below
+            return tcod.map.compute_fov(free, (int(rr[i]), int(cc[i])), light_walls=False,
+                                        algorithm=tcod.constants.FOV_PERMISSIVE_8)
+        return visible_from(free, (int(rr[i]), int(cc[i])), visibility)
+
     for b in range(nb):
         stop = starts[b + 1] if b + 1 < nb else len(cells)
-        acc = visible_from(grid.free, (rr[starts[b]], cc[starts[b]]), visibility).ravel()
+        acc = seen(starts[b])
         for i in range(starts[b] + 1, stop):
-            acc &= visible_from(grid.free, (rr[i], cc[i]), visibility).ravel()
-        vis[b] = np.logical_and.reduceat(acc[ordered_cells], starts)
+            acc &= seen(i)
+        vis[b] = np.logical_and.reduceat(acc.ravel()[ordered_cells], starts)
     return vis & vis.T
