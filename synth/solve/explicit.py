@@ -34,6 +34,10 @@ from synth.model.game import BeliefGame
 UNREACHED = np.iinfo(np.int32).max
 
 
+def _lowest_bit(mask: int) -> int:
+    return (mask & -mask).bit_length() - 1
+
+
 class _CPre:
     """Precomputed operands of CPre for one game."""
 
@@ -57,6 +61,15 @@ class _CPre:
     def __call__(self, Z: np.ndarray) -> np.ndarray:
         E = self.exists_agent(Z).ravel()
         return np.logical_and.reduceat(E[self.flat], self.starts).reshape(Z.shape)
+
+    def forall_agent(self, X: np.ndarray) -> np.ndarray:
+        """F[l, v'] iff every agent move from l lands in (l', v') in X."""
+        return ~self.exists_agent(~X)
+
+    def env_pre(self, X: np.ndarray) -> np.ndarray:
+        """EPre(X) = not CPre(not X): the target has a move after which every agent move is in X."""
+        F = self.forall_agent(X).ravel()
+        return np.logical_or.reduceat(F[self.flat], self.starts).reshape(X.shape)
 
 
 @dataclass
@@ -132,11 +145,105 @@ class Solution:
                 return int(v2)
         raise AssertionError("inconsistent ranks")  # pragma: no cover
 
+    # the target's counter-strategy for GR(1) objectives --------------------------------------
+    def env_ranks(self) -> tuple[np.ndarray, np.ndarray]:
+        """The dual fixpoint of the GR(1) formula, for the target's counter-strategy:
+
+            not W = mu Z'. OR_j nu Y'. not S | ((not g_j | EPre(Z')) & EPre(Y'))
+
+        Returns ``rank`` (the mu-iteration at which a losing state entered Z'; 0 for states
+        violating S, ``UNREACHED`` for winning states) and ``ymask`` (bit j set iff the state is
+        in the nu-set Y'_j of its own iteration)."""
+        cached = self.__dict__.get("_env_ranks")
+        if cached is not None:
+            return cached
+        cpre = _CPre(self.game)
+        S = self.safe
+        goals = self.goals or [np.ones_like(S)]
+        rank = np.where(S, UNREACHED, 0).astype(np.int32)
+        ymask = np.zeros(S.shape, dtype=np.uint64)
+        Zp = ~S
+        i = 0
+        while True:
+            i += 1
+            ez = cpre.env_pre(Zp)
+            Znew = Zp.copy()
+            masks = []
+            for g in goals:
+                Y = np.ones_like(S)
+                while True:
+                    Ynew = ~S | ((~g | ez) & cpre.env_pre(Y))
+                    if np.array_equal(Ynew, Y):
+                        break
+                    Y = Ynew
+                masks.append(Y)
+                Znew |= Y
+            new = Znew & ~Zp
+            if not new.any():
+                break
+            rank[new] = i
+            for j, Y in enumerate(masks):
+                ymask[new & Y] |= np.uint64(1) << np.uint64(j)
+            Zp = Znew
+        self._env_ranks = (rank, ymask)
+        return rank, ymask
+
+    def counter_move_gr1(self, agent: int, value: int, goal: int) -> tuple[int, bool]:
+        """A target move from a losing state of a GR(1) game, keeping goal ``goal`` (a bit of the
+        state's ymask) unvisited: returns (successor value, whether the rank drops)."""
+        rank, ymask = self.env_ranks()
+        r = rank[agent, value]
+        succ_a = self.game.agent_successors(agent)
+        bit = np.uint64(1) << np.uint64(goal)
+        stay_ok = None
+        for v2 in self.game.env_successors(agent, value):
+            nxt_rank = rank[succ_a, v2]
+            if (nxt_rank < r).all():
+                return int(v2), True
+            same = (nxt_rank < r) | ((nxt_rank == r) & ((ymask[succ_a, v2] & bit) != 0))
+            if stay_ok is None and same.all():
+                stay_ok = int(v2)
+        if stay_ok is None:  # pragma: no cover
+            raise AssertionError("inconsistent target ranks")
+        return stay_ok, False
+
+    def _counter_play_gr1(self, agent: int, value: int, agent_policy, max_steps: int
+                          ) -> list[tuple[int, int]]:
+        """A play from a losing GR(1) state: it ends in a state violating S, or when a (state,
+        goal j) pair repeats without a rank drop in between: the loop avoids g_j forever (a lasso
+        showing that GF g_j fails)."""
+        rank, ymask = self.env_ranks()
+        if rank[agent, value] == UNREACHED:
+            raise ValueError("the state is winning for the agent")
+        path = [(agent, value)]
+        goal = _lowest_bit(int(ymask[agent, value]))
+        seen: set[tuple[int, int]] = set()
+        while self.safe[agent, value] and len(path) < max_steps:
+            if (agent, value) in seen:
+                return path
+            seen.add((agent, value))
+            v2, _ = self.counter_move_gr1(agent, value, goal)
+            succ_a = self.game.agent_successors(agent)
+            old_rank = rank[agent, value]
+            if agent_policy is None:
+                agent = int(succ_a[np.argmax(rank[succ_a, v2])])
+            else:
+                agent = int(agent_policy(agent, v2))
+            value = v2
+            path.append((agent, value))
+            if rank[agent, value] < old_rank:  # a new rank: a new goal to avoid, a fresh check
+                m = int(ymask[agent, value])
+                goal = _lowest_bit(m) if m else goal
+                seen.clear()
+        return path
+
     def counter_play(self, agent: int, value: int, agent_policy=None, max_steps: int = 10_000
                      ) -> list[tuple[int, int]]:
         """A play from a losing state that ends in a violation of S, with the target playing
         :meth:`counter_move` and the agent ``agent_policy(l, v') -> l'`` (default: the move that
         stays longest in Z)."""
+        if self.removed_at is None:
+            return self._counter_play_gr1(agent, value, agent_policy, max_steps)
         path = [(agent, value)]
         while self.safe[agent, value] and len(path) < max_steps:
             v2 = self.counter_move(agent, value)
