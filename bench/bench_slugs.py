@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/bench_slugs.py            # corpus without basicEvasion (seconds)
     .venv/bin/python bench/bench_slugs.py --all      # + basicEvasion (about a minute or more)
+    .venv/bin/python bench/bench_slugs.py --surveillance 16,32,64   # + compiled rooms NxN games
     .venv/bin/python bench/bench_slugs.py --spec out/x/x.slugsin --options "--partitioned"
     SLUGS=/path/to/upstream/slugs .venv/bin/python bench/bench_slugs.py --upstream
 
@@ -18,6 +19,7 @@ import os
 import shlex
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -36,6 +38,31 @@ def corpus_specs(include_big: bool) -> list[tuple[Path, dict | None]]:
         if "basicEvasion" in f and not include_big:
             continue
         out.append((CORPUS / f, e))
+    return out
+
+
+def surveillance_specs(sizes: list[int], tmp: Path) -> list[tuple[Path, None]]:
+    """Compile rooms NxN surveillance games (as bench/bench_compile.py: agent speed 2, target
+    speed 1 anywhere, one belief region, always belief <= 2) to .slugsin files in ``tmp``."""
+    sys.path.insert(0, str(ROOT))
+    from synth.compile import compile_problem, parse_spec
+    from synth.compile.problem import build_problem
+    from synth.model.generators import generate
+    from synth.model.grid import save_ascii
+
+    out = []
+    for n in sizes:
+        grid = generate("rooms", n, seed=0)
+        r, c = (int(v[0]) for v in grid.free.nonzero())
+        d = tmp / f"rooms{n}"
+        d.mkdir()
+        save_ascii(grid, d / "m.txt")
+        text = (f'map "m.txt"\nagent speed 2 start ({r}, {c})\n'
+                "target speed 1 start anywhere\nbelief partition one\nalways belief <= 2\n")
+        problem = build_problem(parse_spec(text, str(d / "b.surv")))
+        f = d / f"surveillance_rooms_{n}x{n}.slugsin"
+        f.write_text(compile_problem(problem, structured=False).slugsin)
+        out.append((f, None))
     return out
 
 
@@ -60,19 +87,25 @@ def main() -> int:
     ap.add_argument("--options", default="", help="extra options for the native solver")
     ap.add_argument("--upstream", action="store_true", help="also time $SLUGS")
     ap.add_argument("--no-corpus", action="store_true")
+    ap.add_argument("--surveillance", default="", help="rooms map sizes, e.g. 16,32,64")
     args = ap.parse_args()
     if not NATIVE.exists():
         subprocess.run(["make", "-s", "-C", str(ROOT / "tools" / "slugs")], check=True)
     upstream = os.environ.get("SLUGS") if args.upstream else None
     specs = [] if args.no_corpus or not CORPUS.exists() else corpus_specs(args.all)
     specs += [(Path(s), None) for s in args.spec]
+    tmpdir = tempfile.TemporaryDirectory(prefix="bench-slugs-")
+    if args.surveillance:
+        sizes = [int(x) for x in args.surveillance.split(",")]
+        specs += surveillance_specs(sizes, Path(tmpdir.name))
     options = shlex.split(args.options)
-    head = f"{'spec':<62} {'verdict':<8} {'|W| check':<10} {'seconds':>9} {'peak MB':>8}"
+    head = (f"{'spec':<62} {'verdict':<8} {'|W| check':<10} {'wall s':>9} {'cpu s':>9} "
+            f"{'peak MB':>8} {'|W|':>12}")
     if upstream:
         head += f" {'upstream s':>10}"
     print(head)
     print("-" * len(head))
-    total = 0.0
+    total = cpu = 0.0
     for spec, exp in specs:
         r = run_native(spec, options)
         name = spec.name.replace(".compiled.slugsin", "").replace(".slugsin", "")
@@ -86,13 +119,17 @@ def main() -> int:
                     and r["winning_valid_range"] == exp["winning_valid_range"])
             check = "ok" if good else "MISMATCH"
         verdict = "real" if r["realizable"] else "unreal"
-        row = f"{name[:62]:<62} {verdict:<8} {check:<10} {r['seconds']:>9.3f} " \
-              f"{r['peak_memory_mb']:>8.1f}"
+        row = (f"{name[:62]:<62} {verdict:<8} {check:<10} {r['seconds']:>9.3f} "
+               f"{r['cpu_seconds']:>9.3f} {r['peak_memory_mb']:>8.1f} "
+               f"{r['winning_valid_range']:>12}")
         if upstream:
             row += f" {run_upstream(upstream, spec):>10.3f}"
         total += r["seconds"]
+        cpu += r["cpu_seconds"]
         print(row, flush=True)
-    print(f"total native seconds: {total:.2f}  (options: {args.options or 'defaults'})")
+    print(f"total native: wall {total:.2f} s, cpu {cpu:.2f} s "
+          f"(options: {args.options or 'defaults'})")
+    tmpdir.cleanup()
     return 0
 
 

@@ -202,3 +202,16 @@ def test_counterstrategy_stays_losing(slugs, name):
         for t in succ:
             edge = {**cur, **{k + "'": v for k, v in states[t][0].items()}}
             assert _holds(game, game.trans_env, edge) and _holds(game, game.trans_sys, edge)
+
+
+@pytest.mark.parametrize("name", REALIZABLE_SMALL + UNREALIZABLE_SMALL)
+def test_early_termination_keeps_the_verdict(slugs, name):
+    full = json.loads(run(slugs, "--json", str(CORPUS / name)).stdout.splitlines()[-1])
+    early = json.loads(run(slugs, "--json", "--earlyTermination",
+                           str(CORPUS / name)).stdout.splitlines()[-1])
+    assert early["realizable"] == full["realizable"]
+    if full["realizable"]:
+        assert not early["stopped_early"]
+        assert early["winning_all_encodings"] == full["winning_all_encodings"]
+    else:
+        assert early["winning_all_encodings"] >= full["winning_all_encodings"]
