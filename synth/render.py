@@ -63,17 +63,29 @@ def winning_share(game: BeliefGame, winning: np.ndarray) -> np.ndarray:
 
 def render_winning_region(game: BeliefGame, winning: np.ndarray, path: str | Path,
                           title: str = "winning region") -> Path:
-    fig, ax = plt.subplots(figsize=(5.5, 5))
+    """Two panels: the share of "target seen at c" values winning from each agent location, and
+    the agent locations that win with the target's initial knowledge."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))
+    share = winning_share(game, winning)
+    ax = axes[0]
     _base(ax, game.arena.free_grid())
-    im = ax.imshow(winning_share(game, winning), cmap="Blues", vmin=0, vmax=1,
-                   interpolation="nearest")
+    top = float(np.nanmax(share)) if np.isfinite(share).any() else 1.0
+    im = ax.imshow(share, cmap="Blues", vmin=0, vmax=max(top, 1e-9), interpolation="nearest")
     fig.colorbar(im, ax=ax, fraction=0.046, label="share of target cells winning")
+    ax.set_title(title)
+    ax = axes[1]
+    _base(ax, game.arena.free_grid())
+    v0 = int(game.init_values[0])
+    grid = np.full(game.arena.shape, np.nan)
+    grid[game.arena.coords[:, 0], game.arena.coords[:, 1]] = winning[:, v0]
+    ax.imshow(grid, cmap=ListedColormap(["#f4cccc", "#3d85c6"]), vmin=0, vmax=1,
+              interpolation="nearest")
     a = game.init_agent
     ax.plot(*game.arena.coords[a][::-1], "o", color=AGENT, ms=8, mec="k", label="agent start")
     ts = game.arena.coords[game.target_start]
     ax.plot(ts[:, 1], ts[:, 0], "o", color=TARGET, ms=6, mec="k", label="target start")
     ax.legend(loc="lower right", fontsize=7)
-    ax.set_title(title)
+    ax.set_title(f"winning agent locations (blue) given: {game.describe_value(v0)}")
     return _save(fig, path)
 
 
