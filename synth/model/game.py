@@ -261,32 +261,38 @@ def build_game(
         return n + np.searchsorted(beliefs, masks)
 
     # --- 2. environment successors: CSR over states (agent-major) -------------------------------
-    keys_parts: list[np.ndarray] = []
+    # Built one chunk of agents at a time: keys (state * nv + successor) of a chunk sort locally
+    # and chunks follow each other in state order, so memory stays at one chunk's worth.
+    succ_parts: list[np.ndarray] = []
+    counts = np.zeros(n * nv, dtype=np.int64)
+    belief_T = [belief_succ_cells[int(mask)] for mask in beliefs]
+    belief_pm = [belief_masks[int(mask)] for mask in beliefs]
     for a0 in range(0, n, chunk):
         a1 = min(n, a0 + chunk)
         ags = np.arange(a0, a1)
+        parts = []
         seen = vis[a0:a1][:, nb_safe] & valid[None]  # (ch, n, dmax): visible successors
         ai, ci, ji = np.nonzero(seen)
         s = (ags[ai] * nv + ci).astype(np.int64)
-        keys_parts.append(s * nv + nb_pad[ci, ji])
+        parts.append(s * nv + nb_pad[ci, ji])
         cm = conc_masks[a0:a1]
         ai, ci = np.nonzero(cm)
         s = (ags[ai] * nv + ci).astype(np.int64)
-        keys_parts.append(s * nv + value_index(cm[ai, ci]))
-    for bi, mask in enumerate(beliefs):
-        mask = int(mask)
-        T = belief_succ_cells[mask]
-        v = n + bi
-        ai, ci = np.nonzero(vis & T[None, :])
-        keys_parts.append((ai.astype(np.int64) * nv + v) * nv + ci)
-        pm = belief_masks[mask]
-        ai = np.flatnonzero(pm)
-        keys_parts.append((ai.astype(np.int64) * nv + v) * nv + value_index(pm[ai]))
-    keys = np.sort(np.concatenate(keys_parts))
-    states, succ = np.divmod(keys, nv)
+        parts.append(s * nv + value_index(cm[ai, ci]))
+        for bi in range(nbel):
+            v = n + bi
+            ai, ci = np.nonzero(vis[a0:a1] & belief_T[bi][None, :])
+            parts.append(((ags[ai]).astype(np.int64) * nv + v) * nv + ci)
+            pm = belief_pm[bi][a0:a1]
+            ai = np.flatnonzero(pm)
+            parts.append((ags[ai].astype(np.int64) * nv + v) * nv + value_index(pm[ai]))
+        keys = np.sort(np.concatenate(parts))
+        states, succ = np.divmod(keys, nv)
+        counts[a0 * nv : a1 * nv] = np.bincount(states - a0 * nv, minlength=(a1 - a0) * nv)
+        succ_parts.append(succ.astype(np.int32))
     env_ptr = np.zeros(n * nv + 1, dtype=np.int64)
-    np.cumsum(np.bincount(states, minlength=n * nv), out=env_ptr[1:])
-    env_succ = succ.astype(np.int32)
+    np.cumsum(counts, out=env_ptr[1:])
+    env_succ = np.concatenate(succ_parts)
 
     # --- 3. hidden counts |gamma(v) minus V(l_a)|, from which p_k follows --------------------
     hidden_count_all = np.zeros((n, nv), dtype=np.int32)

@@ -49,9 +49,10 @@ class _CPre:
         self.agent = sp.csr_matrix(
             (np.ones(am.nnz, dtype=dtype), am.indices, am.indptr), shape=am.shape
         )
-        agent_of_state = np.repeat(np.arange(game.n, dtype=np.int64), self.nv)
-        owner = np.repeat(agent_of_state, np.diff(game.env_ptr))
-        self.flat = owner * self.nv + game.env_succ
+        idx = np.int32 if game.n_states < 2**31 else np.int64
+        owner = np.repeat(np.arange(game.n, dtype=idx),
+                          np.diff(game.env_ptr[:: self.nv]))  # edges per agent
+        self.flat = owner * idx(self.nv) + game.env_succ.astype(idx)
         self.starts = game.env_ptr[:-1]
 
     def exists_agent(self, Z: np.ndarray) -> np.ndarray:
