@@ -35,7 +35,7 @@ SECTION_ATOMS = {
     "SYS_LIVENESS": lambda i, o: i + o + [v + "'" for v in i + o],
 }
 
-OPTION_SETS = [[], ["--noRecycling"], ["--noFrontier", "--jacobi"],
+OPTION_SETS = [[], ["--noRecycling"], ["--frontier", "--jacobi"], ["--frontier"],
                ["--partitioned", "--clusterNodes", "1"], ["--reorder"], ["--partitioned"]]
 
 

@@ -68,13 +68,15 @@ BF GR1Game::forallEnvMove(const BF &E) const { return transEnv.impliesForall(E, 
 
 BF GR1Game::goalFixpoint(int j, const BF &Z, std::vector<std::vector<BF>> *recycle,
                          GoalLayers *layers) const {
-    BF PZ = existsSysMove(sysLive[j] & vm.prime(Z));
-    BF Y = BF::f(), PY = BF::f();
+    BF ZG = sysLive[j] & vm.prime(Z);                          // G_j & Z'
+    BF PZ = opt.frontier ? existsSysMove(ZG) : BF();           // exists y'. rho_s & G_j & Z'
+    BF Y = BF::f(), PY = BF::f();                              // PY = exists y'. rho_s & Y'
     if (layers) layers->Y.push_back(Y);
     for (size_t k = 0;; ++k) {
         ++statsPtr_->yIterations;
-        BF base = opt.frontier ? (PZ | PY) : BF();
-        BF Yp = opt.frontier ? BF() : vm.prime(Y);
+        // Frontier mode: E_base = exists y'. rho_s & (G_j&Z' | Y'), kept incrementally.
+        // Plain mode: the target T_base = G_j&Z' | Y' (primed variables only).
+        BF base = opt.frontier ? (PZ | PY) : (ZG | vm.prime(Y));
         BF Ynew = Y;
         std::vector<BF> xs;
         for (size_t i = 0; i < envLive.size(); ++i) {
@@ -82,14 +84,14 @@ BF GR1Game::goalFixpoint(int j, const BF &Z, std::vector<std::vector<BF>> *recyc
             BF X;
             if (notA.isFalse()) {
                 ++statsPtr_->xIterations;
-                X = opt.frontier ? forallEnvMove(base) : cox((sysLive[j] & vm.prime(Z)) | Yp);
+                X = opt.frontier ? forallEnvMove(base) : cox(base);
             } else {
                 X = BF::t();
                 if (recycle && k < recycle->size() && i < (*recycle)[k].size()) X = (*recycle)[k][i];
                 for (;;) {
                     ++statsPtr_->xIterations;
                     BF Xn = opt.frontier ? forallEnvMove(base | existsSysMove(notA & vm.prime(X)))
-                                         : cox((sysLive[j] & vm.prime(Z)) | Yp | (notA & vm.prime(X)));
+                                         : cox(base | (notA & vm.prime(X)));
                     if (Xn == X) break;
                     X = Xn;
                 }

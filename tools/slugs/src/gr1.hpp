@@ -6,8 +6,9 @@
 //
 // Implementation levers (each switchable, see GR1Options):
 //  * relational products bdd_appex / bdd_appall instead of separate and/exists/forall;
-//  * exists y' distributes over the disjunction in cox, so exists y'.rho_s&(G_j&Z') is computed
-//    once per goal and exists y'.rho_s&Y' incrementally from the frontier of Y;
+//  * optional (--frontier): exists y' distributes over the disjunction in cox, so
+//    exists y'.rho_s&(G_j&Z') is computed once per goal and exists y'.rho_s&Y' from the frontier
+//    of Y (measured slower on basicEvasion than one relational product per cox, so off);
 //  * a conjunctively partitioned rho_s with early quantification of the y' bits;
 //  * Gauss-Seidel update of Z after each goal (Z := Z & Y_j), still the same greatest fixpoint;
 //  * fixpoint recycling: the nu X iterations of a Z round start from the previous round's X;
@@ -20,7 +21,7 @@
 
 struct GR1Options {
     bool recycling = true;
-    bool frontier = true;        // distribute exists y' over the cox disjunction
+    bool frontier = false;       // distribute exists y' over the cox disjunction (slower on basicEvasion)
     bool partitioned = false;    // conjunctively partitioned rho_s
     int clusterNodes = 2000;     // partition cluster size (BDD nodes)
     bool earlyTermination = false;

@@ -35,7 +35,7 @@ const char *kUsage =
     "  --memoryLimit MB            stop with a message beyond MB of memory\n"
     "  --explicitStateLimit N      refuse explicit strategies with more than N states\n"
     "Tuning (for benchmarks):\n"
-    "  --noRecycling --noFrontier --jacobi --partitioned [--clusterNodes N]\n"
+    "  --noRecycling --frontier --jacobi --partitioned [--clusterNodes N]\n"
     "  --earlyTermination (W is then only an over-approximation when unrealizable)\n"
     "  --reorder (dynamic sifting, v/v' kept adjacent) --nodes N --cacheRatio N --maxIncrease N\n"
     "  --minFreeNodes PERCENT --growTo NODES (eager table growth, 0: off)\n";
@@ -87,6 +87,7 @@ int main(int argc, char **argv) {
         else if (a == "--explicitStateLimit") opt.explicitStateLimit = parseNumber(a, value());
         else if (a == "--noRecycling") gopt.recycling = false;
         else if (a == "--noFrontier") gopt.frontier = false;
+        else if (a == "--frontier") gopt.frontier = true;
         else if (a == "--jacobi") gopt.gaussSeidel = false;
         else if (a == "--partitioned") gopt.partitioned = true;
         else if (a == "--clusterNodes") gopt.clusterNodes = static_cast<int>(parseNumber(a, value()));
