@@ -3,6 +3,7 @@
     .venv/bin/python bench/bench_slugs.py            # corpus without basicEvasion (seconds)
     .venv/bin/python bench/bench_slugs.py --all      # + basicEvasion (about a minute or more)
     .venv/bin/python bench/bench_slugs.py --surveillance 16,32,64   # + compiled rooms NxN games
+    .venv/bin/python bench/bench_slugs.py --case-study              # + specs/case_study.surv
     .venv/bin/python bench/bench_slugs.py --spec out/x/x.slugsin --options "--partitioned"
     SLUGS=/path/to/upstream/slugs .venv/bin/python bench/bench_slugs.py --upstream
 
@@ -66,6 +67,17 @@ def surveillance_specs(sizes: list[int], tmp: Path) -> list[tuple[Path, None]]:
     return out
 
 
+def case_study_spec(tmp: Path) -> list[tuple[Path, None]]:
+    """specs/case_study.surv (the paper's case study) compiled to .slugsin."""
+    sys.path.insert(0, str(ROOT))
+    from synth.compile import compile_problem, load_problem
+
+    f = tmp / "case_study.slugsin"
+    f.write_text(compile_problem(load_problem(ROOT / "specs" / "case_study.surv"),
+                                 structured=False).slugsin)
+    return [(f, None)]
+
+
 def run_native(spec: Path, options: list[str]) -> dict:
     p = subprocess.run([str(NATIVE), "--json", *options, str(spec)], capture_output=True,
                        text=True)
@@ -88,6 +100,7 @@ def main() -> int:
     ap.add_argument("--upstream", action="store_true", help="also time $SLUGS")
     ap.add_argument("--no-corpus", action="store_true")
     ap.add_argument("--surveillance", default="", help="rooms map sizes, e.g. 16,32,64")
+    ap.add_argument("--case-study", action="store_true", help="+ specs/case_study.surv")
     args = ap.parse_args()
     if not NATIVE.exists():
         subprocess.run(["make", "-s", "-C", str(ROOT / "tools" / "slugs")], check=True)
@@ -98,6 +111,8 @@ def main() -> int:
     if args.surveillance:
         sizes = [int(x) for x in args.surveillance.split(",")]
         specs += surveillance_specs(sizes, Path(tmpdir.name))
+    if args.case_study:
+        specs += case_study_spec(Path(tmpdir.name))
     options = shlex.split(args.options)
     head = (f"{'spec':<62} {'verdict':<8} {'|W| check':<10} {'wall s':>9} {'cpu s':>9} "
             f"{'peak MB':>8} {'|W|':>12}")

@@ -23,7 +23,7 @@ import tcod.map
 from scipy import ndimage
 
 from synth.errors import GameError
-from synth.model.arena import Arena
+from synth.model.arena import Arena, check_speeds
 from synth.model.grid import GridMap
 from synth.model.visibility import VisibilityModel, visible_from
 
@@ -53,8 +53,7 @@ def block_arena(
     visibility: VisibilityModel | None = None,
 ) -> Arena:
     """The abstract arena over ``block`` x ``block`` blocks of ``grid`` (rules in module doc)."""
-    if agent_speed < 1 or target_speed < 1:
-        raise GameError(f"speeds must be >= 1 (agent {agent_speed}, target {target_speed})")
+    check_speeds(agent_speed, target_speed)
     block_of_free, coords = block_partition(grid, block)
     nf, nb = len(block_of_free), len(coords)
 

@@ -128,6 +128,11 @@ class Arena:
         )
 
 
+def check_speeds(agent_speed: int, target_speed: int) -> None:
+    if agent_speed < 1 or target_speed < 1:
+        raise GameError(f"speeds must be >= 1 (agent {agent_speed}, target {target_speed})")
+
+
 def grid_arena(
     grid: GridMap,
     agent_speed: int,
@@ -135,8 +140,7 @@ def grid_arena(
     visibility: VisibilityModel | None = None,
 ) -> Arena:
     """The concrete arena of a grid map: locations are the free cells (paper II-A)."""
-    if agent_speed < 1 or target_speed < 1:
-        raise GameError(f"speeds must be >= 1 (agent {agent_speed}, target {target_speed})")
+    check_speeds(agent_speed, target_speed)
     cells = grid.free_cells()
     coords = np.stack(np.divmod(cells, grid.width), axis=1).astype(np.int64)
     table = visibility_table(grid.free, visibility)

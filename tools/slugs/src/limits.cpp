@@ -13,6 +13,16 @@
 static Limits g_limits;
 
 long peakRssKB() {
+    // VmHWM is this program's own high-water mark; getrusage's ru_maxrss may carry the
+    // parent's resident set over fork/exec.
+    if (FILE *f = std::fopen("/proc/self/status", "r")) {
+        char line[256];
+        long kb = -1;
+        while (std::fgets(line, sizeof line, f))
+            if (std::strncmp(line, "VmHWM:", 6) == 0) kb = std::atol(line + 6);
+        std::fclose(f);
+        if (kb >= 0) return kb;
+    }
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     return ru.ru_maxrss;
