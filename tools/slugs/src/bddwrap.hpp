@@ -90,7 +90,7 @@ public:
 BF makeCube(const std::vector<int> &vars);
 
 struct BddSettings {
-    int initialNodes = 1 << 20;
+    int initialNodes = 2 << 20;
     int cacheRatio = 4;       // nodes per cache entry (bdd_setcacheratio)
     int maxIncrease = 1 << 22;
     int minFreeNodes = 20;     // percent free after a GC below which the table grows

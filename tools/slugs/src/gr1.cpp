@@ -110,6 +110,13 @@ BF GR1Game::goalFixpoint(int j, const BF &Z, std::vector<std::vector<BF>> *recyc
         }
         if (opt.frontier) PY |= existsSysMove(vm.prime(Ynew & !Y));
         Y = Ynew;
+        // With G_j = true the target is Z' | Y'; once Y <= Z it equals the previous target Z',
+        // so the next iterate would repeat this one: skip the confirming iteration (halves the
+        // work of safety games).
+        if (k == 0 && sysLive[j].isTrue() && (Y & !Z).isFalse()) {
+            ++statsPtr_->yShortcuts;
+            break;
+        }
     }
     return Y;
 }

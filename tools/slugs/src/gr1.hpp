@@ -12,6 +12,7 @@
 //  * a conjunctively partitioned rho_s with early quantification of the y' bits;
 //  * Gauss-Seidel update of Z after each goal (Z := Z & Y_j), still the same greatest fixpoint;
 //  * fixpoint recycling: the nu X iterations of a Z round start from the previous round's X;
+//  * for a goal G_j = true (safety games), mu Y stops after one iteration once Y_1 <= Z;
 //  * optional early termination once the initial condition fails on the current Z.
 #pragma once
 #include "bddwrap.hpp"
@@ -37,7 +38,7 @@ struct GoalLayers {
 };
 
 struct GR1Stats {
-    int zRounds = 0, yIterations = 0, xIterations = 0;
+    int zRounds = 0, yIterations = 0, xIterations = 0, yShortcuts = 0;
     bool stoppedEarly = false;
 };
 
