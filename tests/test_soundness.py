@@ -57,3 +57,35 @@ def test_arena_case_study_scale_down(seed):
     report = check_soundness(fine, 4, 3, 1, 1, agent_start=0, target_start=1)
     assert report.sound
     assert 0.0 <= report.conservatism < 1.0
+
+
+def _plays(fine, arena, k=1, plays=6, steps=30):
+    from synth.model.game import build_game
+    from synth.region.concrete_play import concrete_plays
+    from synth.solve.explicit import solve_safety
+
+    game = build_game(arena, k=k, agent_start=0, target_start=1)
+    sol = solve_safety(game)
+    assert sol.realizable
+    return concrete_plays(fine, game, sol, 2, 1, k, plays=plays, steps=steps)
+
+
+def test_concrete_plays_find_nothing_on_an_honest_abstraction():
+    fine = city_map(24, seed=0)
+    report = _plays(fine, block_arena(fine, 2, 2, 1))
+    assert report.sound and report.steps == 6 * 30
+
+
+def test_concrete_plays_catch_an_optimistic_abstraction():
+    import numpy as np
+
+    from synth.model.visibility import visibility_table
+
+    fine = city_map(24, seed=0)
+    honest = block_arena(fine, 2, 2, 1)
+    table = visibility_table(fine.free).matrix()
+    members = [np.searchsorted(fine.free_cells(), m) for m in honest.members]
+    some_pair = np.array([[table[np.ix_(a, b)].any() for b in members] for a in members])
+    cheat = dataclasses.replace(honest, vis=some_pair)
+    report = _plays(fine, cheat, plays=8, steps=60)
+    assert not report.sound and report.violations > 0 and report.first_violations
