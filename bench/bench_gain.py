@@ -8,6 +8,7 @@ Columns (seconds):
   exact cold    exact_gain(grid, Omega) from scratch: one field of view per unseen cell (symmetry)
   exact warm    the same with the map's visibility counts |V(l)| precomputed (a per-map, offline
                 quantity): one field of view per *seen* cell, g = |V(l)| - |V(l) n Omega|
+                (above --max-exact timed with dummy counts: the time does not depend on them)
   exact incr.   GainField.visit: the incremental update of the whole-map gain for one more
                 vantage point (one field of view per newly seen cell), median of 5 greedy steps
   R* 500        exact gain on 500 candidate cells only (direct method; the planner's case)
@@ -61,8 +62,10 @@ def bench_size(n: int, args, model) -> dict:
         t = timed(lambda: exact_gain(free, ~mask, method="symmetric"))
         row["cold"] = t * len(unseen) / len(sample)
         row["cold_est"] = True
-    counts = (visibility_counts(free) if n <= args.max_exact or args.full
-              else np.zeros(free.shape, dtype=np.int32))  # timing does not depend on the values
+    # above --max-exact the warm/incremental columns run on dummy counts: their time does not
+    # depend on the values (the counts are a per-map, offline quantity: n fields of view)
+    counts = (visibility_counts(free) if n <= args.max_exact
+              else np.zeros(free.shape, dtype=np.int32))
     row["warm"] = timed(lambda: exact_gain(free, seen, counts=counts, method="complement"))
     field = GainField(free, counts=counts)
     field.visit(l0)
@@ -85,7 +88,7 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[64, 128, 256, 512, 1024])
     ap.add_argument("--max-exact", type=int, default=256)
     ap.add_argument("--full", action="store_true")
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=None, help="CNN threads (default: load-aware)")
     ap.add_argument("--no-cnn", action="store_true")
     args = ap.parse_args()
     model = None
@@ -95,6 +98,7 @@ def main() -> None:
         with warnings.catch_warnings(record=True) as w:
             warnings.simplefilter("always")
             model = GainModel.load(threads=args.threads)
+        print(f"CNN: {model.threads} torch thread(s)")
         if model.backend != "cnn":
             print("no shipped weights: CNN column skipped", *(str(x.message) for x in w))
             model = None

@@ -167,6 +167,8 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
                 "exact_steps": {f"{t:.2f}": steps_to(cov_e, t) for t in THRESHOLDS},
                 "cnn_steps": {f"{t:.2f}": steps_to(cov_c, t) for t in THRESHOLDS},
                 "frontier_steps": {f"{t:.2f}": steps_to(cov_h, t) for t in THRESHOLDS},
+                "final_coverage": {"exact": cov_e[-1], "cnn": cov_c[-1], "frontier": cov_h[-1]},
+                "steps_taken": {"exact": len(cov_e), "cnn": len(cov_c), "frontier": len(cov_h)},
                 "spearman_cnn": float(np.nanmean(rho_c)) if rho_c else None,
                 "spearman_frontier": float(np.nanmean(rho_h)) if rho_h else None,
                 "argmax_quality": float(np.mean(quality)) if quality else None,
@@ -240,6 +242,12 @@ def print_table(res: dict) -> None:
                   f"{f:>17s} | "
                   f"{_f(r['spearman_cnn'])} | {_f(r['spearman_frontier']):>12s} | "
                   f"{_f(r['argmax_quality'])}")
+        for r in m["runs"]:
+            if r["cnn_steps"]["0.90"] is None or r["frontier_steps"]["0.90"] is None:
+                fc, st = r["final_coverage"], r["steps_taken"]
+                print(f"  {m['map']} {tuple(r['start'])}: coverage after {st['cnn']} cnn steps "
+                      f"{fc['cnn']:.3f}, after {st['frontier']} frontier steps "
+                      f"{fc['frontier']:.3f} (exact: {fc['exact']:.3f} after {st['exact']})")
     s = res["summary"]
     for t in THRESHOLDS:
         k = f"steps_{t:.2f}"
