@@ -88,6 +88,7 @@ void printJsonSummary(const Run &run, std::FILE *out) {
     s += ", \"range_limits\": " + std::to_string(run.spec.limits.size());
     s += ", \"inputs\": " + std::to_string(nin);
     s += ", \"outputs\": " + std::to_string(vm.numPairs() - nin);
+    s += ", \"formula_nodes\": " + std::to_string(run.spec.nodes.size());
     s += ", \"env_liveness\": " + std::to_string(run.spec.formulas[S_ENV_LIVENESS].size());
     s += ", \"sys_liveness\": " + std::to_string(run.spec.formulas[S_SYS_LIVENESS].size());
     s += ", \"bdd_nodes\": {\"winning_region\": " + std::to_string(run.W.nodeCount()) +

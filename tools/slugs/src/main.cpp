@@ -11,6 +11,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -60,6 +61,7 @@ int main(int argc, char **argv) {
     BddSettings bs;
     Limits lim;
     std::vector<std::string> positional;
+    bool nodesGiven = false;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         auto value = [&]() -> const char * {
@@ -93,7 +95,10 @@ int main(int argc, char **argv) {
         else if (a == "--clusterNodes") gopt.clusterNodes = static_cast<int>(parseNumber(a, value()));
         else if (a == "--earlyTermination") gopt.earlyTermination = true;
         else if (a == "--reorder") bs.reorder = true;
-        else if (a == "--nodes") bs.initialNodes = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--nodes") {
+            bs.initialNodes = static_cast<int>(parseNumber(a, value()));
+            nodesGiven = true;
+        }
         else if (a == "--cacheRatio") bs.cacheRatio = static_cast<int>(parseNumber(a, value()));
         else if (a == "--growTo") bs.growTo = parseNumber(a, value());
         else if (a == "--minFreeNodes") bs.minFreeNodes = static_cast<int>(parseNumber(a, value()));
@@ -117,6 +122,12 @@ int main(int argc, char **argv) {
     try {
         Spec spec = parseSlugsin(opt.input);
         phases.lap("parse");
+        if (!nodesGiven) {
+            // Size the node table by the input: a big table costs about 0.05 s per million
+            // nodes to set up, and small tables thrash the operator caches on big games.
+            long want = 64L * static_cast<long>(spec.nodes.size());
+            bs.initialNodes = static_cast<int>(std::max(1L << 16, std::min(want, static_cast<long>(bs.initialNodes))));
+        }
         bddStart(2 * spec.vars.numPairs() + 64, bs);
         spec.vars.setupBdd();
         if (bs.reorder) bddEnablePairReordering(spec.vars.numPairs());
