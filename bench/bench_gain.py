@@ -15,7 +15,8 @@ Columns (seconds):
   CNN           GainModel.predict (shipped weights), median of 3 after a warm-up
 Sizes above --max-exact (default 256) run the cold column on a random sample of 2000 unseen cells
 and extrapolate linearly (marked "~"); pass --full to measure them completely (1024^2 takes tens
-of minutes).  ``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--threads 2]``
+of minutes).  The default run takes about 15 minutes here, mostly the 1024^2 incremental
+column.  ``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--threads N] [--no-cnn]``
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from synth.errors import SynthError
-from synth.model.gain import as_free_grid, as_seen_mask, exact_gain
+from synth.model.gain import as_free_grid, as_seen_mask, candidate_mask, exact_gain
 from synth.model.grid import atomic_write_bytes
 
 from .features import CHANNELS, input_stack, normalized_label, pad, padded_shape
@@ -162,10 +162,11 @@ class GainModel:
             return cls(None, threads)
         return cls(load_network(target), threads)
 
-    def predict(self, grid: object, seen: object, candidates: np.ndarray | None = None
+    def predict(self, grid: object, seen: object, candidates: object | None = None
                 ) -> np.ndarray:
         """Normalized gain estimate in [0, 1] for every free cell (zero elsewhere, and outside
-        ``candidates`` if given).  ``grid``: bool (True = free), ``seen``: bool Omega."""
+        ``candidates`` if given: a boolean mask or an iterable of (row, col), e.g. R*).
+        ``grid``: bool (True = free), ``seen``: bool Omega."""
         free = as_free_grid(grid)
         seen_mask = as_seen_mask(seen, free.shape)
         if self.net is None:
@@ -173,10 +174,7 @@ class GainModel:
         else:
             out = self._forward(free, seen_mask)
             if candidates is not None:
-                cand = np.asarray(candidates, dtype=bool)
-                if cand.shape != free.shape:
-                    raise ValueError(f"candidate mask shape {cand.shape} != map {free.shape}")
-                out[~cand] = 0.0
+                out[~candidate_mask(candidates, free)] = 0.0
         return out
 
     def _forward(self, free: np.ndarray, seen: np.ndarray) -> np.ndarray:

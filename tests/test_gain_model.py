@@ -167,6 +167,10 @@ def test_predict_any_size_and_bad_input(tmp_path):
     out = m.predict(free, seen)
     assert out.shape == (37, 50) and out.dtype == np.float64
     assert np.all(out[~free] == 0) and np.all((out >= 0) & (out <= 1))
+    cells = [tuple(c) for c in np.argwhere(free)[:5]]
+    part = m.predict(free, seen, cells)
+    assert np.count_nonzero(part) <= 5 and np.allclose(part[tuple(np.array(cells).T)],
+                                                       out[tuple(np.array(cells).T)])
     with pytest.raises(TypeError, match="boolean"):
         m.predict(free.astype(np.uint8), seen)
     with pytest.raises(ValueError, match="NaN"):

@@ -77,7 +77,7 @@ def as_seen_mask(seen: object, shape: tuple[int, ...]) -> np.ndarray:
     return arr
 
 
-def _candidate_mask(candidates: object, free: np.ndarray) -> np.ndarray:
+def candidate_mask(candidates: object, free: np.ndarray) -> np.ndarray:
     """Candidates as a boolean mask over the map (a mask, or an iterable of (row, col))."""
     if isinstance(candidates, np.ndarray) and candidates.dtype == np.bool_:
         if candidates.shape != free.shape:
@@ -237,7 +237,7 @@ def exact_gain(
     seen_mask = as_seen_mask(seen, free.shape)
     model = model or VisibilityModel()
     unseen = free & ~seen_mask
-    cand = free if candidates is None else _candidate_mask(candidates, free)
+    cand = free if candidates is None else candidate_mask(candidates, free)
     n_unseen, n_cand, n_seen = int(unseen.sum()), int(cand.sum()), int((free & seen_mask).sum())
     if counts is not None and counts.shape != free.shape:
         raise ValueError(f"counts has shape {counts.shape}, the map has shape {free.shape}")
