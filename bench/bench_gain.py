@@ -13,10 +13,11 @@ Columns (seconds):
                 vantage point (one field of view per newly seen cell), median of 5 greedy steps
   R* 500        exact gain on 500 candidate cells only (direct method; the planner's case)
   CNN           GainModel.predict (shipped weights), median of 3 after a warm-up
-Sizes above --max-exact (default 256) run the cold column on a random sample of 2000 unseen cells
-and extrapolate linearly (marked "~"); pass --full to measure them completely (1024^2 takes tens
-of minutes).  The default run takes about 15 minutes here, mostly the 1024^2 incremental
-column.  ``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--threads N] [--no-cnn]``
+Sizes above --max-exact (default 256) run the cold column on a sample of 2000 unseen cells
+(10 random runs of 200 consecutive ones) and extrapolate linearly (marked "~"); pass --full to
+measure them completely (1024^2 takes tens of minutes).  The default run takes several minutes,
+mostly the 1024^2 incremental column.
+``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--threads N] [--no-cnn]``
 """
 
 from __future__ import annotations
@@ -57,7 +58,10 @@ def bench_size(n: int, args, model) -> dict:
         row["cold"] = timed(lambda: exact_gain(free, seen))
         row["cold_est"] = False
     else:
-        sample = unseen[rng.choice(len(unseen), size=min(2000, len(unseen)), replace=False)]
+        # 10 random runs of 200 consecutive unseen cells (raster order, as the full computation
+        # visits them: windows start from the previous cell's extents)
+        starts = rng.choice(max(1, len(unseen) - 200), size=10, replace=False)
+        sample = np.concatenate([unseen[s0:s0 + 200] for s0 in np.sort(starts)])
         mask = np.zeros(free.shape, dtype=bool)
         mask[sample[:, 0], sample[:, 1]] = True
         t = timed(lambda: exact_gain(free, ~mask, method="symmetric"))

@@ -162,3 +162,16 @@ def test_reused_fov_structure_equals_visible_from():
     for k in np.random.default_rng(3).permutation(len(cells))[:150]:
         cell = (int(cells[k][0]), int(cells[k][1]))
         assert np.array_equal(fov(*cell), visible_from(free, cell)), cell
+
+
+def test_windowed_sum_with_neighbour_starts_equals_whole_map_sum():
+    from synth.model.gain import _accumulate
+
+    free = city_map(260, seed=6).free
+    cells = np.argwhere(free)[5000:5300]  # raster order: neighbours, as in exact_gain
+    total = np.zeros(free.shape, dtype=np.int32)
+    _accumulate(total, free, cells, +1, VisibilityModel())
+    ref = np.zeros(free.shape, dtype=np.int32)
+    for r, c in cells:
+        ref += visible_from(free, (int(r), int(c)))
+    assert np.array_equal(total, ref)

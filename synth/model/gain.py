@@ -113,7 +113,17 @@ def visible_window(
         return win, sub
     if not free[r, c]:
         return (slice(r, r + 1), slice(c, c + 1)), np.zeros((1, 1), dtype=bool)
-    up = down = left = right = _WINDOW_START
+    win, sub, _ = _grown_fov(free, r, c, (_WINDOW_START,) * 4)
+    return win, sub
+
+
+def _grown_fov(free: np.ndarray, r: int, c: int, start: tuple[int, int, int, int]
+               ) -> tuple[tuple[slice, slice], np.ndarray, tuple[int, int, int, int]]:
+    """Permissive V((r, c)) on a window grown from the half-sizes ``start`` (up, down, left,
+    right) until no visible cell touches an inner border; also returns the visible extents
+    (a good start for a neighbouring cell: the result never depends on ``start``)."""
+    h, w = free.shape
+    up, down, left, right = start
     while True:
         r0, r1 = max(0, r - up), min(h, r + down + 1)
         c0, c1 = max(0, c - left), min(w, c + right + 1)
@@ -132,7 +142,11 @@ def visible_window(
             right, grow = right * 4, True
         if not grow:
             sub &= free[r0:r1, c0:c1]
-            return (slice(r0, r1), slice(c0, c1)), sub
+            rows = np.flatnonzero(sub.any(axis=1))
+            cols = np.flatnonzero(sub.any(axis=0))
+            ext = (r - r0 - int(rows[0]), int(rows[-1]) + r0 - r,
+                   c - c0 - int(cols[0]), int(cols[-1]) + c0 - c)
+            return (slice(r0, r1), slice(c0, c1)), sub, ext
 
 
 class _PermissiveFov:
@@ -168,6 +182,19 @@ def _accumulate(total: np.ndarray, free: np.ndarray, cells: np.ndarray, sign: in
     h, w = free.shape
     if model.model == "permissive" and model.radius is None and h * w <= _WINDOW_MIN_MAP:
         _accumulate_small(total, free, cells, sign)
+        return
+    if model.model == "permissive" and model.radius is None:
+        # cells come in raster order: start each window from the previous cell's visible extents
+        ext = (_WINDOW_START,) * 4
+        for r, c in cells.tolist():
+            if not free[r, c]:
+                continue
+            start = tuple(max(_WINDOW_START, e + 4) for e in ext)
+            win, sub, ext = _grown_fov(free, r, c, start)  # type: ignore[arg-type]
+            if sign > 0:
+                total[win] += sub
+            else:
+                total[win] -= sub
         return
     for r, c in cells:
         win, sub = visible_window(free, (int(r), int(c)), model)
