@@ -46,3 +46,14 @@ def test_block_one_is_the_concrete_arena():
     assert (a1.agent_moves != a0.agent_moves).nnz == 0
     assert (a1.target_moves != a0.target_moves).nnz == 0
     assert np.array_equal(a1.vis, a0.vis)
+
+
+def test_parallel_block_visibility_is_identical(monkeypatch):
+    from synth.model.generators import city_map
+
+    grid = city_map(32, seed=2)
+    monkeypatch.setenv("SYNTH_WORKERS", "1")
+    one = block_arena(grid, 2, 1, 1)
+    monkeypatch.setenv("SYNTH_WORKERS", "2")
+    two = block_arena(grid, 2, 1, 1)
+    assert one.n >= 64 and np.array_equal(one.vis, two.vis)

@@ -17,6 +17,8 @@ abstract win is a concrete win; :mod:`synth.region.soundness` states and checks 
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import scipy.sparse as sp
 import tcod.map
@@ -122,14 +124,37 @@ def _block_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
 
     Per block A the visible sets V(a) of its cells are intersected on the grid; T is then fully
     seen iff all its cells are in the intersection.  Memory stays O(fine cells), one field of view
-    per fine free cell.
+    per fine free cell.  ``SYNTH_WORKERS=2`` splits the blocks over two processes (same result).
     """
+    workers = int(os.environ.get("SYNTH_WORKERS", "1"))
+    if workers > 1 and nb >= 64:
+        import multiprocessing as mp
+        import sys
+
+        ctx = mp.get_context("forkserver" if "torch" in sys.modules else "fork")
+        bounds = np.linspace(0, nb, 2 * workers + 1).astype(int)
+        jobs = [(grid, block_of_free, nb, visibility, int(lo), int(hi))
+                for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
+        with ctx.Pool(workers) as pool:
+            vis = np.concatenate(pool.map(_block_visibility_job, jobs))
+    else:
+        vis = _block_visibility_rows(grid, block_of_free, nb, visibility, 0, nb)
+    return vis & vis.T
+
+
+def _block_visibility_job(args: tuple) -> np.ndarray:
+    return _block_visibility_rows(*args)
+
+
+def _block_visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
+                           visibility: VisibilityModel | None, lo: int, hi: int) -> np.ndarray:
+    """Rows ``lo:hi`` of vis_psi (see :func:`_block_visibility`)."""
     cells = grid.free_cells()
     order = np.argsort(block_of_free, kind="stable")
     starts = np.searchsorted(block_of_free[order], np.arange(nb))
     ordered_cells = cells[order]
     rr, cc = np.divmod(ordered_cells, grid.width)
-    vis = np.zeros((nb, nb), dtype=bool)
+    vis = np.zeros((hi - lo, nb), dtype=bool)
     free = grid.free
     direct = visibility is None or (visibility.model == "permissive" and visibility.radius is None)
 
@@ -139,10 +164,10 @@ def _block_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
                                         algorithm=tcod.constants.FOV_PERMISSIVE_8)
         return visible_from(free, (int(rr[i]), int(cc[i])), visibility)
 
-    for b in range(nb):
+    for b in range(lo, hi):
         stop = starts[b + 1] if b + 1 < nb else len(cells)
         acc = seen(starts[b])
         for i in range(starts[b] + 1, stop):
             acc &= seen(i)
-        vis[b] = np.logical_and.reduceat(acc.ravel()[ordered_cells], starts)
-    return vis & vis.T
+        vis[b - lo] = np.logical_and.reduceat(acc.ravel()[ordered_cells], starts)
+    return vis
