@@ -256,12 +256,13 @@ def _check_args(p: argparse.ArgumentParser) -> None:
 
 
 def check_problem(problem, full: str = "auto", plays: int = 8, steps: int = 60, seed: int = 0,
-                  backend: str | None = None) -> dict:
+                  backend: str | None = None, solved: tuple | None = None) -> dict:
+    """Backend agreement and abstraction soundness; ``solved`` reuses a :func:`solve_all`."""
     from synth.region.concrete_play import concrete_plays
     from synth.region.soundness import check_soundness
 
     t0 = time.perf_counter()
-    sol, backends = solve_all(problem, backend)
+    sol, backends = solved if solved is not None else solve_all(problem, backend)
     agree = all(v.get("agrees_with_explicit", True) for v in backends.values())
     out: dict = {"backends": backends, "backends_agree": agree}
     violations = 0
@@ -449,7 +450,7 @@ def run_main(args: argparse.Namespace) -> int:
     summary["reach"] = {"size": len(R.cells), "depth": R.depth}
 
     say("[5/6] checking the abstraction against the concrete game")
-    chk = check_problem(problem, "auto", plays=6, steps=60)
+    chk = check_problem(problem, "auto", plays=6, steps=60, solved=(sol, backends))
     write_json(out_dir / "check.json", chk)
     summary["check"] = {k: chk[k] for k in ("sound", "violations", "conservatism",
                                             "backends_agree", "seconds")}
