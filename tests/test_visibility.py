@@ -92,3 +92,26 @@ def test_table_bitsets_and_grids():
         r, c = divmod(int(t.cells[i]), g.width)
         assert np.array_equal(t.grid_of(i), visible_from(g.free, (r, c)))
     assert np.array_equal(t.counts(), m.sum(1))
+
+
+def test_one_cell_high_and_wide_maps_see_along_the_line():
+    """tcod alone sees only the source on a 1 x N map; the padded call sees the whole corridor."""
+    row = parse_ascii("......\n")
+    col = parse_ascii(".\n.\n.\n.\n")
+    assert visible_from(row.free, (0, 2)).all()
+    assert visible_from(col.free, (1, 0)).all()
+    assert not visible_from(parse_ascii("..#..\n").free, (0, 0))[0, 3]
+
+
+@given(seeds, sizes, sizes)
+def test_padding_changes_nothing_on_ordinary_maps(seed, h, w):
+    import tcod
+
+    g = random_grid(seed, h, w)
+    for r, c in np.argwhere(g.free)[:4]:
+        plain = tcod.map.compute_fov(g.free, (int(r), int(c)), light_walls=False,
+                                     algorithm=tcod.constants.FOV_PERMISSIVE_8)
+        padded = np.pad(g.free, 1, constant_values=False)
+        via_pad = tcod.map.compute_fov(padded, (int(r) + 1, int(c) + 1), light_walls=False,
+                                       algorithm=tcod.constants.FOV_PERMISSIVE_8)[1:-1, 1:-1]
+        assert np.array_equal(plain & g.free, via_pad & g.free)

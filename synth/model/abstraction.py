@@ -21,13 +21,12 @@ import os
 
 import numpy as np
 import scipy.sparse as sp
-import tcod.map
 from scipy import ndimage
 
 from synth.errors import GameError
 from synth.model.arena import Arena, check_speeds
 from synth.model.grid import GridMap
-from synth.model.visibility import VisibilityModel, visible_from
+from synth.model.visibility import VisibilityModel, permissive_fov, visible_from
 
 
 def block_partition(grid: GridMap, block: int) -> tuple[np.ndarray, np.ndarray]:
@@ -160,8 +159,7 @@ def _block_visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
 
     def seen(i: int) -> np.ndarray:
         if direct:  # the hot path: tcod straight, masked to free cells below
-            return tcod.map.compute_fov(free, (int(rr[i]), int(cc[i])), light_walls=False,
-                                        algorithm=tcod.constants.FOV_PERMISSIVE_8)
+            return permissive_fov(free, rr[i], cc[i])
         return visible_from(free, (int(rr[i]), int(cc[i])), visibility)
 
     for b in range(lo, hi):

@@ -57,6 +57,21 @@ def _range_mask(shape: tuple[int, int], cell: tuple[int, int], radius: float | N
     return rr * rr + cc * cc <= radius * radius + 1e-9
 
 
+def permissive_fov(free: np.ndarray, r: int, c: int, radius: int = 0) -> np.ndarray:
+    """tcod's ``FOV_PERMISSIVE_8`` from (r, c), walls not lit.
+
+    tcod sees only the source cell on a map one cell high or wide; such maps are padded with an
+    obstacle border first (which changes nothing elsewhere: tested on random maps).
+    """
+    if min(free.shape) > 1:
+        return tcod.map.compute_fov(free, (int(r), int(c)), radius=radius, light_walls=False,
+                                    algorithm=tcod.constants.FOV_PERMISSIVE_8)
+    padded = np.pad(free, 1, constant_values=False)
+    out = tcod.map.compute_fov(padded, (int(r) + 1, int(c) + 1), radius=radius,
+                               light_walls=False, algorithm=tcod.constants.FOV_PERMISSIVE_8)
+    return out[1:-1, 1:-1]
+
+
 def visible_from(
     free: np.ndarray, cell: tuple[int, int], model: VisibilityModel | None = None
 ) -> np.ndarray:
@@ -68,10 +83,7 @@ def visible_from(
         return np.zeros(free.shape, dtype=bool)
     if model.model == "permissive":
         radius = 0 if model.radius is None else int(np.ceil(model.radius)) + 1
-        seen = tcod.map.compute_fov(
-            free, (r, c), radius=radius, light_walls=False,
-            algorithm=tcod.constants.FOV_PERMISSIVE_8,
-        )
+        seen = permissive_fov(free, r, c, radius)
     else:
         seen = los_visible_from(free, cell)
     seen &= free
