@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from synth.compile.problem import Problem
+from synth.compile.structured import bit_width
 
 MANIFEST_FORMAT = "synth-encoding/1"
 
@@ -42,10 +43,7 @@ class IntVar:
 
     @property
     def nbits(self) -> int:
-        b = 0
-        while 2**b <= self.hi - self.lo:
-            b += 1
-        return b
+        return bit_width(self.lo, self.hi)
 
     @property
     def size(self) -> int:

@@ -41,6 +41,11 @@ class StructuredError(SynthError):
     """A structuredslugs file that cannot be translated."""
 
 
+def bit_width(lo: int, hi: int) -> int:
+    """Bits of an integer variable ``lo...hi``: the least n with 2^n > hi - lo (DESIGN 4)."""
+    return (hi - lo).bit_length()
+
+
 @dataclass(frozen=True)
 class IntDecl:
     name: str
@@ -49,10 +54,7 @@ class IntDecl:
 
     @property
     def nbits(self) -> int:
-        b = 0
-        while 2**b <= self.hi - self.lo:
-            b += 1
-        return b
+        return bit_width(self.lo, self.hi)
 
     def bits(self) -> list[str]:
         return [f"{self.name}@{j}" + (f".{self.lo}.{self.hi}" if j == 0 else "")
