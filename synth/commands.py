@@ -510,6 +510,7 @@ def report_markdown(s: dict) -> str:
         lines.append(f"| simulate {label} ({r['gain']}) | {r['steps']} steps, receding gain sum "
                      f"{r['receding_gain_sum']:.2f}, guard violations {r['guard_violations']}, "
                      f"decision median {r['decision_seconds_median']:.3f} s | |")
-    lines += ["", f"total {s['seconds']:.1f} s; pictures: map.png, winning_region.png, "
-                  "reach.png, run.gif, baseline.gif"]
+    pictures = ["map.png", "winning_region.png", "reach.png"]
+    pictures += [f"{label}.gif" for label in s["simulation"]]
+    lines += ["", f"total {s['seconds']:.1f} s; pictures: {', '.join(pictures)}"]
     return "\n".join(lines) + "\n"
