@@ -10,6 +10,11 @@ One round from the agent at l with knowledge b and the target truly at t:
    vis(l, t'), else the belief successor of (l, b);
 3. the agent takes the next planned step l' (or a strategy move).
 
+With liveness goals (GF p_k, GF agent in R) the planner decides only at a state where the current
+goal holds; between decision points the agent follows the GR(1) strategy's progress moves.  Plans
+are finite and the strategy reaches the next goal in finitely many steps, so every goal still
+holds infinitely often.
+
 The runtime guard asserts that every visited state (l', b') is in W; a planned step that would
 leave W is replaced by a strategy move and counted in ``guard_violations`` (R* makes this
 impossible, so any count is a bug the caller should see).  Metrics: the receding gain of paper
@@ -93,7 +98,10 @@ def simulate(game: BeliefGame, solution: Solution, vantage_map: GridMap, steps: 
     guard = 0
     goal = 0
     for step in range(steps):
-        if planner is not None and not plan:
+        at_goal = not solution.goal_ranks or solution.goal_ranks[goal][agent, value] <= 1
+        if planner is not None and not plan and at_goal:
+            if solution.goal_ranks:  # this goal holds now: the plan ends by pursuing the next
+                goal = (goal + 1) % len(solution.goal_ranks)
             d = planner.decide(agent, value, agents)
             decisions.append((step, d))
             plan = list(d.path)
