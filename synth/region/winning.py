@@ -32,6 +32,58 @@ def decode_winning(bdd, winning, agent_bits: list[str], target_bits: list[str], 
                    n_values: int) -> np.ndarray:
     """W as an (n, n_values) boolean matrix (out-of-range encodings dropped).
 
+    The BDD's nodes are copied into arrays (variable, low child, high child; complemented edges
+    resolved, since dd.cudd's ``low``/``high`` of a negated function are the children of its
+    regular node), then every state walks the diagram at once: one vectorised step per level.
+    """
+    col = {b: i for i, b in enumerate(list(agent_bits) + list(target_bits))}
+    true_id, false_id = 0, 1
+    ids = {int(bdd.true): true_id, int(bdd.false): false_id}
+    var, low, high = [-1, -1], [true_id, false_id], [true_id, false_id]
+    pending = []
+
+    def index(u) -> int:
+        key = int(u)
+        if key not in ids:
+            ids[key] = len(var)
+            var.append(-1)
+            low.append(-1)
+            high.append(-1)
+            pending.append(u)
+        return ids[key]
+
+    root = index(winning)
+    while pending:
+        u = pending.pop()
+        i = ids[int(u)]
+        if u.var not in col:
+            raise ValueError(f"W depends on a variable outside the encoding: {u.var}")
+        var[i] = col[u.var]
+        lo, hi = (~u.low, ~u.high) if u.negated else (u.low, u.high)
+        low[i], high[i] = index(lo), index(hi)
+    var_a, low_a, high_a = np.array(var), np.array(low), np.array(high)
+    agent = np.repeat(np.arange(n, dtype=np.int64), n_values)
+    value = np.tile(np.arange(n_values, dtype=np.int64), n)
+    bits = np.zeros((len(col), n * n_values), dtype=bool)
+    for j in range(len(agent_bits)):
+        bits[j] = (agent >> j) & 1
+    for j in range(len(target_bits)):
+        bits[len(agent_bits) + j] = (value >> j) & 1
+    cur = np.full(n * n_values, root, dtype=np.int64)
+    states = np.arange(n * n_values)
+    for _ in range(len(col) + 1):
+        inner = np.flatnonzero(var_a[cur] >= 0)
+        if len(inner) == 0:
+            break
+        c = cur[inner]
+        cur[inner] = np.where(bits[var_a[c], states[inner]], high_a[c], low_a[c])
+    return (cur == true_id).reshape(n, n_values)
+
+
+def decode_winning_by_cofactors(bdd, winning, agent_bits: list[str], target_bits: list[str],
+                                n: int, n_values: int) -> np.ndarray:
+    """The same matrix by a different road (the cross-check of :func:`decode_winning`).
+
     The agent bits are fixed one at a time, most significant first (``let``, a binary tree of
     cofactors; false branches and out-of-range prefixes are cut); at a leaf, a function of the
     target bits, the disjoint cubes of ``pick_iter`` are expanded to values.
