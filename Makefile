@@ -40,6 +40,7 @@ slugs: system-deps
 	@if [ -f tools/slugs/Makefile ]; then $(MAKE) -s -C tools/slugs; else echo "[setup] tools/slugs not present yet"; fi
 
 test: setup
+	$(VENV)/bin/ruff check -q synth gain_model tests bench
 	$(PY) -m pytest
 
 synth: setup
