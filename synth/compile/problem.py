@@ -165,20 +165,19 @@ class _Resolver:
         h, w = self.grid.shape
         free = self.grid.free.ravel()
         out = np.zeros(h * w, dtype=bool)
+        def mark(c: Cell) -> None:
+            if c.block:
+                out[self._block_cells(c)] = True
+            else:
+                self._check_map_cell(c)
+                out[c.row * w + c.col] = True
+
         for term in cs.terms:
             if isinstance(term, Cell):
-                if term.block:
-                    out[self._block_cells(term)] = True
-                else:
-                    self._check_map_cell(term)
-                    out[term.row * w + term.col] = True
+                mark(term)
             elif isinstance(term, CellList):
                 for c in term.cells:
-                    if c.block:
-                        out[self._block_cells(c)] = True
-                    else:
-                        self._check_map_cell(c)
-                        out[c.row * w + c.col] = True
+                    mark(c)
             elif isinstance(term, Rect):
                 for c in (term.corner1, term.corner2):
                     if c.block:
