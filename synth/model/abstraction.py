@@ -26,7 +26,7 @@ from scipy import ndimage
 from synth.errors import GameError
 from synth.model.arena import Arena, check_speeds
 from synth.model.grid import GridMap
-from synth.model.visibility import VisibilityModel, permissive_fov, visible_from
+from synth.model.visibility import VisibilityModel, permissive_fov, process_pool, visible_from
 
 
 def block_partition(grid: GridMap, block: int) -> tuple[np.ndarray, np.ndarray]:
@@ -127,14 +127,10 @@ def _block_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
     """
     workers = int(os.environ.get("SYNTH_WORKERS", "1"))
     if workers > 1 and nb >= 64:
-        import multiprocessing as mp
-        import sys
-
-        ctx = mp.get_context("forkserver" if "torch" in sys.modules else "fork")
         bounds = np.linspace(0, nb, 2 * workers + 1).astype(int)
         jobs = [(grid, block_of_free, nb, visibility, int(lo), int(hi))
                 for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
-        with ctx.Pool(workers) as pool:
+        with process_pool(workers) as pool:
             vis = np.concatenate(pool.map(_block_visibility_job, jobs))
     else:
         vis = _block_visibility_rows(grid, block_of_free, nb, visibility, 0, nb)

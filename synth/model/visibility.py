@@ -161,6 +161,15 @@ class VisibilityTable:
         return np.unpackbits(self.bits, axis=1, count=self.n).sum(axis=1)
 
 
+def process_pool(workers: int):
+    """A pool of ``workers`` processes: forked, or from a fork server once torch (whose threads
+    make a plain fork unsafe) is loaded."""
+    import multiprocessing as mp
+    import sys
+
+    return mp.get_context("forkserver" if "torch" in sys.modules else "fork").Pool(workers)
+
+
 def _rows(free: np.ndarray, model: VisibilityModel, cells: np.ndarray, lo: int, hi: int
           ) -> np.ndarray:
     w = free.shape[1]
@@ -195,12 +204,10 @@ def visibility_table(
     if n < 4000:
         workers = 1
     if workers > 1:
-        import multiprocessing as mp
-
         bounds = np.linspace(0, n, 4 * workers + 1).astype(int)
         pairs = zip(bounds[:-1], bounds[1:], strict=True)
         jobs = [(free, model, cells, int(lo), int(hi)) for lo, hi in pairs]
-        with mp.get_context("fork").Pool(workers) as pool:
+        with process_pool(workers) as pool:
             packed = np.concatenate(pool.map(_rows_job, jobs))
         dense = np.unpackbits(packed, axis=1, count=n).astype(bool)
     else:
