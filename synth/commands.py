@@ -124,7 +124,7 @@ def slugs_winning(problem, backend: str, slugs_path: str | None = None) -> tuple
         try:
             res = solve_slugsin(path, backend=backend, slugs_path=slugs_path)
         except SlugsError as exc:
-            raise SolverError(str(exc), file=args_spec(problem)) from None
+            raise SolverError(str(exc), file=problem.spec.file) from None
     enc = compiled.encoding
     t0 = time.perf_counter()
     W = decode_winning(res.bdd, res.winning, enc.agent.bits(), enc.target.bits(), enc.n,
@@ -135,10 +135,6 @@ def slugs_winning(problem, backend: str, slugs_path: str | None = None) -> tuple
         W &= S
     return W, {"realizable": bool(res.realizable), "winning_states": int(W.sum()),
                "seconds": float(res.seconds), "decode_seconds": decode_s}
-
-
-def args_spec(problem) -> str | None:
-    return problem.spec.file
 
 
 def gain_function(kind: str, vantage_area: int):
@@ -411,7 +407,6 @@ def run_main(args: argparse.Namespace) -> int:
     from synth.render import render_map, render_reach, render_winning_region
 
     t_start = time.perf_counter()
-    args.spec_path = args.spec
     ns = argparse.Namespace(spec=args.spec, map=args.map)
     say(f"[1/6] building the game of {args.spec}" + (f" on {args.map}" if args.map else ""))
     problem = load(ns)
