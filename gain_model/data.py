@@ -1,4 +1,4 @@
-"""Training data: greedy exact-gain explorations of generated city maps (paper section V-C).
+"""Training data: greedy exact-gain explorations of generated maps (paper section V-C).
 
 For each training map a random start l_0 is drawn and the agent explores greedily,
 ``l_i = argmax_l g(l; Omega_0^{i-1})`` (the paper's rule), the exact gain being kept up to date
@@ -10,9 +10,17 @@ incrementally by :class:`synth.model.gain.GainField`.  Every state along the way
 * a fraction ``window_frac`` (default 0.3) of the explorations use the receding window K = 5 of
   the planner (paper VII-A) instead of K = infinity, so the network also sees windowed seen sets.
 
-An exploration stops at 99.5 % coverage (or after ``max_steps``).  Maps: ``city_map`` of a random
-size 64..128 and random block scale 0.6..1.4, seeded by ``seed + map index``, cropped at random to
-``size x size`` and reduced to its largest connected free component.  Stored compactly in one
+An exploration stops at 99.5 % coverage (or after ``max_steps``).  Maps come from the families
+named by ``families`` in turn (map ``i`` from ``families[i % len(families)]``), each generated at a
+random size ``size..2 size`` seeded by ``seed + i``, cropped at random to ``size x size`` and
+reduced to its largest connected free component:
+
+* ``city``: ``city_map`` with a random block scale 0.6..1.4 (streets, squares, footprints);
+* ``rooms``: ``rooms_map`` with a random minimal room size 4..8 (one-cell walls with doors);
+* ``clutter``: ``clutter_map`` with a random obstacle density 0.05..0.25.
+
+The shipped weights train on ``city`` and ``rooms``; ``clutter`` and the authors' real maps are
+kept for evaluation (another family than training).  Stored compactly in one
 ``.npz``: the free masks and seen masks bit-packed, the labels as uint8 (``round(255 g / max g)``),
 the index of each sample's map.  Deterministic for a given seed.
 """
@@ -22,14 +30,16 @@ from __future__ import annotations
 import argparse
 import io
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from synth.model.gain import GainField
-from synth.model.generators import city_map, largest_component
+from synth.model.generators import city_map, clutter_map, largest_component, rooms_map
 from synth.model.grid import atomic_write_bytes
+from synth.model.visibility import process_pool
 
 from .features import normalized_label
 
@@ -69,25 +79,36 @@ def greedy_exploration(free: np.ndarray, start: tuple[int, int], *, K: int | Non
     return out
 
 
-def training_map(seed: int, size: int) -> np.ndarray:
-    """One training map: a random crop of a seeded city map (see the module docstring)."""
+FAMILIES = ("city", "rooms", "clutter")
+
+
+def family_map(family: str, size: int, seed: int, rng: np.random.Generator) -> np.ndarray:
+    """A seeded map of ``family`` with randomised family parameters (module docstring)."""
+    if family == "city":
+        return city_map(size, seed=seed, scale=float(rng.uniform(0.6, 1.4))).free
+    if family == "rooms":
+        return rooms_map(size, seed=seed, min_room=int(rng.integers(4, 9))).free
+    if family == "clutter":
+        return clutter_map(size, seed=seed, density=float(rng.uniform(0.05, 0.25))).free
+    raise ValueError(f"unknown map family {family!r} (known: {', '.join(FAMILIES)})")
+
+
+def training_map(seed: int, size: int, family: str = "city") -> np.ndarray:
+    """One training map: a random crop of a seeded map of ``family`` (module docstring)."""
     rng = np.random.default_rng([seed, 7])
     big = int(rng.integers(size, 2 * size + 1))
-    scale = float(rng.uniform(0.6, 1.4))
-    free = city_map(big, seed=seed, scale=scale).free
+    free = family_map(family, big, seed, rng)
     r0, c0 = rng.integers(0, big - size + 1, size=2)
     crop = largest_component(free[r0 : r0 + size, c0 : c0 + size])
     return crop
 
 
-def generate(n_maps: int, size: int, seed: int, *, explore_eps: float = 0.2,
-             window_frac: float = 0.3, progress: bool = True) -> dict[str, np.ndarray]:
-    """Generate the data set as arrays (see the module docstring for the layout)."""
-    from tqdm import tqdm
-
+def _explore_maps(job: tuple) -> tuple[list, list, list, list]:
+    """Maps ``lo..hi-1`` of the data set: packed free masks, packed seen sets, labels, map ids."""
+    lo, hi, size, seed, families, explore_eps, window_frac = job
     frees, seens, labels, map_idx = [], [], [], []
-    for i in tqdm(range(n_maps), desc="maps", disable=not progress):
-        free = training_map(seed + i, size)
+    for i in range(lo, hi):
+        free = training_map(seed + i, size, families[i % len(families)])
         if free.sum() < 16:
             continue
         rng = np.random.default_rng([seed + i, 11])
@@ -101,8 +122,45 @@ def generate(n_maps: int, size: int, seed: int, *, explore_eps: float = 0.2,
             seens.append(np.packbits(seen & free))
             labels.append(np.round(255 * normalized_label(gain)).astype(np.uint8))
             map_idx.append(len(frees) - 1)
+    return frees, seens, labels, map_idx
+
+
+def generate(n_maps: int, size: int, seed: int, *, families: Sequence[str] = ("city",),
+             explore_eps: float = 0.2, window_frac: float = 0.3, workers: int = 1,
+             progress: bool = True) -> dict[str, np.ndarray]:
+    """Generate the data set as arrays (see the module docstring for the layout).
+
+    The maps are explored in chunks of 20, by ``workers`` processes; the result does not depend
+    on ``workers`` (every map has its own seeds)."""
+    from tqdm import tqdm
+
+    for family in families:
+        if family not in FAMILIES:
+            raise ValueError(f"unknown map family {family!r} (known: {', '.join(FAMILIES)})")
+    jobs = [(lo, min(lo + 20, n_maps), size, seed, tuple(families), explore_eps, window_frac)
+            for lo in range(0, n_maps, 20)]
+    frees, seens, labels, map_idx = [], [], [], []
+    bar = tqdm(total=n_maps, desc="maps", unit="map", disable=not progress)
+
+    def collect(part: tuple[list, list, list, list], job: tuple) -> None:
+        offset = len(frees)
+        frees.extend(part[0])
+        seens.extend(part[1])
+        labels.extend(part[2])
+        map_idx.extend(offset + m for m in part[3])
+        bar.update(job[1] - job[0])
+
+    if workers > 1:
+        with process_pool(workers) as pool:
+            for part, job in zip(pool.imap(_explore_maps, jobs), jobs, strict=True):
+                collect(part, job)
+    else:
+        for job in jobs:
+            collect(_explore_maps(job), job)
+    bar.close()
     return {
         "size": np.array(size),
+        "families": np.array(",".join(families)),
         "free": np.stack(frees),
         "seen": np.stack(seens),
         "label": np.stack(labels),
@@ -146,10 +204,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--maps", type=int, default=1500)
     ap.add_argument("--size", type=int, default=64)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--families", default="city,rooms",
+                    help=f"comma-separated map families, taken in turn ({', '.join(FAMILIES)})")
+    ap.add_argument("--workers", type=int, default=1, help="processes (the result is the same)")
     ap.add_argument("--out", default="out/gain_data/train.npz")
     args = ap.parse_args(argv)
+    families = [f for f in args.families.split(",") if f]
+    for family in families:
+        if family not in FAMILIES:
+            ap.error(f"--families: unknown map family {family!r} (known: {', '.join(FAMILIES)})")
     t0 = time.perf_counter()
-    data = generate(args.maps, args.size, args.seed)
+    data = generate(args.maps, args.size, args.seed, families=families, workers=args.workers)
     save(data, args.out)
     print(f"{len(data['seen'])} samples from {len(data['free'])} maps -> {args.out} "
           f"({time.perf_counter() - t0:.0f} s)")

@@ -1,8 +1,12 @@
 """Evaluate the gain U-Net on held-out maps: ``python -m gain_model.evaluate`` (paper VII-C).
 
-Held-out maps (another family and other seeds than training, plus real footprints): generated
-``rooms`` maps, ``city`` maps with seeds >= 90000 (training uses 0..999 with crops), and the
-authors' real 128x128 and 32x32 Chicago building footprints (``../shared/reference/maps``).
+Held-out maps, in two groups:
+
+* **other seeds** of the training families: ``city`` and ``rooms`` maps 128x128 with seeds 90000
+  and 90001 (training uses crops of maps seeded 0..2999);
+* **held-out families**, never used in training: ``clutter`` maps 128x128 (seeds 90000, 90001)
+  and the authors' real 128x128 and 32x32 Chicago building footprints
+  (``../shared/reference/maps``, read in place).
 
 Metrics, per map and start:
 
@@ -31,7 +35,7 @@ import numpy as np
 from scipy import ndimage, stats
 
 from synth.model.gain import GainField, visible_window
-from synth.model.generators import city_map, rooms_map
+from synth.model.generators import city_map, clutter_map, rooms_map
 from synth.model.grid import atomic_write_bytes, load_map
 
 from .features import shadow_boundary
@@ -40,16 +44,22 @@ REFERENCE_MAPS = Path(__file__).resolve().parents[1] / ".." / "shared" / "refere
 THRESHOLDS = (0.90, 0.95, 0.99)
 
 
+SEEN_FAMILY, HELD_OUT_FAMILY = "other seeds", "held-out family"
+
+
 def heldout_maps(reference_dir: Path | None = None, quick: bool = False
-                 ) -> list[tuple[str, np.ndarray]]:
-    maps = [(f"rooms_128_s{s}", rooms_map(128, seed=s).free) for s in (1000, 1001)]
-    maps += [(f"city_128_s{s}", city_map(128, seed=s).free) for s in (90000, 90001)]
+                 ) -> list[tuple[str, str, np.ndarray]]:
+    """``(name, group, free)`` of every evaluation map (module docstring)."""
+    maps = [(f"{fam}_128_s{s}", SEEN_FAMILY, gen(128, seed=s).free)
+            for fam, gen in (("city", city_map), ("rooms", rooms_map)) for s in (90000, 90001)]
+    maps += [(f"clutter_128_s{s}", HELD_OUT_FAMILY, clutter_map(128, seed=s).free)
+             for s in (90000, 90001)]
     ref = reference_dir or REFERENCE_MAPS
     for name in ("chicago4_45_2454_5673_128.png", "chicago4_45_2454_5673_32.png"):
         if (ref / name).exists():
-            maps.append((Path(name).stem, load_map(ref / name).free))
+            maps.append((Path(name).stem, HELD_OUT_FAMILY, load_map(ref / name).free))
     if quick:
-        maps = [maps[0], maps[2]] + maps[4:]
+        maps = maps[::2]
     return maps
 
 
@@ -123,8 +133,7 @@ def picture(path: Path, name: str, free: np.ndarray, seen: np.ndarray, exact: np
               (seen_img, "seen set (white), unseen (grey)", "gray"),
               (ex, "exact gain (normalized)", "viridis"), (pr, "CNN prediction", "viridis")]
     for ax, (img, title, cmap) in zip(axes, panels, strict=True):
-        cm = matplotlib.colormaps[cmap].copy()
-        cm.set_bad("black")  # obstacles
+        cm = matplotlib.colormaps[cmap].with_extremes(bad="black")  # obstacles
         ax.imshow(img, cmap=cm, vmin=0, vmax=1, interpolation="nearest")
         ax.set_title(title, fontsize=9)
         ax.set_xticks([])
@@ -144,7 +153,7 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
              img_dir: Path | None = None) -> dict:
     rng = np.random.default_rng(seed)
     per_map = []
-    for name, free in maps:
+    for name, group, free in maps:
         cells = np.argwhere(free)
         runs = []
         for s in range(starts):
@@ -179,9 +188,11 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
                 picture(img_dir / f"gain_eval_{name}.png", f"{name}: state after "
                         f"{min(3, len(states))} exact greedy vantage points", free, seen, gain,
                         model.predict(free, seen))
-        per_map.append({"map": name, "shape": list(free.shape), "free": int(free.sum()),
-                        "runs": runs})
-    return {"maps": per_map, "summary": summarize(per_map)}
+        per_map.append({"map": name, "group": group, "shape": list(free.shape),
+                        "free": int(free.sum()), "runs": runs})
+    groups = sorted({m["group"] for m in per_map})
+    return {"maps": per_map, "summary": summarize(per_map),
+            "groups": {g: summarize([m for m in per_map if m["group"] == g]) for g in groups}}
 
 
 def summarize(per_map: list[dict]) -> dict:
@@ -248,15 +259,16 @@ def print_table(res: dict) -> None:
                 print(f"  {m['map']} {tuple(r['start'])}: coverage after {st['cnn']} cnn steps "
                       f"{fc['cnn']:.3f}, after {st['frontier']} frontier steps "
                       f"{fc['frontier']:.3f} (exact: {fc['exact']:.3f} after {st['exact']})")
-    s = res["summary"]
-    for t in THRESHOLDS:
-        k = f"steps_{t:.2f}"
-        print(f"{int(t * 100)} % coverage: exact {s[k]['exact_total']} steps, cnn "
-              f"{s[k]['cnn_total']} steps, ratio {_f(s[k]['ratio'])}, cnn never reached: "
-              f"{s[k]['cnn_failed']}; frontier ratio {_f(s[k]['frontier_ratio'])}, never "
-              f"reached: {s[k]['frontier_failed']}")
-    print(f"mean Spearman rho: cnn {_f(s['spearman_cnn'])}, frontier heuristic "
-          f"{_f(s['spearman_frontier'])}; mean argmax quality {_f(s['argmax_quality'])}")
+    for title, s in [("all maps", res["summary"])] + sorted(res.get("groups", {}).items()):
+        print(f"-- {title} ({s['runs']} runs)")
+        for t in THRESHOLDS:
+            k = f"steps_{t:.2f}"
+            print(f"{int(t * 100)} % coverage: exact {s[k]['exact_total']} steps, cnn "
+                  f"{s[k]['cnn_total']} steps, ratio {_f(s[k]['ratio'])}, cnn never reached: "
+                  f"{s[k]['cnn_failed']}; frontier ratio {_f(s[k]['frontier_ratio'])}, never "
+                  f"reached: {s[k]['frontier_failed']}")
+        print(f"mean Spearman rho: cnn {_f(s['spearman_cnn'])}, frontier heuristic "
+              f"{_f(s['spearman_frontier'])}; mean argmax quality {_f(s['argmax_quality'])}")
 
 
 def _f(v) -> str:

@@ -175,3 +175,22 @@ def test_windowed_sum_with_neighbour_starts_equals_whole_map_sum():
     for r, c in cells:
         ref += visible_from(free, (int(r), int(c)))
     assert np.array_equal(total, ref)
+
+
+def test_process_pool_sums_equal_one_process(monkeypatch):
+    import synth.model.gain as gain_mod
+
+    monkeypatch.setattr(gain_mod, "_PARALLEL_MIN_CELLS", 50)  # a small map takes the pool path
+    free = rooms_map(40, seed=4).free
+    seen = seen_from(free, [tuple(int(v) for v in np.argwhere(free)[7])])
+    counts = visibility_counts(free, workers=1)
+    assert np.array_equal(visibility_counts(free, workers=2), counts)
+    for method in ("symmetric", "complement"):
+        one = exact_gain(free, seen, method=method, counts=counts, workers=1)
+        two = exact_gain(free, seen, method=method, counts=counts, workers=2)
+        assert np.array_equal(one, two), method
+    assert np.array_equal(exact_gain(free, seen, workers=2), brute_gain(free, seen))
+    monkeypatch.setenv("SYNTH_WORKERS", "2")
+    assert np.array_equal(exact_gain(free, seen), one)
+    with pytest.raises(ValueError, match="workers"):
+        exact_gain(free, seen, workers=0)

@@ -13,12 +13,12 @@ import gain_model
 from gain_model import GainModel, exact_gain
 from gain_model import model as model_mod
 from gain_model.data import GainDataset, generate, greedy_exploration, save
-from gain_model.evaluate import frontier_heuristic, spearman
+from gain_model.evaluate import HELD_OUT_FAMILY, evaluate, frontier_heuristic, spearman
 from gain_model.features import input_stack, shadow_boundary
 from gain_model.model import WeightsError, load_network, save_weights
 from gain_model.train import parser, train
 from gain_model.unet import GainUNet, count_layers
-from synth.model.generators import rooms_map
+from synth.model.generators import clutter_map, rooms_map
 
 SMALL = (4, 4, 8, 8, 8, 8, 8)
 
@@ -75,7 +75,7 @@ def _tiny_args(tmp_path, data, **kw):
 @pytest.fixture(scope="module")
 def tiny_data(tmp_path_factory):
     path = tmp_path_factory.mktemp("data") / "d.npz"
-    save(generate(8, 64, seed=123, progress=False), path)
+    save(generate(8, 64, seed=123, families=("city", "rooms"), progress=False), path)
     return path
 
 
@@ -85,6 +85,39 @@ def test_data_labels_are_normalized_exact_gain(tiny_data):
     free, seen = ds.masks(3)
     exact = exact_gain(free, seen)
     assert np.allclose(ds.label_of(3), exact / exact.max(), atol=1 / 255)
+
+
+def test_data_families_and_workers():
+    a = generate(6, 32, seed=5, families=("rooms", "clutter"), workers=2, progress=False)
+    b = generate(6, 32, seed=5, families=("rooms", "clutter"), workers=1, progress=False)
+    assert all(np.array_equal(a[k], b[k]) for k in a)  # the process count changes nothing
+    assert str(a["families"]) == "rooms,clutter"
+    ds_free = np.unpackbits(a["free"], axis=1, count=32 * 32).reshape(-1, 32, 32)
+    # map 0 is a rooms crop (one-cell walls), map 1 a clutter crop; different maps, all connected
+    assert not np.array_equal(ds_free[0], ds_free[1])
+    with pytest.raises(ValueError, match="unknown map family 'forest'"):
+        generate(2, 32, seed=0, families=("forest",), progress=False)
+
+
+def test_data_cli_rejects_an_unknown_family(capsys):
+    from gain_model.data import main
+
+    with pytest.raises(SystemExit) as err:
+        main(["--families", "city,forest", "--maps", "1"])
+    assert err.value.code == 2
+    assert "unknown map family 'forest'" in capsys.readouterr().err
+
+
+def test_evaluation_reports_steps_rank_correlation_and_groups(tmp_path):
+    free = rooms_map(32, seed=9).free
+    res = evaluate(GainModel.load(threads=1), [("rooms_32", HELD_OUT_FAMILY, free)], starts=1,
+                   max_steps=60, img_dir=tmp_path)
+    run = res["maps"][0]["runs"][0]
+    assert run["exact_steps"]["0.90"] is not None
+    assert run["exact_steps"]["0.90"] <= run["exact_steps"]["0.99"]
+    assert -1 <= run["spearman_cnn"] <= 1 and 0 <= run["argmax_quality"] <= 1
+    assert set(res["groups"]) == {HELD_OUT_FAMILY}
+    assert (tmp_path / "gain_eval_rooms_32.png").stat().st_size > 1000
 
 
 def test_greedy_exploration_increases_coverage():
@@ -180,15 +213,14 @@ def test_predict_any_size_and_bad_input(tmp_path):
 
 
 def test_shipped_weights_beat_the_frontier_heuristic():
-    if not model_mod.DEFAULT_WEIGHTS.exists():
-        pytest.skip("no shipped weights yet")
+    assert model_mod.DEFAULT_WEIGHTS.exists(), "the shipped weights are part of the project"
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         m = GainModel.load(threads=2)
     assert m.backend == "cnn"
     rho_cnn, rho_h = [], []
-    for seed in (5001, 5002, 5003):  # rooms: a family never used in training
-        free = rooms_map(64, seed=seed).free
+    for seed in (5001, 5002, 5003):  # clutter: a family never used in training
+        free = clutter_map(64, seed=seed).free
         ex = greedy_exploration(free, tuple(np.argwhere(free)[len(np.argwhere(free)) // 2]),
                                 max_steps=4)
         for seen, gain in zip(ex.seen, ex.gain, strict=True):

@@ -28,10 +28,14 @@ How it is computed (the levers of issue 4, measured in ``bench/bench_gain.py``):
   convex), and a visible cell outside the rectangle implies a visible cell on its border, so the
   result equals :func:`~synth.model.visibility.visible_from` (tested); on a 1024^2 city map it
   saves the whole-map copy and summation per field of view.
+* **processes** (``workers=``): the sums over cells are split into contiguous runs of cells, each
+  summed in its own process (:func:`~synth.model.visibility.process_pool`); addition commutes, so
+  the result does not depend on the number of processes (tested).
 """
 
 from __future__ import annotations
 
+import os
 from collections import deque
 from collections.abc import Iterable, Sequence
 
@@ -39,12 +43,13 @@ import numpy as np
 import tcod.constants
 import tcod.map
 
-from synth.model.visibility import VisibilityModel, visible_from
+from synth.model.visibility import VisibilityModel, process_pool, visible_from
 
 Cell = tuple[int, int]
 
 _WINDOW_START = 32  # initial half-size of a field-of-view window
 _WINDOW_MIN_MAP = 256 * 256  # up to this area the whole map is as cheap as a window
+_PARALLEL_MIN_CELLS = 4000  # fewer fields of view than this are summed in one process
 
 
 # input validation ----------------------------------------------------------------------------
@@ -176,9 +181,36 @@ class _PermissiveFov:
         return self.fov
 
 
+def resolve_workers(workers: int | None) -> int:
+    """The process count: ``workers``, else ``$SYNTH_WORKERS``, else 1."""
+    if workers is None:
+        workers = int(os.environ.get("SYNTH_WORKERS", "1"))
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    return workers
+
+
+def _partial_sum(job: tuple[np.ndarray, np.ndarray, VisibilityModel]) -> np.ndarray:
+    free, cells, model = job
+    part = np.zeros(free.shape, dtype=np.int32)
+    _accumulate(part, free, cells, +1, model)
+    return part
+
+
 def _accumulate(total: np.ndarray, free: np.ndarray, cells: np.ndarray, sign: int,
-                model: VisibilityModel) -> None:
-    """``total += sign * sum_{u in cells} 1[V(u)]`` (int32 grid), one field of view per cell."""
+                model: VisibilityModel, workers: int = 1) -> None:
+    """``total += sign * sum_{u in cells} 1[V(u)]`` (int32 grid), one field of view per cell;
+    with ``workers > 1`` (and enough cells) summed by that many processes."""
+    if workers > 1 and len(cells) >= _PARALLEL_MIN_CELLS:
+        chunks = np.array_split(cells, 4 * workers)  # contiguous: raster order kept per chunk
+        with process_pool(workers) as pool:
+            for part in pool.imap_unordered(_partial_sum,
+                                            [(free, ch, model) for ch in chunks if len(ch)]):
+                if sign > 0:
+                    total += part
+                else:
+                    total -= part
+        return
     h, w = free.shape
     if model.model == "permissive" and model.radius is None and h * w <= _WINDOW_MIN_MAP:
         _accumulate_small(total, free, cells, sign)
@@ -229,16 +261,18 @@ def _accumulate_small(total: np.ndarray, free: np.ndarray, cells: np.ndarray, si
         total -= part
 
 
-def visibility_counts(grid: object, model: VisibilityModel | None = None) -> np.ndarray:
+def visibility_counts(grid: object, model: VisibilityModel | None = None, *,
+                      workers: int | None = None) -> np.ndarray:
     """``|V(l)|`` for every cell (0 on obstacles): the gain for an empty seen set, an int32 grid.
 
     It depends on the map only, so it can be computed once per map (offline) and handed to
     :class:`GainField` or :func:`exact_gain` (``counts=``): then ``g = |V(l)| - |V(l) n Omega|``
-    needs one field of view per *seen* cell only.
+    needs one field of view per *seen* cell only.  ``workers``: processes (see :func:`exact_gain`).
     """
     free = as_free_grid(grid)
     total = np.zeros(free.shape, dtype=np.int32)
-    _accumulate(total, free, np.argwhere(free), +1, model or VisibilityModel())
+    _accumulate(total, free, np.argwhere(free), +1, model or VisibilityModel(),
+                resolve_workers(workers))
     return total
 
 
@@ -250,6 +284,7 @@ def exact_gain(
     model: VisibilityModel | None = None,
     counts: np.ndarray | None = None,
     method: str = "auto",
+    workers: int | None = None,
 ) -> np.ndarray:
     """The exact gain ``g(l) = |V(l) \\ Omega|`` of paper eq. 1 at every free cell (or candidate).
 
@@ -258,9 +293,13 @@ def exact_gain(
     then only computed there (zero elsewhere).  ``counts``: optional :func:`visibility_counts` of
     the map (enables the ``complement`` method).  ``method``: ``auto`` (fewest fields of view),
     ``symmetric`` (one per unseen cell), ``direct`` (one per candidate) or ``complement`` (one per
-    seen cell, needs ``counts``).  Returns a float64 array of the map's shape, zero off free cells.
+    seen cell, needs ``counts``).  ``workers``: processes for the ``symmetric`` and ``complement``
+    sums (default ``$SYNTH_WORKERS``, else 1; sums of fewer than 4000 fields of view always use
+    one; the result does not depend on it).  Returns a float64 array of the map's shape, zero off
+    free cells.
     """
     free = as_free_grid(grid)
+    workers = resolve_workers(workers)
     seen_mask = as_seen_mask(seen, free.shape)
     model = model or VisibilityModel()
     unseen = free & ~seen_mask
@@ -275,12 +314,12 @@ def exact_gain(
         method = min(costs, key=costs.__getitem__)
     if method == "symmetric":
         total = np.zeros(free.shape, dtype=np.int32)
-        _accumulate(total, free, np.argwhere(unseen), +1, model)
+        _accumulate(total, free, np.argwhere(unseen), +1, model, workers)
     elif method == "complement":
         if counts is None:
             raise ValueError("method 'complement' needs counts=visibility_counts(grid)")
         total = counts.astype(np.int32, copy=True)
-        _accumulate(total, free, np.argwhere(free & seen_mask), -1, model)
+        _accumulate(total, free, np.argwhere(free & seen_mask), -1, model, workers)
     elif method == "direct":
         total = np.zeros(free.shape, dtype=np.int32)
         for r, c in np.argwhere(cand):
