@@ -12,7 +12,7 @@ SPEC    ?= specs/case_study.surv
 MAP     ?=
 JOBS    ?= 2
 
-.PHONY: all setup system-deps venv slugs test synth bench lint clean
+.PHONY: all setup system-deps venv slugs test synth bench lint clean gain-data gain-train gain-eval
 
 all: setup
 
@@ -48,6 +48,20 @@ synth: setup
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+# The gain U-Net's pipeline (docs/gain-model.md): data (~2 min), training (~35 min on 2 idle
+# cores), evaluation on held-out maps (~5 min).  Training exports to out/ first; copy the file to
+# gain_model/weights/ to replace the shipped weights.
+GAIN_DATA := out/gain_data/train.npz
+gain-data: venv
+	$(PY) -m gain_model.data --maps 3000 --size 64 --seed 0 --families city,rooms --workers $(JOBS) --out $(GAIN_DATA)
+
+gain-train: venv
+	@test -f $(GAIN_DATA) || { echo "$(GAIN_DATA): missing; run make gain-data first"; exit 2; }
+	$(PY) -m gain_model.train --data $(GAIN_DATA) --steps 10000 --threads $(JOBS) --seed 0 --out out/gain_train --export out/gain_train/gain_unet.pt
+
+gain-eval: venv
+	$(PY) -m gain_model.evaluate --starts 2 --threads 1 --out out/gain_eval --img-dir out/gain_eval $(if $(WEIGHTS),--weights $(WEIGHTS),)
 
 lint: venv
 	$(VENV)/bin/ruff check synth gain_model tests bench

@@ -6,6 +6,8 @@ first step of an exploration; most cells are unseen, the worst case for the symm
 
 Columns (seconds):
   exact cold    exact_gain(grid, Omega) from scratch: one field of view per unseen cell (symmetry)
+  cold xW       the same summed by --workers processes (exact_gain(..., workers=W); default 2),
+                speed-up against the paper's exact column
   exact warm    the same with the map's visibility counts |V(l)| precomputed (a per-map, offline
                 quantity): one field of view per *seen* cell, g = |V(l)| - |V(l) n Omega|
                 (above --max-exact timed with dummy counts: the time does not depend on them)
@@ -13,11 +15,11 @@ Columns (seconds):
                 vantage point (one field of view per newly seen cell), median of 5 greedy steps
   R* 500        exact gain on 500 candidate cells only (direct method; the planner's case)
   CNN           GainModel.predict (shipped weights), median of 3 after a warm-up
-Sizes above --max-exact (default 256) run the cold column on a sample of 2000 unseen cells
-(10 random runs of 200 consecutive ones) and extrapolate linearly (marked "~"); pass --full to
+Sizes above --max-exact (default 256) run the cold columns on a sample of 8000 unseen cells
+(20 random runs of 400 consecutive ones) and extrapolate linearly (marked "~"); pass --full to
 measure them completely (1024^2 takes tens of minutes).  The default run takes several minutes,
 mostly the 1024^2 incremental column.
-``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--threads N] [--no-cnn]``
+``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--workers W] [--threads N] [--no-cnn]``
 """
 
 from __future__ import annotations
@@ -55,17 +57,21 @@ def bench_size(n: int, args, model) -> dict:
     unseen = np.argwhere(free & ~seen)
     row: dict = {"n": n, "free": len(cells), "unseen": len(unseen)}
     if n <= args.max_exact or args.full:
-        row["cold"] = timed(lambda: exact_gain(free, seen))
+        row["cold"] = timed(lambda: exact_gain(free, seen, workers=1))
+        row["par"] = timed(lambda: exact_gain(free, seen, workers=args.workers))
         row["cold_est"] = False
     else:
-        # 10 random runs of 200 consecutive unseen cells (raster order, as the full computation
+        # 20 random runs of 400 consecutive unseen cells (raster order, as the full computation
         # visits them: windows start from the previous cell's extents)
-        starts = rng.choice(max(1, len(unseen) - 200), size=10, replace=False)
-        sample = np.concatenate([unseen[s0:s0 + 200] for s0 in np.sort(starts)])
+        starts = rng.choice(max(1, len(unseen) - 400), size=20, replace=False)
+        sample = np.concatenate([unseen[s0:s0 + 400] for s0 in np.sort(starts)])
         mask = np.zeros(free.shape, dtype=bool)
         mask[sample[:, 0], sample[:, 1]] = True
-        t = timed(lambda: exact_gain(free, ~mask, method="symmetric"))
-        row["cold"] = t * len(unseen) / len(sample)
+        scale = len(unseen) / len(sample)
+        row["cold"] = scale * timed(lambda: exact_gain(free, ~mask, method="symmetric",
+                                                       workers=1))
+        row["par"] = scale * timed(lambda: exact_gain(free, ~mask, method="symmetric",
+                                                      workers=args.workers))
         row["cold_est"] = True
     # above --max-exact the warm/incremental columns run on dummy counts: their time does not
     # depend on the values (the counts are a per-map, offline quantity: n fields of view)
@@ -95,6 +101,7 @@ def main() -> None:
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--threads", type=int, default=None, help="CNN threads (default: load-aware)")
     ap.add_argument("--no-cnn", action="store_true")
+    ap.add_argument("--workers", type=int, default=2, help="processes of the 'cold xW' column")
     args = ap.parse_args()
     model = None
     if not args.no_cnn:
@@ -108,15 +115,16 @@ def main() -> None:
             print("no shipped weights: CNN column skipped", *(str(x.message) for x in w))
             model = None
     print(f"{'grid':>6} {'free':>7} {'unseen':>7} | {'paper exact':>11} {'exact cold':>11} "
-          f"{'speedup':>8} {'exact warm':>10} {'exact incr':>10} {'R* 500':>8} | "
-          f"{'paper CNN':>9} {'CNN':>7}")
+          f"{'speedup':>8} {f'cold x{args.workers}':>10} {'speedup':>8} {'exact warm':>10} "
+          f"{'exact incr':>10} {'R* 500':>8} | {'paper CNN':>9} {'CNN':>7}")
     for n in args.sizes:
         r = bench_size(n, args, model)
         pe, pc = PAPER.get(n, (float("nan"), float("nan")))
-        cold = ("~" if r["cold_est"] else " ") + f"{r['cold']:.3f}"
+        est = "~" if r["cold_est"] else " "
         cnn = f"{r['cnn']:.3f}" if "cnn" in r else "-"
-        print(f"{n:>4}^2 {r['free']:>7} {r['unseen']:>7} | {pe:>11.3f} {cold:>11} "
-              f"{pe / r['cold']:>7.1f}x {r['warm']:>10.3f} {r['incr']:>10.3f} {r['cand']:>8.3f} | "
+        print(f"{n:>4}^2 {r['free']:>7} {r['unseen']:>7} | {pe:>11.3f} {est}{r['cold']:>10.3f} "
+              f"{pe / r['cold']:>7.1f}x {est}{r['par']:>9.3f} {pe / r['par']:>7.1f}x "
+              f"{r['warm']:>10.3f} {r['incr']:>10.3f} {r['cand']:>8.3f} | "
               f"{pc:>9.3f} {cnn:>7}", flush=True)
 
 
