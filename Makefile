@@ -49,12 +49,12 @@ synth: setup
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
-# The gain U-Net's pipeline (docs/gain-model.md): data (~2 min), training (~35 min on 2 idle
-# cores), evaluation on held-out maps (~5 min).  Training exports to out/ first; copy the file to
+# The gain U-Net's pipeline (docs/gain-model.md): data (~5 min), training (~30 min on 2 idle
+# cores), evaluation on held-out maps (~1 min).  Training exports to out/ first; copy the file to
 # gain_model/weights/ to replace the shipped weights.
 GAIN_DATA := out/gain_data/train.npz
 gain-data: venv
-	$(PY) -m gain_model.data --maps 3000 --size 64 --seed 0 --families city,rooms --workers $(JOBS) --out $(GAIN_DATA)
+	$(PY) -m gain_model.data --maps 4500 --size 64 --seed 0 --families city,rooms,clutter --workers $(JOBS) --out $(GAIN_DATA)
 
 gain-train: venv
 	@test -f $(GAIN_DATA) || { echo "$(GAIN_DATA): missing; run make gain-data first"; exit 2; }

@@ -17,10 +17,11 @@ reduced to its largest connected free component:
 
 * ``city``: ``city_map`` with a random block scale 0.6..1.4 (streets, squares, footprints);
 * ``rooms``: ``rooms_map`` with a random minimal room size 4..8 (one-cell walls with doors);
-* ``clutter``: ``clutter_map`` with a random obstacle density 0.05..0.25.
+* ``clutter``: ``clutter_map`` with a random obstacle density 0.05..0.25;
+* ``caves``: ``caves_map`` with a random initial rock fill 0.40..0.47.
 
-The shipped weights train on ``city`` and ``rooms``; ``clutter`` and the authors' real maps are
-kept for evaluation (another family than training).  Stored compactly in one
+The shipped weights train on ``city``, ``rooms`` and ``clutter``; ``caves`` and the authors' real
+maps are kept for evaluation (families never used in training).  Stored compactly in one
 ``.npz``: the free masks and seen masks bit-packed, the labels as uint8 (``round(255 g / max g)``),
 the index of each sample's map.  Deterministic for a given seed.
 """
@@ -37,7 +38,13 @@ from pathlib import Path
 import numpy as np
 
 from synth.model.gain import GainField
-from synth.model.generators import city_map, clutter_map, largest_component, rooms_map
+from synth.model.generators import (
+    caves_map,
+    city_map,
+    clutter_map,
+    largest_component,
+    rooms_map,
+)
 from synth.model.grid import atomic_write_bytes
 from synth.model.visibility import process_pool
 
@@ -79,7 +86,7 @@ def greedy_exploration(free: np.ndarray, start: tuple[int, int], *, K: int | Non
     return out
 
 
-FAMILIES = ("city", "rooms", "clutter")
+FAMILIES = ("city", "rooms", "clutter", "caves")
 
 
 def family_map(family: str, size: int, seed: int, rng: np.random.Generator) -> np.ndarray:
@@ -90,6 +97,8 @@ def family_map(family: str, size: int, seed: int, rng: np.random.Generator) -> n
         return rooms_map(size, seed=seed, min_room=int(rng.integers(4, 9))).free
     if family == "clutter":
         return clutter_map(size, seed=seed, density=float(rng.uniform(0.05, 0.25))).free
+    if family == "caves":
+        return caves_map(size, seed=seed, fill=float(rng.uniform(0.40, 0.47))).free
     raise ValueError(f"unknown map family {family!r} (known: {', '.join(FAMILIES)})")
 
 
@@ -204,7 +213,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--maps", type=int, default=1500)
     ap.add_argument("--size", type=int, default=64)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--families", default="city,rooms",
+    ap.add_argument("--families", default="city,rooms,clutter",
                     help=f"comma-separated map families, taken in turn ({', '.join(FAMILIES)})")
     ap.add_argument("--workers", type=int, default=1, help="processes (the result is the same)")
     ap.add_argument("--out", default="out/gain_data/train.npz")

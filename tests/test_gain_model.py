@@ -18,7 +18,7 @@ from gain_model.features import input_stack, shadow_boundary
 from gain_model.model import WeightsError, load_network, save_weights
 from gain_model.train import parser, train
 from gain_model.unet import GainUNet, count_layers
-from synth.model.generators import clutter_map, rooms_map
+from synth.model.generators import caves_map, rooms_map
 
 SMALL = (4, 4, 8, 8, 8, 8, 8)
 
@@ -103,7 +103,7 @@ def test_data_cli_rejects_an_unknown_family(capsys):
     from gain_model.data import main
 
     with pytest.raises(SystemExit) as err:
-        main(["--families", "city,forest", "--maps", "1"])
+        main(["--families", "caves,forest", "--maps", "1"])
     assert err.value.code == 2
     assert "unknown map family 'forest'" in capsys.readouterr().err
 
@@ -219,8 +219,8 @@ def test_shipped_weights_beat_the_frontier_heuristic():
         m = GainModel.load(threads=2)
     assert m.backend == "cnn"
     rho_cnn, rho_h = [], []
-    for seed in (5001, 5002, 5003):  # clutter: a family never used in training
-        free = clutter_map(64, seed=seed).free
+    for seed in (5001, 5002, 5003):  # caves: a family never used in training
+        free = caves_map(64, seed=seed).free
         ex = greedy_exploration(free, tuple(np.argwhere(free)[len(np.argwhere(free)) // 2]),
                                 max_steps=4)
         for seen, gain in zip(ex.seen, ex.gain, strict=True):

@@ -7,6 +7,8 @@
   cell thick and doors.
 * :func:`clutter_map`: random clutter: independent obstacle cells with a given density plus small
   random rectangles.
+* :func:`caves_map`: caves: random fill smoothed by a cellular automaton (the 4-5 rule), organic
+  walls of every orientation and no straight streets; the gain model's held-out family.
 
 Every generator returns a :class:`~synth.model.grid.GridMap` whose free space is one connected
 component (smaller components are filled in as obstacles), so every free cell is reachable.
@@ -161,11 +163,30 @@ def clutter_map(
     return GridMap(free, name=f"clutter_{height}x{width}_s{seed}")
 
 
-GENERATORS = {"city": city_map, "rooms": rooms_map, "clutter": clutter_map}
+def caves_map(
+    height: int, width: int | None = None, seed: int = 0, fill: float = 0.45, iterations: int = 4
+) -> GridMap:
+    """Caves: each cell is rock with probability ``fill``; then ``iterations`` times every cell
+    becomes rock iff at least 5 of the 9 cells of its 3x3 neighbourhood are rock (cells outside
+    the map count as rock)."""
+    width = width or height
+    rng = np.random.default_rng(seed)
+    rock = rng.random((height, width)) < fill
+    for _ in range(iterations):
+        n = ndimage.uniform_filter(rock.astype(np.float64), size=3, mode="constant", cval=1.0) * 9
+        rock = n >= 4.5
+    free = ~rock
+    if not free.any():
+        free[height // 2, width // 2] = True
+    free = largest_component(free)
+    return GridMap(free, name=f"caves_{height}x{width}_s{seed}")
+
+
+GENERATORS = {"city": city_map, "rooms": rooms_map, "clutter": clutter_map, "caves": caves_map}
 
 
 def generate(family: str, height: int, width: int | None = None, seed: int = 0) -> GridMap:
-    """Generate a map of a named family (``city``, ``rooms``, ``clutter``)."""
+    """Generate a map of a named family (``city``, ``rooms``, ``clutter``, ``caves``)."""
     return GENERATORS[family](height, width, seed=seed)
 
 
