@@ -7,7 +7,8 @@ first step of an exploration; most cells are unseen, the worst case for the symm
 Columns (seconds):
   exact cold    exact_gain(grid, Omega) from scratch: one field of view per unseen cell (symmetry)
   cold xW       the same summed by --workers processes (exact_gain(..., workers=W); default 2),
-                speed-up against the paper's exact column
+                speed-up against the paper's exact column; the pool is started once per process
+                (before the table, timed and printed) and reused, as in a planner run
   exact warm    the same with the map's visibility counts |V(l)| precomputed (a per-map, offline
                 quantity): one field of view per *seen* cell, g = |V(l)| - |V(l) n Omega|
                 (above --max-exact timed with dummy counts: the time does not depend on them)
@@ -15,10 +16,11 @@ Columns (seconds):
                 vantage point (one field of view per newly seen cell), median of 5 greedy steps
   R* 500        exact gain on 500 candidate cells only (direct method; the planner's case)
   CNN           GainModel.predict (shipped weights), median of 3 after a warm-up
-Sizes above --max-exact (default 256) run the cold columns on a sample of 8000 unseen cells
-(20 random runs of 400 consecutive ones) and extrapolate linearly (marked "~"); pass --full to
-measure them completely (1024^2 takes tens of minutes).  The default run takes several minutes,
-mostly the 1024^2 incremental column.
+Runs under 2 s are repeated three times and the median is printed.  Sizes above --max-exact
+(default 256) run the cold columns on a sample of 8000 unseen cells (20 random runs of 400
+consecutive ones) and extrapolate linearly (marked "~"); pass --full to measure them completely
+(1024^2 takes tens of minutes).  The default run takes about 15 minutes, mostly the 1024^2
+incremental column.
 ``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--workers W] [--threads N] [--no-cnn]``
 """
 
@@ -37,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from synth.model.gain import GainField, exact_gain, seen_from, visibility_counts  # noqa: E402
 from synth.model.generators import city_map  # noqa: E402
+from synth.model.visibility import VisibilityModel  # noqa: E402
 
 PAPER = {64: (0.499, 0.058), 128: (2.565, 0.071), 256: (36.234, 0.126), 512: (597.797, 0.334),
          1024: (8105.750, 1.194)}
@@ -48,6 +51,14 @@ def timed(fn) -> float:
     return time.perf_counter() - t
 
 
+def timed_median(fn, repeat: int = 3, below: float = 2.0) -> float:
+    """Median of ``repeat`` runs when one run takes under ``below`` seconds, else one run."""
+    first = timed(fn)
+    if first >= below:
+        return first
+    return statistics.median([first] + [timed(fn) for _ in range(repeat - 1)])
+
+
 def bench_size(n: int, args, model) -> dict:
     free = city_map(n, seed=1).free
     cells = np.argwhere(free)
@@ -57,8 +68,8 @@ def bench_size(n: int, args, model) -> dict:
     unseen = np.argwhere(free & ~seen)
     row: dict = {"n": n, "free": len(cells), "unseen": len(unseen)}
     if n <= args.max_exact or args.full:
-        row["cold"] = timed(lambda: exact_gain(free, seen, workers=1))
-        row["par"] = timed(lambda: exact_gain(free, seen, workers=args.workers))
+        row["cold"] = timed_median(lambda: exact_gain(free, seen, workers=1))
+        row["par"] = timed_median(lambda: exact_gain(free, seen, workers=args.workers))
         row["cold_est"] = False
     else:
         # 20 random runs of 400 consecutive unseen cells (raster order, as the full computation
@@ -114,6 +125,14 @@ def main() -> None:
         if model.backend != "cnn":
             print("no shipped weights: CNN column skipped", *(str(x.message) for x in w))
             model = None
+    if args.workers > 1:
+        from synth.model import gain as gain_mod
+
+        probe = city_map(64, seed=1).free
+        job = (probe, np.argwhere(probe)[:8], VisibilityModel())
+        t = timed(lambda: gain_mod._pool(args.workers).map(gain_mod._partial_sum,
+                                                            [job] * args.workers))
+        print(f"process pool of {args.workers}: started in {t:.2f} s (once per process)")
     print(f"{'grid':>6} {'free':>7} {'unseen':>7} | {'paper exact':>11} {'exact cold':>11} "
           f"{'speedup':>8} {f'cold x{args.workers}':>10} {'speedup':>8} {'exact warm':>10} "
           f"{'exact incr':>10} {'R* 500':>8} | {'paper CNN':>9} {'CNN':>7}")

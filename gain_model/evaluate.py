@@ -231,6 +231,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--quick", action="store_true", help="fewer maps")
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--markdown", action="store_true", help="also print the tables as Markdown")
     args = ap.parse_args(argv)
     model = GainModel.load(args.weights, threads=args.threads)
     out = Path(args.out)
@@ -240,6 +241,37 @@ def main(argv: list[str] | None = None) -> None:
     res["backend"] = model.backend
     atomic_write_bytes(out / "results.json", json.dumps(res, indent=1).encode())
     print_table(res)
+    if args.markdown:
+        print_markdown(res)
+
+
+def print_markdown(res: dict) -> None:
+    """The per-run table and the per-group totals as Markdown (for docs/gain-model.md)."""
+    def steps(r: dict, key: str) -> str:
+        return " / ".join("–" if r[key][f"{t:.2f}"] is None else str(r[key][f"{t:.2f}"])
+                          for t in THRESHOLDS)
+
+    print("| map | group | start | exact | CNN | frontier | ρ CNN | ρ frontier | argmax quality |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for m in res["maps"]:
+        for r in m["runs"]:
+            print(f"| {m['map']} | {m['group']} | {tuple(r['start'])} | "
+                  f"{steps(r, 'exact_steps')} | {steps(r, 'cnn_steps')} | "
+                  f"{steps(r, 'frontier_steps')} | {r['spearman_cnn']:.3f} | "
+                  f"{r['spearman_frontier']:.3f} | {r['argmax_quality']:.3f} |")
+    print()
+    print("| maps | runs | exact 90 / 95 / 99 % | CNN | CNN vs exact | CNN never reached | "
+          "ρ CNN | ρ frontier |")
+    print("|---|---|---|---|---|---|---|---|")
+    for title, s in [("all", res["summary"])] + sorted(res.get("groups", {}).items()):
+        keys = [f"steps_{t:.2f}" for t in THRESHOLDS]
+        ex = " / ".join(str(s[k]["exact_total"]) for k in keys)
+        cn = " / ".join(str(s[k]["cnn_total"]) for k in keys)
+        ratio = " / ".join("–" if s[k]["ratio"] is None else f"{100 * (s[k]['ratio'] - 1):+.1f} %"
+                           for k in keys)
+        failed = " / ".join(str(s[k]["cnn_failed"]) for k in keys)
+        print(f"| {title} | {s['runs']} | {ex} | {cn} | {ratio} | {failed} | "
+              f"{s['spearman_cnn']:.3f} | {s['spearman_frontier']:.3f} |")
 
 
 def print_table(res: dict) -> None:

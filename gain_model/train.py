@@ -109,6 +109,14 @@ def train(args: argparse.Namespace) -> dict:
                                                                                  // 256)]
     widths = tuple(args.widths) if args.widths else DEFAULT_WIDTHS
     net = GainUNet(3, widths)
+    if args.init:  # fine-tuning: start from trained weights (same architecture)
+        from .model import load_network
+
+        start = load_network(args.init)
+        if tuple(start.widths) != widths:
+            raise SystemExit(f"{args.init}: weights have widths {list(start.widths)}, "
+                             f"this run {list(widths)} (pass --widths)")
+        net.load_state_dict(start.state_dict())
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,
                                                 pct_start=0.1)
@@ -185,6 +193,7 @@ def train(args: argparse.Namespace) -> dict:
         "data": {"file": str(args.data), "samples": len(ds), "maps": n_maps,
                  "train_samples": int(len(train_idx)), "val_maps": int(len(val_maps)),
                  "map_size": ds.size},
+        "init": str(args.init) if args.init else None,
         "steps": step, "batch": args.batch, "lr": args.lr, "seed": args.seed,
         "threads": args.threads, "widths": list(widths), "train_seconds": round(seconds, 1),
         "final_train_loss": running, "final_val_loss": vals[-1] if vals else None,
@@ -214,6 +223,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--val-every", type=int, default=250)
     ap.add_argument("--checkpoint-every", type=int, default=250)
     ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    ap.add_argument("--init", default=None,
+                    help="start from these weights (fine-tuning; a new schedule of --steps)")
     return ap
 
 

@@ -160,6 +160,21 @@ def test_short_training_lowers_the_loss_and_resume_is_exact(tiny_data, tmp_path)
         assert torch.equal(va, vb), k
 
 
+def test_fine_tuning_starts_from_the_given_weights(tiny_data, tmp_path):
+    base = train(_tiny_args(tmp_path / "a", tiny_data))
+    tuned = train(_tiny_args(tmp_path / "b", tiny_data, init=str(tmp_path / "a" / "w.pt"),
+                             lr=1e-3))
+    # the first validation of the fine-tuning run is already near the base run's final one,
+    # far below the base run's first one (a fresh network)
+    first_base, last_base = base["history"][0]["val"], base["history"][-1]["val"]
+    assert tuned["history"][0]["val"] < (first_base + last_base) / 2
+    assert tuned["init"] == str(tmp_path / "a" / "w.pt")
+    other = _tiny_args(tmp_path / "c", tiny_data, init=str(tmp_path / "a" / "w.pt"))
+    other.widths = [4, 4, 8, 8, 8, 8, 16]
+    with pytest.raises(SystemExit, match="widths"):
+        train(other)
+
+
 def test_weights_errors(tmp_path):
     bad = tmp_path / "bad.pt"
     bad.write_bytes(b"this is not a torch file")

@@ -29,8 +29,10 @@ How it is computed (the levers of issue 4, measured in ``bench/bench_gain.py``):
   result equals :func:`~synth.model.visibility.visible_from` (tested); on a 1024^2 city map it
   saves the whole-map copy and summation per field of view.
 * **processes** (``workers=``): the sums over cells are split into contiguous runs of cells, each
-  summed in its own process (:func:`~synth.model.visibility.process_pool`); addition commutes, so
-  the result does not depend on the number of processes (tested).
+  summed in its own process; addition commutes, so the result does not depend on the number of
+  processes (tested).  The pool (:func:`~synth.model.visibility.process_pool`) is started on first
+  use and kept for the life of the process (its start-up, up to about 0.5 s from a fork server
+  once torch is loaded, is paid once, not per call).
 """
 
 from __future__ import annotations
@@ -190,6 +192,20 @@ def resolve_workers(workers: int | None) -> int:
     return workers
 
 
+_POOLS: dict[int, object] = {}
+
+
+def _pool(workers: int):
+    """The process pool of ``workers`` processes, started once and kept (closed at exit)."""
+    pool = _POOLS.get(workers)
+    if pool is None:
+        import atexit
+
+        pool = _POOLS[workers] = process_pool(workers)
+        atexit.register(pool.terminate)
+    return pool
+
+
 def _partial_sum(job: tuple[np.ndarray, np.ndarray, VisibilityModel]) -> np.ndarray:
     free, cells, model = job
     part = np.zeros(free.shape, dtype=np.int32)
@@ -203,13 +219,12 @@ def _accumulate(total: np.ndarray, free: np.ndarray, cells: np.ndarray, sign: in
     with ``workers > 1`` (and enough cells) summed by that many processes."""
     if workers > 1 and len(cells) >= _PARALLEL_MIN_CELLS:
         chunks = np.array_split(cells, 4 * workers)  # contiguous: raster order kept per chunk
-        with process_pool(workers) as pool:
-            for part in pool.imap_unordered(_partial_sum,
-                                            [(free, ch, model) for ch in chunks if len(ch)]):
-                if sign > 0:
-                    total += part
-                else:
-                    total -= part
+        jobs = [(free, ch, model) for ch in chunks if len(ch)]
+        for part in _pool(workers).imap_unordered(_partial_sum, jobs):
+            if sign > 0:
+                total += part
+            else:
+                total -= part
         return
     h, w = free.shape
     if model.model == "permissive" and model.radius is None and h * w <= _WINDOW_MIN_MAP:
