@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -19,8 +21,11 @@ CORPUS = SHARED / "corpus" / "slugs-examples"
 SPECS = ROOT / "specs"
 MAPS = SPECS / "maps"
 
-# the arena cache (synth/model/cache.py) lives in a fresh folder per test session
-os.environ.setdefault("SYNTH_CACHE", tempfile.mkdtemp(prefix="synth-cache-"))
+# the arena cache (synth/model/cache.py) lives in a fresh folder per test session, removed after
+if "SYNTH_CACHE" not in os.environ:
+    _cache = tempfile.mkdtemp(prefix="synth-cache-")
+    os.environ["SYNTH_CACHE"] = _cache
+    atexit.register(shutil.rmtree, _cache, ignore_errors=True)
 
 settings.register_profile("ci", deadline=None, max_examples=40, derandomize=True)
 settings.load_profile("ci")
