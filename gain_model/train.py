@@ -50,12 +50,16 @@ def batch_arrays(ds: GainDataset, idx: np.ndarray, rng: np.random.Generator | No
             np.stack(ms).astype(np.float32))
 
 
-def masked_bce(logits, target, mask):
-    """Mean over free cells of the binary cross entropy (paper V-C), per batch."""
+def masked_bce(logits, target, mask, peak_weight: float = 0.0):
+    """Mean over free cells of the binary cross entropy (paper V-C), per batch.
+
+    ``peak_weight`` a > 0 weights each cell by ``1 + a p`` (p its label), so that the cells of high
+    gain, whose argmax the planner takes, count more; a = 0 is the paper's loss."""
     import torch.nn.functional as F
 
     loss = F.binary_cross_entropy_with_logits(logits, target, reduction="none")
-    return (loss * mask).sum() / mask.sum().clamp(min=1.0)
+    weight = mask * (1.0 + peak_weight * target) if peak_weight else mask
+    return (loss * weight).sum() / weight.sum().clamp(min=1.0)
 
 
 def _torch_save_bytes(obj) -> bytes:
@@ -161,7 +165,7 @@ def train(args: argparse.Namespace) -> dict:
         while step < args.steps:
             idx = rng.choice(train_idx, size=args.batch, replace=False)
             x, y, m = (torch.from_numpy(a) for a in batch_arrays(ds, idx, rng))
-            loss = masked_bce(net(x), y, m)
+            loss = masked_bce(net(x), y, m, args.peak_weight)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -193,7 +197,7 @@ def train(args: argparse.Namespace) -> dict:
         "data": {"file": str(args.data), "samples": len(ds), "maps": n_maps,
                  "train_samples": int(len(train_idx)), "val_maps": int(len(val_maps)),
                  "map_size": ds.size},
-        "init": str(args.init) if args.init else None,
+        "init": str(args.init) if args.init else None, "peak_weight": args.peak_weight,
         "steps": step, "batch": args.batch, "lr": args.lr, "seed": args.seed,
         "threads": args.threads, "widths": list(widths), "train_seconds": round(seconds, 1),
         "final_train_loss": running, "final_val_loss": vals[-1] if vals else None,
@@ -223,6 +227,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--val-every", type=int, default=250)
     ap.add_argument("--checkpoint-every", type=int, default=250)
     ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    ap.add_argument("--peak-weight", type=float, default=0.0,
+                    help="training loss weight 1 + a * label per cell (0: the paper's BCE; the "
+                         "validation loss is always the paper's)")
     ap.add_argument("--init", default=None,
                     help="start from these weights (fine-tuning; a new schedule of --steps)")
     return ap

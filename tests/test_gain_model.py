@@ -16,7 +16,7 @@ from gain_model.data import GainDataset, generate, greedy_exploration, save
 from gain_model.evaluate import HELD_OUT_FAMILY, evaluate, frontier_heuristic, spearman
 from gain_model.features import input_stack, shadow_boundary
 from gain_model.model import WeightsError, load_network, save_weights
-from gain_model.train import parser, train
+from gain_model.train import masked_bce, parser, train
 from gain_model.unet import GainUNet, count_layers
 from synth.model.generators import caves_map, rooms_map
 
@@ -158,6 +158,18 @@ def test_short_training_lowers_the_loss_and_resume_is_exact(tiny_data, tmp_path)
     net_b = load_network(tmp_path / "b" / "w.pt")
     for (k, va), vb in zip(net.state_dict().items(), net_b.state_dict().values(), strict=True):
         assert torch.equal(va, vb), k
+
+
+def test_peak_weighted_loss():
+    import torch.nn.functional as F
+
+    logits = torch.tensor([[0.0, 2.0, -1.0]])
+    target = torch.tensor([[0.0, 1.0, 0.5]])
+    mask = torch.tensor([[1.0, 1.0, 0.0]])  # the third cell is an obstacle
+    bce = F.binary_cross_entropy_with_logits(logits, target, reduction="none")[0]
+    assert torch.isclose(masked_bce(logits, target, mask), (bce[0] + bce[1]) / 2)
+    # a = 3: weights 1 and 1 + 3 * 1 = 4 on the two free cells
+    assert torch.isclose(masked_bce(logits, target, mask, 3.0), (bce[0] + 4 * bce[1]) / 5)
 
 
 def test_fine_tuning_starts_from_the_given_weights(tiny_data, tmp_path):
