@@ -86,20 +86,29 @@ def greedy_exploration(free: np.ndarray, start: tuple[int, int], *, K: int | Non
     return out
 
 
-FAMILIES = ("city", "rooms", "clutter", "caves")
+# each family's generator with its randomised parameters (module docstring)
+_FAMILY_MAPS = {
+    "city": lambda size, seed, rng: city_map(size, seed=seed, scale=float(rng.uniform(0.6, 1.4))),
+    "rooms": lambda size, seed, rng: rooms_map(size, seed=seed, min_room=int(rng.integers(4, 9))),
+    "clutter": lambda size, seed, rng: clutter_map(size, seed=seed,
+                                                   density=float(rng.uniform(0.05, 0.25))),
+    "caves": lambda size, seed, rng: caves_map(size, seed=seed,
+                                               fill=float(rng.uniform(0.40, 0.47))),
+}
+FAMILIES = tuple(_FAMILY_MAPS)
+
+
+def check_families(families: Sequence[str]) -> None:
+    """Raise ``ValueError`` naming the first family that is not one of :data:`FAMILIES`."""
+    for family in families:
+        if family not in FAMILIES:
+            raise ValueError(f"unknown map family {family!r} (known: {', '.join(FAMILIES)})")
 
 
 def family_map(family: str, size: int, seed: int, rng: np.random.Generator) -> np.ndarray:
     """A seeded map of ``family`` with randomised family parameters (module docstring)."""
-    if family == "city":
-        return city_map(size, seed=seed, scale=float(rng.uniform(0.6, 1.4))).free
-    if family == "rooms":
-        return rooms_map(size, seed=seed, min_room=int(rng.integers(4, 9))).free
-    if family == "clutter":
-        return clutter_map(size, seed=seed, density=float(rng.uniform(0.05, 0.25))).free
-    if family == "caves":
-        return caves_map(size, seed=seed, fill=float(rng.uniform(0.40, 0.47))).free
-    raise ValueError(f"unknown map family {family!r} (known: {', '.join(FAMILIES)})")
+    check_families([family])
+    return _FAMILY_MAPS[family](size, seed, rng).free
 
 
 def training_map(seed: int, size: int, family: str = "city") -> np.ndarray:
@@ -143,9 +152,7 @@ def generate(n_maps: int, size: int, seed: int, *, families: Sequence[str] = ("c
     on ``workers`` (every map has its own seeds)."""
     from tqdm import tqdm
 
-    for family in families:
-        if family not in FAMILIES:
-            raise ValueError(f"unknown map family {family!r} (known: {', '.join(FAMILIES)})")
+    check_families(families)
     jobs = [(lo, min(lo + 20, n_maps), size, seed, tuple(families), explore_eps, window_frac)
             for lo in range(0, n_maps, 20)]
     frees, seens, labels, map_idx = [], [], [], []
@@ -219,9 +226,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--out", default="out/gain_data/train.npz")
     args = ap.parse_args(argv)
     families = [f for f in args.families.split(",") if f]
-    for family in families:
-        if family not in FAMILIES:
-            ap.error(f"--families: unknown map family {family!r} (known: {', '.join(FAMILIES)})")
+    try:
+        check_families(families)
+    except ValueError as exc:
+        ap.error(f"--families: {exc}")
     t0 = time.perf_counter()
     data = generate(args.maps, args.size, args.seed, families=families, workers=args.workers)
     save(data, args.out)

@@ -114,9 +114,12 @@ def train(args: argparse.Namespace) -> dict:
     widths = tuple(args.widths) if args.widths else DEFAULT_WIDTHS
     net = GainUNet(3, widths)
     if args.init:  # fine-tuning: start from trained weights (same architecture)
-        from .model import load_network
+        from .model import WeightsError, load_network
 
-        start = load_network(args.init)
+        try:
+            start = load_network(args.init)
+        except WeightsError as exc:  # one line, no traceback
+            raise SystemExit(str(exc)) from None
         if tuple(start.widths) != widths:
             raise SystemExit(f"{args.init}: weights have widths {list(start.widths)}, "
                              f"this run {list(widths)} (pass --widths)")

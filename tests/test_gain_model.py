@@ -185,6 +185,9 @@ def test_fine_tuning_starts_from_the_given_weights(tiny_data, tmp_path):
     other.widths = [4, 4, 8, 8, 8, 8, 16]
     with pytest.raises(SystemExit, match="widths"):
         train(other)
+    (tmp_path / "junk.pt").write_bytes(b"not weights")
+    with pytest.raises(SystemExit, match="junk.pt"):
+        train(_tiny_args(tmp_path / "d", tiny_data, init=str(tmp_path / "junk.pt")))
 
 
 def test_weights_errors(tmp_path):
