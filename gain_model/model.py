@@ -84,7 +84,8 @@ def load_network(path: str | Path):
     except FileNotFoundError:
         raise WeightsError("weights file not found", file=str(path)) from None
     except Exception as exc:  # torch raises many types for a damaged file
-        raise WeightsError(f"corrupt or unreadable weights file ({type(exc).__name__}: {exc})",
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        raise WeightsError(f"corrupt or unreadable weights file ({type(exc).__name__}: {first})",
                            file=str(path)) from None
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
         got = blob.get("format") if isinstance(blob, dict) else type(blob).__name__
