@@ -18,6 +18,8 @@ reduced to its largest connected free component:
 * ``city``: ``city_map`` with a random block scale 0.6..1.4 (streets, squares, footprints);
 * ``rooms``: ``rooms_map`` with a random minimal room size 4..8 (one-cell walls with doors);
 * ``clutter``: ``clutter_map`` with a random obstacle density 0.05..0.25;
+* ``oblique``: ``oblique_city_map`` (a city turned by a random angle) with a random block scale
+  0.6..1.4;
 * ``caves``: ``caves_map`` with a random initial rock fill 0.40..0.47.
 
 The shipped weights train on ``city``, ``rooms`` and ``clutter``; ``caves`` and the authors' real
@@ -43,6 +45,7 @@ from synth.model.generators import (
     city_map,
     clutter_map,
     largest_component,
+    oblique_city_map,
     rooms_map,
 )
 from synth.model.grid import atomic_write_bytes
@@ -92,6 +95,8 @@ _FAMILY_MAPS = {
     "rooms": lambda size, seed, rng: rooms_map(size, seed=seed, min_room=int(rng.integers(4, 9))),
     "clutter": lambda size, seed, rng: clutter_map(size, seed=seed,
                                                    density=float(rng.uniform(0.05, 0.25))),
+    "oblique": lambda size, seed, rng: oblique_city_map(size, seed=seed,
+                                                        scale=float(rng.uniform(0.6, 1.4))),
     "caves": lambda size, seed, rng: caves_map(size, seed=seed,
                                                fill=float(rng.uniform(0.40, 0.47))),
 }

@@ -88,10 +88,10 @@ def test_data_labels_are_normalized_exact_gain(tiny_data):
 
 
 def test_data_families_and_workers():
-    a = generate(6, 32, seed=5, families=("rooms", "clutter"), workers=2, progress=False)
-    b = generate(6, 32, seed=5, families=("rooms", "clutter"), workers=1, progress=False)
+    a = generate(6, 32, seed=5, families=("rooms", "clutter", "oblique"), workers=2, progress=False)
+    b = generate(6, 32, seed=5, families=("rooms", "clutter", "oblique"), workers=1, progress=False)
     assert all(np.array_equal(a[k], b[k]) for k in a)  # the process count changes nothing
-    assert str(a["families"]) == "rooms,clutter"
+    assert str(a["families"]) == "rooms,clutter,oblique"
     ds_free = np.unpackbits(a["free"], axis=1, count=32 * 32).reshape(-1, 32, 32)
     # map 0 is a rooms crop (one-cell walls), map 1 a clutter crop; different maps, all connected
     assert not np.array_equal(ds_free[0], ds_free[1])

@@ -8,7 +8,14 @@ from conftest import MAPS, REFERENCE_MAPS
 from scipy import ndimage
 
 from synth.errors import MapError
-from synth.model.generators import GENERATORS, arena_map, generate
+from synth.model.generators import (
+    GENERATORS,
+    arena_map,
+    city_map,
+    generate,
+    largest_component,
+    oblique_city_map,
+)
 from synth.model.grid import GridMap, load_map, parse_ascii, save_ascii, save_png
 from synth.model.mapset import shipped_maps
 
@@ -84,6 +91,23 @@ def test_generators_deterministic_and_connected(family):
     _, n_components = ndimage.label(a.free)
     assert n_components == 1
     assert 0.2 < a.n_free / a.free.size < 0.95
+
+
+def test_oblique_city_is_a_turned_city():
+    # 64x64 window of a turned 93x93 city (ceil(sqrt(2) 64) + 2); 0 and 90 degrees are exact
+    big = city_map(93, seed=5).free
+    window = (slice(14, 78), slice(14, 78))
+    assert np.array_equal(oblique_city_map(64, seed=5, angle=0.0).free,
+                          largest_component(big[window]))
+    assert np.array_equal(oblique_city_map(64, seed=5, angle=90.0).free,
+                          largest_component(np.rot90(big)[window]))
+    # the default angle is drawn from the seed: oblique edges are staircases, so many more 2x2
+    # windows hold an odd number of free cells (a corner) than in the axis-aligned city
+    def corners(f: np.ndarray) -> int:
+        n = f[1:, 1:].astype(int) + f[:-1, 1:] + f[1:, :-1] + f[:-1, :-1]
+        return int((n % 2 == 1).sum())
+
+    assert corners(oblique_city_map(64, seed=5).free) > 2 * corners(big[window])
 
 
 def test_arena_is_block_aligned():

@@ -7,6 +7,9 @@
   cell thick and doors.
 * :func:`clutter_map`: random clutter: independent obstacle cells with a given density plus small
   random rectangles.
+* :func:`oblique_city_map`: the city of :func:`city_map` turned by an angle (default: random in
+  [0, 90) degrees), so streets and footprints run at every orientation, as in aerial maps whose
+  grid is not aligned with the streets (the authors' Chicago crops run at about 45 degrees).
 * :func:`caves_map`: caves: random fill smoothed by a cellular automaton (the 4-5 rule), organic
   walls of every orientation and no straight streets; the gain model's held-out family.
 
@@ -182,11 +185,37 @@ def caves_map(
     return GridMap(free, name=f"caves_{height}x{width}_s{seed}")
 
 
-GENERATORS = {"city": city_map, "rooms": rooms_map, "clutter": clutter_map, "caves": caves_map}
+def oblique_city_map(
+    height: int, width: int | None = None, seed: int = 0, scale: float = 1.0,
+    angle: float | None = None,
+) -> GridMap:
+    """A city turned by ``angle`` degrees (random in [0, 90) if None, drawn from ``seed``).
+
+    A :func:`city_map` large enough to cover the turned window (side ``ceil(sqrt(2) max(h, w))``)
+    is rotated about its centre with nearest-neighbour sampling (``scipy.ndimage.rotate``,
+    ``order=0``), and the centre ``height x width`` window is kept."""
+    width = width or height
+    rng = np.random.default_rng([seed, 3])
+    theta = float(rng.uniform(0.0, 90.0)) if angle is None else float(angle)
+    side = int(np.ceil(np.sqrt(2.0) * max(height, width))) + 2
+    # city_map's blocks grow with its side: keep them at the size of a height x width city
+    unit_scale = max(1.0, min(height, width) / 128.0) / max(1.0, side / 128.0)
+    big = city_map(side, seed=seed, scale=scale * unit_scale).free
+    turned = ndimage.rotate(big.astype(np.uint8), theta, reshape=False, order=0, cval=0) > 0
+    r0, c0 = (side - height) // 2, (side - width) // 2
+    free = turned[r0 : r0 + height, c0 : c0 + width]
+    if not free.any():
+        free[height // 2, width // 2] = True
+    free = largest_component(free)
+    return GridMap(free, name=f"oblique_{height}x{width}_s{seed}")
+
+
+GENERATORS = {"city": city_map, "rooms": rooms_map, "clutter": clutter_map,
+              "oblique": oblique_city_map, "caves": caves_map}
 
 
 def generate(family: str, height: int, width: int | None = None, seed: int = 0) -> GridMap:
-    """Generate a map of a named family (``city``, ``rooms``, ``clutter``, ``caves``)."""
+    """Generate a map of a named family (the keys of :data:`GENERATORS`)."""
     return GENERATORS[family](height, width, seed=seed)
 
 
