@@ -196,15 +196,29 @@ def save(data: dict[str, np.ndarray], path: str | Path) -> None:
 
 
 class GainDataset:
-    """The stored pairs, unpacked on access: ``x`` (3, S, S) float32 inputs, ``y`` (S, S) labels."""
+    """The stored pairs, unpacked on access: ``x`` (3, S, S) float32 inputs, ``y`` (S, S) labels.
 
-    def __init__(self, path: str | Path) -> None:
-        with np.load(path) as z:
-            self.size = int(z["size"])
-            self.free = z["free"]
-            self.seen = z["seen"]
-            self.label = z["label"]
-            self.map = z["map"]
+    Several files (of one map size) are read as one data set, in the order given: ``generate(n,
+    size, seed)`` followed by ``generate(m, size, seed + n)`` is ``generate(n + m, size, seed)``
+    when ``n`` is a multiple of the number of families (every map has its own seeds; tested)."""
+
+    def __init__(self, *paths: str | Path) -> None:
+        if not paths:
+            raise ValueError("no data file given")
+        frees, seens, labels, maps, self.size = [], [], [], [], None
+        for path in paths:
+            with np.load(path) as z:
+                size = int(z["size"])
+                if self.size is not None and size != self.size:
+                    raise ValueError(f"{path}: maps of size {size}, the first file has "
+                                     f"{self.size}")
+                self.size = size
+                maps.append(z["map"] + sum(len(f) for f in frees))
+                frees.append(z["free"])
+                seens.append(z["seen"])
+                labels.append(z["label"])
+        self.free, self.seen = np.concatenate(frees), np.concatenate(seens)
+        self.label, self.map = np.concatenate(labels), np.concatenate(maps)
 
     def __len__(self) -> int:
         return len(self.seen)

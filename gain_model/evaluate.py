@@ -2,8 +2,9 @@
 
 Held-out maps, in two groups:
 
-* **other seeds** of the training families: ``city``, ``rooms`` and ``clutter`` maps 128x128 with
-  seeds 90000 and 90001 (training uses crops of maps seeded 0..4499);
+* **other seeds** of the training families: ``city``, ``rooms``, ``clutter`` and ``oblique`` maps
+  128x128 with seeds 90000 and 90001 (training uses crops of maps seeded 0..4499 and
+  10000..11199);
 * **held-out families**, never used in training: ``caves`` maps 128x128 (seeds 90000, 90001) and
   the authors' real 128x128 and 32x32 Chicago building footprints (``../shared/reference/maps``,
   read in place).
@@ -35,7 +36,13 @@ import numpy as np
 from scipy import ndimage, stats
 
 from synth.model.gain import GainField, visible_window
-from synth.model.generators import caves_map, city_map, clutter_map, rooms_map
+from synth.model.generators import (
+    caves_map,
+    city_map,
+    clutter_map,
+    oblique_city_map,
+    rooms_map,
+)
 from synth.model.grid import atomic_write_bytes, load_map
 
 from .features import shadow_boundary
@@ -50,7 +57,8 @@ SEEN_FAMILY, HELD_OUT_FAMILY = "other seeds", "held-out family"
 def heldout_maps(reference_dir: Path | None = None, quick: bool = False
                  ) -> list[tuple[str, str, np.ndarray]]:
     """``(name, group, free)`` of every evaluation map (module docstring)."""
-    trained = (("city", city_map), ("rooms", rooms_map), ("clutter", clutter_map))
+    trained = (("city", city_map), ("rooms", rooms_map), ("clutter", clutter_map),
+               ("oblique", oblique_city_map))
     maps = [(f"{fam}_128_s{s}", SEEN_FAMILY, gen(128, seed=s).free)
             for fam, gen in trained for s in (90000, 90001)]
     maps += [(f"caves_128_s{s}", HELD_OUT_FAMILY, caves_map(128, seed=s).free)

@@ -21,6 +21,7 @@ import argparse
 import io
 import json
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,29 @@ from synth.model.grid import atomic_write_bytes
 
 from .data import GainDataset
 from .features import shadow_boundary
+
+
+class TrainingInputError(ValueError):
+    """Bad input to a training run (data, ``--init`` weights, checkpoint): one line, exit 2."""
+
+
+def load_dataset(paths: Sequence[str | Path]) -> GainDataset:
+    """The stored pairs of ``paths`` (one data set); a missing, unreadable or mismatched file is a
+    :class:`TrainingInputError` naming it."""
+    for path in paths:
+        if not Path(path).is_file():
+            raise TrainingInputError(f"{path}: no such data file (make it with python -m "
+                                     "gain_model.data)")
+        try:
+            with np.load(path) as z:
+                _ = z["size"], z["map"]
+        except (OSError, ValueError, KeyError, EOFError) as exc:  # not an .npz, or not ours
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise TrainingInputError(f"{path}: not a gain data file ({first})") from None
+    try:
+        return GainDataset(*paths)
+    except (ValueError, KeyError) as exc:
+        raise TrainingInputError(str(exc).splitlines()[0]) from None
 
 
 def batch_arrays(ds: GainDataset, idx: np.ndarray, rng: np.random.Generator | None
@@ -105,7 +129,8 @@ def train(args: argparse.Namespace) -> dict:
     torch.manual_seed(args.seed)
     out = Path(args.out)
     ckpt_path = out / "checkpoint.pt"
-    ds = GainDataset(args.data)
+    data_files = [args.data] if isinstance(args.data, (str, Path)) else list(args.data)
+    ds = load_dataset(data_files)
     n_maps = len(ds.free)
     val_maps = np.arange(n_maps)[np.random.default_rng(args.seed).random(n_maps) < 0.05]
     is_val = np.isin(ds.map, val_maps)
@@ -119,9 +144,9 @@ def train(args: argparse.Namespace) -> dict:
         try:
             start = load_network(args.init)
         except WeightsError as exc:  # one line, no traceback
-            raise SystemExit(str(exc)) from None
+            raise TrainingInputError(str(exc)) from None
         if tuple(start.widths) != widths:
-            raise SystemExit(f"{args.init}: weights have widths {list(start.widths)}, "
+            raise TrainingInputError(f"{args.init}: weights have widths {list(start.widths)}, "
                              f"this run {list(widths)} (pass --widths)")
         net.load_state_dict(start.state_dict())
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
@@ -132,7 +157,8 @@ def train(args: argparse.Namespace) -> dict:
     if args.resume and ckpt_path.exists():
         ck = torch.load(ckpt_path, map_location="cpu", weights_only=False)
         if ck["config"]["steps"] != args.steps or tuple(ck["config"]["widths"]) != widths:
-            raise SystemExit(f"{ckpt_path}: checkpoint was made with other --steps/--widths")
+            raise TrainingInputError(f"{ckpt_path}: checkpoint was made with other "
+                                     "--steps/--widths")
         net.load_state_dict(ck["model"])
         opt.load_state_dict(ck["opt"])
         sched.load_state_dict(ck["sched"])
@@ -197,7 +223,7 @@ def train(args: argparse.Namespace) -> dict:
     plot_loss(history, out / "loss_curve.png")
     vals = [h["val"] for h in history if h.get("val") is not None]
     card = {
-        "data": {"file": str(args.data), "samples": len(ds), "maps": n_maps,
+        "data": {"files": [str(f) for f in data_files], "samples": len(ds), "maps": n_maps,
                  "train_samples": int(len(train_idx)), "val_maps": int(len(val_maps)),
                  "map_size": ds.size},
         "init": str(args.init) if args.init else None, "peak_weight": args.peak_weight,
@@ -216,7 +242,8 @@ def train(args: argparse.Namespace) -> dict:
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m gain_model.train",
                                  description="Train the gain U-Net (paper V-C).")
-    ap.add_argument("--data", default="out/gain_data/train.npz")
+    ap.add_argument("--data", nargs="+", default=["out/gain_data/train.npz"],
+                    help="data files of one map size, read as one data set")
     ap.add_argument("--out", default="out/gain_train", help="checkpoint/log folder")
     ap.add_argument("--export", default="gain_model/weights/gain_unet.pt",
                     help="where to write the final weights ('' = do not export)")
@@ -239,7 +266,11 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> None:
-    card = train(parser().parse_args(argv))
+    ap = parser()
+    try:
+        card = train(ap.parse_args(argv))
+    except TrainingInputError as exc:
+        ap.exit(2, f"{ap.prog}: error: {exc}\n")
     print(f"done: {card['steps']} steps, train loss {card['final_train_loss']:.4f}, "
           f"val loss {card['final_val_loss']}, {card['train_seconds']:.0f} s")
 

@@ -16,7 +16,7 @@ from gain_model.data import GainDataset, generate, greedy_exploration, save
 from gain_model.evaluate import HELD_OUT_FAMILY, evaluate, frontier_heuristic, spearman
 from gain_model.features import input_stack, shadow_boundary
 from gain_model.model import WeightsError, load_network, save_weights
-from gain_model.train import masked_bce, parser, train
+from gain_model.train import TrainingInputError, masked_bce, parser, train
 from gain_model.unet import GainUNet, count_layers
 from synth.model.generators import caves_map, rooms_map
 
@@ -99,6 +99,20 @@ def test_data_families_and_workers():
         generate(2, 32, seed=0, families=("forest",), progress=False)
 
 
+def test_data_made_in_pieces_is_one_data_set(tmp_path):
+    fams = ("rooms", "clutter")
+    paths = [tmp_path / f"{n}.npz" for n in ("whole", "a", "b", "other_size")]
+    save(generate(4, 32, seed=5, families=fams, progress=False), paths[0])
+    save(generate(2, 32, seed=5, families=fams, progress=False), paths[1])
+    save(generate(2, 32, seed=7, families=fams, progress=False), paths[2])  # maps 2, 3 of whole
+    whole, parts = GainDataset(paths[0]), GainDataset(paths[1], paths[2])
+    for key in ("free", "seen", "label", "map"):
+        assert np.array_equal(getattr(whole, key), getattr(parts, key)), key
+    save(generate(1, 64, seed=5, families=fams, progress=False), paths[3])
+    with pytest.raises(ValueError, match="other_size.npz: maps of size 64"):
+        GainDataset(paths[0], paths[3])
+
+
 def test_data_cli_rejects_an_unknown_family(capsys):
     from gain_model.data import main
 
@@ -158,6 +172,9 @@ def test_short_training_lowers_the_loss_and_resume_is_exact(tiny_data, tmp_path)
     net_b = load_network(tmp_path / "b" / "w.pt")
     for (k, va), vb in zip(net.state_dict().items(), net_b.state_dict().values(), strict=True):
         assert torch.equal(va, vb), k
+    argsb.steps = 20  # a checkpoint of another schedule is refused, not silently continued
+    with pytest.raises(TrainingInputError, match="other --steps"):
+        train(argsb)
 
 
 def test_peak_weighted_loss():
@@ -183,11 +200,29 @@ def test_fine_tuning_starts_from_the_given_weights(tiny_data, tmp_path):
     assert tuned["init"] == str(tmp_path / "a" / "w.pt")
     other = _tiny_args(tmp_path / "c", tiny_data, init=str(tmp_path / "a" / "w.pt"))
     other.widths = [4, 4, 8, 8, 8, 8, 16]
-    with pytest.raises(SystemExit, match="widths"):
+    with pytest.raises(TrainingInputError, match="widths"):
         train(other)
     (tmp_path / "junk.pt").write_bytes(b"not weights")
-    with pytest.raises(SystemExit, match="junk.pt"):
+    with pytest.raises(TrainingInputError, match="junk.pt"):
         train(_tiny_args(tmp_path / "d", tiny_data, init=str(tmp_path / "junk.pt")))
+
+
+@pytest.mark.parametrize("case", ["missing data", "junk data", "junk init"])
+def test_train_cli_bad_input_is_one_line_exit_2(tmp_path, tiny_data, capsys, case):
+    from gain_model.train import main
+
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not an npz")
+    data = {"missing data": tmp_path / "none.npz", "junk data": junk}.get(case, tiny_data)
+    argv = ["--data", str(data), "--out", str(tmp_path / "o"), "--export", "", "--steps", "2"]
+    if case == "junk init":
+        argv += ["--init", str(junk)]
+    with pytest.raises(SystemExit) as err:
+        main(argv)
+    assert err.value.code == 2
+    msg = capsys.readouterr().err.strip()
+    assert len(msg.splitlines()) == 1 and str(junk if case != "missing data" else data) in msg
+    assert not (tmp_path / "o" / "checkpoint.pt").exists()  # nothing written
 
 
 def test_weights_errors(tmp_path):
