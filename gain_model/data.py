@@ -10,7 +10,9 @@ incrementally by :class:`synth.model.gain.GainField`.  Every state along the way
 * a fraction ``window_frac`` (default 0.3) of the explorations use the receding window K = 5 of
   the planner (paper VII-A) instead of K = infinity, so the network also sees windowed seen sets.
 
-An exploration stops at 99.5 % coverage (or after ``max_steps``).  Maps come from the families
+An exploration stops at 99.5 % coverage or after ``max_steps`` vantage points (default 40; 25 with
+K = 5); maps that need more, such as rooms and clutter at 128x128, reach their last, sparse unseen
+pockets only with a larger ``max_steps``.  Maps come from the families
 named by ``families`` in turn (map ``i`` from ``families[i % len(families)]``), each generated at a
 random size ``size..2 size`` seeded by ``seed + i``, cropped at random to ``size x size`` and
 reduced to its largest connected free component:
@@ -128,7 +130,7 @@ def training_map(seed: int, size: int, family: str = "city") -> np.ndarray:
 
 def _explore_maps(job: tuple) -> tuple[list, list, list, list]:
     """Maps ``lo..hi-1`` of the data set: packed free masks, packed seen sets, labels, map ids."""
-    lo, hi, size, seed, families, explore_eps, window_frac = job
+    lo, hi, size, seed, families, explore_eps, window_frac, max_steps = job
     frees, seens, labels, map_idx = [], [], [], []
     for i in range(lo, hi):
         free = training_map(seed + i, size, families[i % len(families)])
@@ -138,7 +140,7 @@ def _explore_maps(job: tuple) -> tuple[list, list, list, list]:
         cells = np.argwhere(free)
         start = tuple(int(v) for v in cells[rng.integers(len(cells))])
         K = 5 if rng.random() < window_frac else None
-        ex = greedy_exploration(free, start, K=K, max_steps=25 if K else 40, rng=rng,
+        ex = greedy_exploration(free, start, K=K, max_steps=25 if K else max_steps, rng=rng,
                                 explore_eps=explore_eps)
         frees.append(np.packbits(free))
         for seen, gain in zip(ex.seen, ex.gain, strict=True):
@@ -149,8 +151,8 @@ def _explore_maps(job: tuple) -> tuple[list, list, list, list]:
 
 
 def generate(n_maps: int, size: int, seed: int, *, families: Sequence[str] = ("city",),
-             explore_eps: float = 0.2, window_frac: float = 0.3, workers: int = 1,
-             progress: bool = True) -> dict[str, np.ndarray]:
+             explore_eps: float = 0.2, window_frac: float = 0.3, max_steps: int = 40,
+             workers: int = 1, progress: bool = True) -> dict[str, np.ndarray]:
     """Generate the data set as arrays (see the module docstring for the layout).
 
     The maps are explored in chunks of 20, by ``workers`` processes; the result does not depend
@@ -158,8 +160,8 @@ def generate(n_maps: int, size: int, seed: int, *, families: Sequence[str] = ("c
     from tqdm import tqdm
 
     check_families(families)
-    jobs = [(lo, min(lo + 20, n_maps), size, seed, tuple(families), explore_eps, window_frac)
-            for lo in range(0, n_maps, 20)]
+    jobs = [(lo, min(lo + 20, n_maps), size, seed, tuple(families), explore_eps, window_frac,
+             max_steps) for lo in range(0, n_maps, 20)]
     frees, seens, labels, map_idx = [], [], [], []
     bar = tqdm(total=n_maps, desc="maps", unit="map", disable=not progress)
 
@@ -241,6 +243,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--families", default="city,rooms,clutter",
                     help=f"comma-separated map families, taken in turn ({', '.join(FAMILIES)})")
+    ap.add_argument("--max-steps", type=int, default=40,
+                    help="vantage points per exploration with K = infinity (K = 5: 25)")
     ap.add_argument("--workers", type=int, default=1, help="processes (the result is the same)")
     ap.add_argument("--out", default="out/gain_data/train.npz")
     args = ap.parse_args(argv)
@@ -250,7 +254,10 @@ def main(argv: list[str] | None = None) -> None:
     except ValueError as exc:
         ap.error(f"--families: {exc}")
     t0 = time.perf_counter()
-    data = generate(args.maps, args.size, args.seed, families=families, workers=args.workers)
+    if args.max_steps < 1:
+        ap.error("--max-steps: must be at least 1")
+    data = generate(args.maps, args.size, args.seed, families=families,
+                    max_steps=args.max_steps, workers=args.workers)
     save(data, args.out)
     print(f"{len(data['seen'])} samples from {len(data['free'])} maps -> {args.out} "
           f"({time.perf_counter() - t0:.0f} s)")

@@ -99,6 +99,21 @@ def test_data_families_and_workers():
         generate(2, 32, seed=0, families=("forest",), progress=False)
 
 
+def test_data_max_steps_bounds_the_explorations(capsys):
+    from gain_model.data import main
+
+    short = generate(3, 32, seed=5, families=("clutter",), window_frac=0.0, max_steps=3,
+                     progress=False)
+    assert np.bincount(short["map"]).max() <= 3
+    long = generate(3, 32, seed=5, families=("clutter",), window_frac=0.0, max_steps=100,
+                    progress=False)
+    assert len(long["seen"]) > len(short["seen"])
+    assert np.array_equal(long["seen"][:3], short["seen"][:3])  # the same exploration, longer
+    with pytest.raises(SystemExit) as err:
+        main(["--max-steps", "0", "--maps", "1"])
+    assert err.value.code == 2 and "--max-steps" in capsys.readouterr().err
+
+
 def test_data_made_in_pieces_is_one_data_set(tmp_path):
     fams = ("rooms", "clutter")
     paths = [tmp_path / f"{n}.npz" for n in ("whole", "a", "b", "other_size")]
