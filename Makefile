@@ -49,16 +49,21 @@ synth: setup
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
 
-# The gain U-Net's pipeline (docs/gain-model.md): data (~5 min), training (~30 min on 2 idle
-# cores), evaluation on held-out maps (~1 min).  Training exports to out/ first; copy the file to
-# gain_model/weights/ to replace the shipped weights.
+# The gain U-Net's pipeline (docs/gain-model.md), in two stages: stage 1 learns on 64x64 crops,
+# stage 2 fine-tunes on 128x128 crops (the evaluation's and the paper's size).  Data: ~5 min +
+# ~21 min; training: ~30 min + ~21 min on 2 idle cores; evaluation on held-out maps: ~1 min.
+# Training exports to out/ first; copy out/gain_train_128/gain_unet.pt to gain_model/weights/ to
+# replace the shipped weights.
 GAIN_DATA := out/gain_data/train.npz
+GAIN_DATA_128 := out/gain_data/train128.npz
 gain-data: venv
 	$(PY) -m gain_model.data --maps 4500 --size 64 --seed 0 --families city,rooms,clutter --workers $(JOBS) --out $(GAIN_DATA)
+	$(PY) -m gain_model.data --maps 2400 --size 128 --seed 10000 --families city,rooms,clutter,oblique --workers $(JOBS) --out $(GAIN_DATA_128)
 
 gain-train: venv
-	@test -f $(GAIN_DATA) || { echo "$(GAIN_DATA): missing; run make gain-data first"; exit 2; }
+	@for f in $(GAIN_DATA) $(GAIN_DATA_128); do test -f $$f || { echo "$$f: missing; run make gain-data first"; exit 2; }; done
 	$(PY) -m gain_model.train --data $(GAIN_DATA) --steps 10000 --threads $(JOBS) --seed 0 --out out/gain_train --export out/gain_train/gain_unet.pt
+	$(PY) -m gain_model.train --data $(GAIN_DATA_128) --init out/gain_train/gain_unet.pt --batch 8 --lr 1e-3 --steps 8000 --threads $(JOBS) --seed 0 --out out/gain_train_128 --export out/gain_train_128/gain_unet.pt
 
 gain-eval: venv
 	$(PY) -m gain_model.evaluate --starts 2 --threads 1 --out out/gain_eval --img-dir out/gain_eval $(if $(WEIGHTS),--weights $(WEIGHTS),)
