@@ -4,7 +4,7 @@ Held-out maps, in two groups:
 
 * **other seeds** of the training families: ``city``, ``rooms``, ``clutter`` and ``oblique`` maps
   128x128 with seeds 90000 and 90001 (training uses crops of maps seeded 0..4499 and
-  10000..11199);
+  10000..12399);
 * **held-out families**, never used in training: ``caves`` maps 128x128 (seeds 90000, 90001) and
   the authors' real 128x128 and 32x32 Chicago building footprints (``../shared/reference/maps``,
   read in place).
