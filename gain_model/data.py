@@ -24,10 +24,11 @@ reduced to its largest connected free component:
   0.6..1.4;
 * ``caves``: ``caves_map`` with a random initial rock fill 0.40..0.47.
 
-The shipped weights train on ``city``, ``rooms`` and ``clutter`` at 64x64 (stage 1), then on those
-and ``oblique`` at 128x128 (stage 2); ``caves`` and the authors' real maps are kept for evaluation (families never used in training).  Stored compactly in one
-``.npz``: the free masks and seen masks bit-packed, the labels as uint8 (``round(255 g / max g)``),
-the index of each sample's map.  Deterministic for a given seed.
+The shipped weights train on ``city``, ``rooms`` and ``clutter`` at 64x64 (stage 1), then on
+those and ``oblique`` at 128x128 (stage 2); ``caves`` and the authors' real maps are kept for
+evaluation (families never used in training).  Stored compactly in one ``.npz``: the free masks
+and seen masks bit-packed, the labels as uint8 (``round(255 g / max g)``), the index of each
+sample's map.  Deterministic for a given seed.
 """
 
 from __future__ import annotations
