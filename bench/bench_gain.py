@@ -37,9 +37,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from synth.model.gain import GainField, exact_gain, seen_from, visibility_counts  # noqa: E402
+from synth.model.gain import (  # noqa: E402
+    GainField,
+    exact_gain,
+    seen_from,
+    visibility_counts,
+    warm_pool,
+)
 from synth.model.generators import city_map  # noqa: E402
-from synth.model.visibility import VisibilityModel  # noqa: E402
 
 PAPER = {64: (0.499, 0.058), 128: (2.565, 0.071), 256: (36.234, 0.126), 512: (597.797, 0.334),
          1024: (8105.750, 1.194)}
@@ -126,12 +131,7 @@ def main() -> None:
             print("no shipped weights: CNN column skipped", *(str(x.message) for x in w))
             model = None
     if args.workers > 1:
-        from synth.model import gain as gain_mod
-
-        probe = city_map(64, seed=1).free
-        job = (probe, np.argwhere(probe)[:8], VisibilityModel())
-        t = timed(lambda: gain_mod._pool(args.workers).map(gain_mod._partial_sum,
-                                                            [job] * args.workers))
+        t = timed(lambda: warm_pool(args.workers))
         print(f"process pool of {args.workers}: started in {t:.2f} s (once per process)")
     print(f"{'grid':>6} {'free':>7} {'unseen':>7} | {'paper exact':>11} {'exact cold':>11} "
           f"{'speedup':>8} {f'cold x{args.workers}':>10} {'speedup':>8} {'exact warm':>10} "

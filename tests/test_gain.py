@@ -194,3 +194,5 @@ def test_process_pool_sums_equal_one_process(monkeypatch):
     assert np.array_equal(exact_gain(free, seen), one)
     with pytest.raises(ValueError, match="workers"):
         exact_gain(free, seen, workers=0)
+    assert gain_mod.warm_pool(2) == 2 and 2 in gain_mod._POOLS  # started, and kept for reuse
+    assert gain_mod.warm_pool(1) == 1

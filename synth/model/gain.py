@@ -206,6 +206,18 @@ def _pool(workers: int):
     return pool
 
 
+def warm_pool(workers: int | None = None) -> int:
+    """Start the process pool of the parallel sums now (each process computes a few fields of
+    view), so that a later timed gain does not pay for the start; returns the process count.
+    A no-op for one process."""
+    workers = resolve_workers(workers)
+    if workers > 1:
+        probe = np.ones((8, 8), dtype=bool)
+        job = (probe, np.argwhere(probe)[:4], VisibilityModel())
+        _pool(workers).map(_partial_sum, [job] * workers)
+    return workers
+
+
 def _partial_sum(job: tuple[np.ndarray, np.ndarray, VisibilityModel]) -> np.ndarray:
     free, cells, model = job
     part = np.zeros(free.shape, dtype=np.int32)
