@@ -63,7 +63,7 @@ gain-data: venv
 gain-train: venv
 	@for f in $(GAIN_DATA) $(GAIN_DATA_128); do test -f $$f || { echo "$$f: missing; run make gain-data first"; exit 2; }; done
 	$(PY) -m gain_model.train --data $(GAIN_DATA) --steps 10000 --threads $(JOBS) --seed 0 --out out/gain_train --export out/gain_train/gain_unet.pt
-	$(PY) -m gain_model.train --data $(GAIN_DATA_128) --init out/gain_train/gain_unet.pt --batch 8 --lr 1e-3 --steps 8000 --threads $(JOBS) --seed 0 --out out/gain_train_128 --export out/gain_train_128/gain_unet.pt
+	$(PY) -m gain_model.train --data $(GAIN_DATA_128) --init out/gain_train/gain_unet.pt --batch 8 --lr 1e-3 --steps 8000 --peak-weight 2 --threads $(JOBS) --seed 0 --out out/gain_train_128 --export out/gain_train_128/gain_unet.pt
 
 gain-eval: venv
 	$(PY) -m gain_model.evaluate --starts 2 --threads 1 --out out/gain_eval --img-dir out/gain_eval $(if $(WEIGHTS),--weights $(WEIGHTS),)
