@@ -51,7 +51,7 @@ bench: setup
 
 # The gain U-Net's pipeline (docs/gain-model.md), in two stages: stage 1 learns on 64x64 crops,
 # stage 2 fine-tunes on 128x128 crops (the evaluation's and the paper's size).  Data: ~5 min +
-# ~21 min; training: ~30 min + ~21 min on 2 idle cores; evaluation on held-out maps: ~1 min.
+# ~21 min; training: ~30 min + ~25 min on 2 idle cores; evaluation on held-out maps: ~1 min.
 # Training exports to out/ first; copy out/gain_train_128/gain_unet.pt to gain_model/weights/ to
 # replace the shipped weights.
 GAIN_DATA := out/gain_data/train.npz
