@@ -210,16 +210,22 @@ class GainDataset:
             raise ValueError("no data file given")
         frees, seens, labels, maps, self.size = [], [], [], [], None
         for path in paths:
-            with np.load(path) as z:
-                size = int(z["size"])
-                if self.size is not None and size != self.size:
-                    raise ValueError(f"{path}: maps of size {size}, the first file has "
-                                     f"{self.size}")
-                self.size = size
-                maps.append(z["map"] + sum(len(f) for f in frees))
-                frees.append(z["free"])
-                seens.append(z["seen"])
-                labels.append(z["label"])
+            try:
+                with np.load(path) as z:
+                    size, free, seen = int(z["size"]), z["free"], z["seen"]
+                    label, index = z["label"], z["map"]
+            except FileNotFoundError:
+                raise
+            except (OSError, ValueError, KeyError, EOFError) as exc:  # not an .npz, or not ours
+                first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                raise ValueError(f"{path}: not a gain data file ({first})") from None
+            if self.size is not None and size != self.size:
+                raise ValueError(f"{path}: maps of size {size}, the first file has {self.size}")
+            self.size = size
+            maps.append(index + sum(len(f) for f in frees))
+            frees.append(free)
+            seens.append(seen)
+            labels.append(label)
         self.free, self.seen = np.concatenate(frees), np.concatenate(seens)
         self.label, self.map = np.concatenate(labels), np.concatenate(maps)
 
@@ -254,9 +260,9 @@ def main(argv: list[str] | None = None) -> None:
         check_families(families)
     except ValueError as exc:
         ap.error(f"--families: {exc}")
-    t0 = time.perf_counter()
     if args.max_steps < 1:
         ap.error("--max-steps: must be at least 1")
+    t0 = time.perf_counter()
     data = generate(args.maps, args.size, args.seed, families=families,
                     max_steps=args.max_steps, workers=args.workers)
     save(data, args.out)

@@ -39,20 +39,13 @@ class TrainingInputError(ValueError):
 def load_dataset(paths: Sequence[str | Path]) -> GainDataset:
     """The stored pairs of ``paths`` (one data set); a missing, unreadable or mismatched file is a
     :class:`TrainingInputError` naming it."""
-    for path in paths:
-        if not Path(path).is_file():
-            raise TrainingInputError(f"{path}: no such data file (make it with python -m "
-                                     "gain_model.data)")
-        try:
-            with np.load(path) as z:
-                _ = z["size"], z["map"]
-        except (OSError, ValueError, KeyError, EOFError) as exc:  # not an .npz, or not ours
-            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise TrainingInputError(f"{path}: not a gain data file ({first})") from None
     try:
         return GainDataset(*paths)
-    except (ValueError, KeyError) as exc:
-        raise TrainingInputError(str(exc).splitlines()[0]) from None
+    except FileNotFoundError as exc:
+        raise TrainingInputError(f"{exc.filename}: no such data file (make it with python -m "
+                                 "gain_model.data)") from None
+    except ValueError as exc:  # GainDataset's messages name the file
+        raise TrainingInputError(str(exc)) from None
 
 
 def batch_arrays(ds: GainDataset, idx: np.ndarray, rng: np.random.Generator | None
@@ -147,7 +140,7 @@ def train(args: argparse.Namespace) -> dict:
             raise TrainingInputError(str(exc)) from None
         if tuple(start.widths) != widths:
             raise TrainingInputError(f"{args.init}: weights have widths {list(start.widths)}, "
-                             f"this run {list(widths)} (pass --widths)")
+                                     f"this run {list(widths)} (pass --widths)")
         net.load_state_dict(start.state_dict())
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,
