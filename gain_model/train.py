@@ -116,7 +116,7 @@ def train(args: argparse.Namespace) -> dict:
     from tqdm import tqdm
 
     from .model import save_weights
-    from .unet import DEFAULT_WIDTHS, GainUNet
+    from .unet import DEFAULT_WIDTHS, GainUNet, widen
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(args.seed)
@@ -131,17 +131,22 @@ def train(args: argparse.Namespace) -> dict:
                                                                                  // 256)]
     widths = tuple(args.widths) if args.widths else DEFAULT_WIDTHS
     net = GainUNet(3, widths)
-    if args.init:  # fine-tuning: start from trained weights (same architecture)
+    if args.init:  # fine-tuning: start from trained weights
         from .model import WeightsError, load_network
 
         try:
             start = load_network(args.init)
         except WeightsError as exc:  # one line, no traceback
             raise TrainingInputError(str(exc)) from None
-        if tuple(start.widths) != widths:
-            raise TrainingInputError(f"{args.init}: weights have widths {list(start.widths)}, "
-                                     f"this run {list(widths)} (pass --widths)")
-        net.load_state_dict(start.state_dict())
+        if tuple(start.widths) == widths:
+            net.load_state_dict(start.state_dict())
+        else:  # wider levels: the same function to start from, new channels to train
+            try:
+                net = widen(start, widths)
+            except ValueError:
+                raise TrainingInputError(
+                    f"{args.init}: weights have widths {list(start.widths)}, this run "
+                    f"{list(widths)}: --widths must match or widen every level") from None
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,
                                                 pct_start=0.1)
@@ -254,7 +259,8 @@ def parser() -> argparse.ArgumentParser:
                     help="training loss weight 1 + a * label per cell (0: the paper's BCE; the "
                          "validation loss is always the paper's)")
     ap.add_argument("--init", default=None,
-                    help="start from these weights (fine-tuning; a new schedule of --steps)")
+                    help="start from these weights (fine-tuning; a new schedule of --steps); "
+                         "with larger --widths the network is widened first (same function)")
     return ap
 
 

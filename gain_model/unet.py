@@ -78,3 +78,47 @@ def count_layers(model: nn.Module) -> dict[str, int]:
         "upsampled": DEPTH if isinstance(model, GainUNet) else 0,
         "parameters": sum(p.numel() for p in model.parameters()),
     }
+
+
+def widen(net: GainUNet, widths: tuple[int, ...]) -> GainUNet:
+    """A copy of ``net`` with ``widths`` channels per level (each at least the old width) that
+    computes the same function (function-preserving widening, as in Net2Net, Chen et al., ICLR
+    2016, but with zero weights instead of copied channels).
+
+    Each old channel keeps its filter, batch norm and statistics and reads only the old channels
+    (its weights from new channels are zero); a new channel gets a fresh random filter over all
+    its inputs.  So no old channel, and not the head, sees a new one: the output is unchanged
+    until training moves those zero weights (their gradients are not zero).
+    The decoder's concatenated input ``[up(level j), skip(level j-1)]`` is remapped block by
+    block, since widening moves the skip block."""
+    old, new = tuple(net.widths), tuple(int(w) for w in widths)
+    if len(new) != DEPTH + 1 or any(b < a for a, b in zip(old, new, strict=True)):
+        raise ValueError(f"widths {list(new)} cannot widen {list(old)} (same length, each "
+                         "at least the old width)")
+    out = GainUNet(net.in_channels, new)
+    src = dict(net.named_modules())
+
+    def copy_block(dst: ConvBNAct, name: str, in_blocks: list[tuple[int, int, int]]) -> None:
+        """``in_blocks``: (old start, new start, length) of each input block to carry over."""
+        conv, bn = src[name][0], src[name][1]
+        cout = conv.out_channels
+        with torch.no_grad():
+            w = dst[0].weight
+            w[:cout].zero_()  # old output rows see only the old inputs
+            for o0, n0, length in in_blocks:
+                w[:cout, n0:n0 + length] = conv.weight[:, o0:o0 + length]
+            for attr in ("weight", "bias", "running_mean", "running_var"):
+                getattr(dst[1], attr)[:cout] = getattr(bn, attr)
+            dst[1].num_batches_tracked.copy_(bn.num_batches_tracked)
+
+    copy_block(out.stem, "stem", [(0, 0, net.in_channels)])
+    for j in range(1, DEPTH + 1):
+        copy_block(out.down[j - 1], f"down.{j - 1}", [(0, 0, old[j - 1])])
+        copy_block(out.enc[j - 1], f"enc.{j - 1}", [(0, 0, old[j])])
+        copy_block(out.dec[j - 1], f"dec.{j - 1}",
+                   [(0, 0, old[j]), (old[j], new[j], old[j - 1])])
+    with torch.no_grad():
+        out.head.weight.zero_()
+        out.head.weight[:, : old[0]] = net.head.weight
+        out.head.bias.copy_(net.head.bias)
+    return out

@@ -17,7 +17,7 @@ from gain_model.evaluate import HELD_OUT_FAMILY, evaluate, frontier_heuristic, s
 from gain_model.features import input_stack, shadow_boundary
 from gain_model.model import WeightsError, load_network, save_weights
 from gain_model.train import TrainingInputError, masked_bce, parser, train
-from gain_model.unet import GainUNet, count_layers
+from gain_model.unet import GainUNet, count_layers, widen
 from synth.model.generators import caves_map, rooms_map
 
 SMALL = (4, 4, 8, 8, 8, 8, 8)
@@ -47,6 +47,29 @@ def test_unet_layer_counts():
     assert y.shape == (1, 64, 64)
     with pytest.raises(ValueError, match="multiple of 64"):
         net(torch.zeros(1, 3, 48, 64))
+
+
+def test_widening_keeps_the_function_and_trains_the_new_channels():
+    torch.manual_seed(0)
+    net = GainUNet(3, SMALL)
+    net.train()
+    for _ in range(3):  # batch-norm statistics away from their defaults
+        net(torch.rand(4, 3, 64, 64))
+    wide = widen(net, (8, 6, 8, 12, 8, 9, 16))
+    assert wide.widths == (8, 6, 8, 12, 8, 9, 16)
+    x = torch.rand(2, 3, 128, 64)
+    for mode in (False, True):  # eval (running statistics) and train (batch statistics)
+        net.train(mode), wide.train(mode)
+        with torch.no_grad():
+            assert torch.allclose(net(x), wide(x), atol=1e-5)
+    # the zero weights from new channels into old ones get gradients: the new channels train
+    wide.train()
+    wide(x).square().mean().backward()
+    assert wide.dec[0][0].weight.grad[:4, 6 + 4:].abs().sum() > 0  # old rows, new skip channels
+    assert wide.head.weight.grad[:, 4:].abs().sum() > 0
+    assert widen(net, SMALL).widths == SMALL
+    with pytest.raises(ValueError, match="cannot widen"):
+        widen(net, (2, 4, 8, 8, 8, 8, 8))
 
 
 def test_shadow_boundary_excludes_obstacles():
@@ -213,10 +236,16 @@ def test_fine_tuning_starts_from_the_given_weights(tiny_data, tmp_path):
     first_base, last_base = base["history"][0]["val"], base["history"][-1]["val"]
     assert tuned["history"][0]["val"] < (first_base + last_base) / 2
     assert tuned["init"] == str(tmp_path / "a" / "w.pt")
-    other = _tiny_args(tmp_path / "c", tiny_data, init=str(tmp_path / "a" / "w.pt"))
-    other.widths = [4, 4, 8, 8, 8, 8, 16]
+    # wider --widths: the network is widened, and starts where the base run ended
+    wider = _tiny_args(tmp_path / "c", tiny_data, init=str(tmp_path / "a" / "w.pt"), lr=1e-3)
+    wider.widths = [8, 4, 8, 8, 8, 8, 16]
+    widened = train(wider)
+    assert widened["widths"] == [8, 4, 8, 8, 8, 8, 16]
+    assert widened["history"][0]["val"] < (first_base + last_base) / 2
+    narrower = _tiny_args(tmp_path / "c2", tiny_data, init=str(tmp_path / "a" / "w.pt"))
+    narrower.widths = [2, 4, 8, 8, 8, 8, 8]
     with pytest.raises(TrainingInputError, match="widths"):
-        train(other)
+        train(narrower)
     (tmp_path / "junk.pt").write_bytes(b"not weights")
     with pytest.raises(TrainingInputError, match="junk.pt"):
         train(_tiny_args(tmp_path / "d", tiny_data, init=str(tmp_path / "junk.pt")))
