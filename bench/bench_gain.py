@@ -16,12 +16,15 @@ Columns (seconds):
                 vantage point (one field of view per newly seen cell), median of 5 greedy steps
   R* 500        exact gain on 500 candidate cells only (direct method; the planner's case)
   CNN           GainModel.predict (shipped weights), median of 3 after a warm-up
+  hybrid        GainModel.refined: the CNN, then the exact gain at its best --k proposals (local
+                maxima; one field of view each), median of 3; its argmax is the planner's choice
 Runs under 2 s are repeated three times and the median is printed.  Sizes above --max-exact
 (default 256) run the cold columns on a sample of 8000 unseen cells (20 random runs of 400
 consecutive ones) and extrapolate linearly (marked "~"); pass --full to measure them completely
 (1024^2 takes tens of minutes).  The default run takes about 15 minutes, mostly the 1024^2
-incremental column.
-``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--workers W] [--threads N] [--no-cnn]``
+incremental column; ``--no-exact`` times only the CNN and the hybrid (about a minute).
+``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--workers W] [--threads N] [--no-cnn]
+[--no-exact] [--k K]``
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from gain_model.model import PROPOSALS  # noqa: E402  (torch loads only with the CNN)
 from synth.model.gain import (  # noqa: E402
     GainField,
     exact_gain,
@@ -72,6 +76,13 @@ def bench_size(n: int, args, model) -> dict:
     seen = seen_from(free, [l0])
     unseen = np.argwhere(free & ~seen)
     row: dict = {"n": n, "free": len(cells), "unseen": len(unseen)}
+    if model is not None:
+        model.predict(free, seen)
+        row["cnn"] = statistics.median(timed(lambda: model.predict(free, seen)) for _ in range(3))
+        row["hybrid"] = statistics.median(timed(lambda: model.refined(free, seen, k=args.k))
+                                          for _ in range(3))
+    if args.no_exact:
+        return row
     if n <= args.max_exact or args.full:
         row["cold"] = timed_median(lambda: exact_gain(free, seen, workers=1))
         row["par"] = timed_median(lambda: exact_gain(free, seen, workers=args.workers))
@@ -104,9 +115,6 @@ def bench_size(n: int, args, model) -> dict:
     row["incr"] = statistics.median(steps)
     cand = cells[rng.choice(len(cells), size=min(500, len(cells)), replace=False)]
     row["cand"] = timed(lambda: exact_gain(free, seen, [tuple(c) for c in cand], method="direct"))
-    if model is not None:
-        model.predict(free, seen)
-        row["cnn"] = statistics.median(timed(lambda: model.predict(free, seen)) for _ in range(3))
     return row
 
 
@@ -118,6 +126,8 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=None, help="CNN threads (default: load-aware)")
     ap.add_argument("--no-cnn", action="store_true")
     ap.add_argument("--workers", type=int, default=2, help="processes of the 'cold xW' column")
+    ap.add_argument("--no-exact", action="store_true", help="only the CNN and hybrid columns")
+    ap.add_argument("--k", type=int, default=PROPOSALS, help="proposals of the hybrid column")
     args = ap.parse_args()
     model = None
     if not args.no_cnn:
@@ -130,21 +140,27 @@ def main() -> None:
         if model.backend != "cnn":
             print("no shipped weights: CNN column skipped", *(str(x.message) for x in w))
             model = None
-    if args.workers > 1:
+    if args.workers > 1 and not args.no_exact:
         t = timed(lambda: warm_pool(args.workers))
         print(f"process pool of {args.workers}: started in {t:.2f} s (once per process)")
     print(f"{'grid':>6} {'free':>7} {'unseen':>7} | {'paper exact':>11} {'exact cold':>11} "
           f"{'speedup':>8} {f'cold x{args.workers}':>10} {'speedup':>8} {'exact warm':>10} "
-          f"{'exact incr':>10} {'R* 500':>8} | {'paper CNN':>9} {'CNN':>7}")
+          f"{'exact incr':>10} {'R* 500':>8} | {'paper CNN':>9} {'CNN':>7} "
+          f"{f'hybrid k={args.k}':>11}")
     for n in args.sizes:
         r = bench_size(n, args, model)
         pe, pc = PAPER.get(n, (float("nan"), float("nan")))
-        est = "~" if r["cold_est"] else " "
         cnn = f"{r['cnn']:.3f}" if "cnn" in r else "-"
-        print(f"{n:>4}^2 {r['free']:>7} {r['unseen']:>7} | {pe:>11.3f} {est}{r['cold']:>10.3f} "
-              f"{pe / r['cold']:>7.1f}x {est}{r['par']:>9.3f} {pe / r['par']:>7.1f}x "
-              f"{r['warm']:>10.3f} {r['incr']:>10.3f} {r['cand']:>8.3f} | "
-              f"{pc:>9.3f} {cnn:>7}", flush=True)
+        hyb = f"{r['hybrid']:.3f}" if "hybrid" in r else "-"
+        if args.no_exact:
+            exact = f"{pe:>11.3f} " + " ".join(f"{'-':>{w}}" for w in (11, 8, 10, 8, 10, 10, 8))
+        else:
+            est = "~" if r["cold_est"] else " "
+            exact = (f"{pe:>11.3f} {est}{r['cold']:>10.3f} {pe / r['cold']:>7.1f}x "
+                     f"{est}{r['par']:>9.3f} {pe / r['par']:>7.1f}x {r['warm']:>10.3f} "
+                     f"{r['incr']:>10.3f} {r['cand']:>8.3f}")
+        print(f"{n:>4}^2 {r['free']:>7} {r['unseen']:>7} | {exact} | {pc:>9.3f} {cnn:>7} "
+              f"{hyb:>11}", flush=True)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,10 @@ Metrics, per map and start:
   (number of shadow-boundary cells in a 17x17 box around l);
 * **argmax quality**: exact gain at the predicted argmax divided by the maximal exact gain.
 
+The same residual decay and argmax quality are measured for the **hybrid** ``GainModel.refined``
+(the CNN proposes the ``k`` cells it rates highest, the exact gain at those cells picks one;
+``--k``, default 16; ``--spacing``), which the planner uses on large maps.
+
 Writes ``OUT/results.json`` and a PNG per map (map, seen set, exact gain, predicted gain).
 """
 
@@ -46,6 +50,7 @@ from synth.model.generators import (
 from synth.model.grid import atomic_write_bytes, load_map
 
 from .features import shadow_boundary
+from .model import PROPOSALS, SPACING
 
 REFERENCE_MAPS = Path(__file__).resolve().parents[1] / ".." / "shared" / "reference" / "maps"
 THRESHOLDS = (0.90, 0.95, 0.99)
@@ -128,7 +133,9 @@ def spearman(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def picture(path: Path, name: str, free: np.ndarray, seen: np.ndarray, exact: np.ndarray,
-            pred: np.ndarray) -> None:
+            pred: np.ndarray, refined: np.ndarray | None = None) -> None:
+    """Map, seen set, exact gain, CNN prediction (red +: argmax); with ``refined`` (the hybrid's
+    exact gain at the CNN's proposals) the proposals are white dots and its choice a cyan x."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -150,6 +157,12 @@ def picture(path: Path, name: str, free: np.ndarray, seen: np.ndarray, exact: np
     for ax, g in ((axes[2], exact), (axes[3], pred)):
         r, c = np.unravel_index(int(np.argmax(g)), g.shape)
         ax.plot(c, r, "r+", ms=10, mew=2)
+    if refined is not None and refined.max() > 0:
+        rows, cols = np.nonzero(refined)
+        axes[3].plot(cols, rows, "o", ms=3, mfc="white", mec="black", mew=0.5)
+        r, c = np.unravel_index(int(np.argmax(refined)), refined.shape)
+        axes[3].plot(c, r, "cx", ms=9, mew=2)
+        axes[3].set_title("CNN prediction (dots: proposals, x: hybrid)", fontsize=9)
     fig.suptitle(name, fontsize=10)
     fig.tight_layout()
     buf = io.BytesIO()
@@ -159,7 +172,10 @@ def picture(path: Path, name: str, free: np.ndarray, seen: np.ndarray, exact: np
 
 
 def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 200,
-             img_dir: Path | None = None) -> dict:
+             img_dir: Path | None = None, k: int = PROPOSALS, spacing: int = SPACING) -> dict:
+    def refined(f: np.ndarray, o: np.ndarray) -> np.ndarray:
+        return model.refined(f, o, k=k, spacing=spacing)
+
     rng = np.random.default_rng(seed)
     per_map = []
     for name, group, free in maps:
@@ -173,35 +189,50 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
             cov_c = predicted_run(free, start, model.predict, max_steps)
             t2 = time.perf_counter()
             cov_h = predicted_run(free, start, frontier_heuristic, max_steps)
-            rho_c, rho_h, quality = [], [], []
+            cov_r = predicted_run(free, start, refined, max_steps)
+            rho_c, rho_h, quality, quality_r = [], [], [], []
             for seen, gain in states:
                 m = free
                 pred = model.predict(free, seen)
                 rho_c.append(spearman(pred[m], gain[m]))
                 rho_h.append(spearman(frontier_heuristic(free, seen)[m], gain[m]))
                 quality.append(float(gain.flat[int(np.argmax(pred))] / gain.max()))
+                best = int(np.argmax(refined(free, seen)))
+                quality_r.append(float(gain.flat[best] / gain.max()))
             runs.append({
                 "start": list(start),
                 "exact_steps": {f"{t:.2f}": steps_to(cov_e, t) for t in THRESHOLDS},
                 "cnn_steps": {f"{t:.2f}": steps_to(cov_c, t) for t in THRESHOLDS},
                 "frontier_steps": {f"{t:.2f}": steps_to(cov_h, t) for t in THRESHOLDS},
-                "final_coverage": {"exact": cov_e[-1], "cnn": cov_c[-1], "frontier": cov_h[-1]},
-                "steps_taken": {"exact": len(cov_e), "cnn": len(cov_c), "frontier": len(cov_h)},
+                "hybrid_steps": {f"{t:.2f}": steps_to(cov_r, t) for t in THRESHOLDS},
+                "final_coverage": {"exact": cov_e[-1], "cnn": cov_c[-1], "frontier": cov_h[-1],
+                                   "hybrid": cov_r[-1]},
+                "steps_taken": {"exact": len(cov_e), "cnn": len(cov_c), "frontier": len(cov_h),
+                                "hybrid": len(cov_r)},
                 "spearman_cnn": float(np.nanmean(rho_c)) if rho_c else None,
                 "spearman_frontier": float(np.nanmean(rho_h)) if rho_h else None,
                 "argmax_quality": float(np.mean(quality)) if quality else None,
+                "hybrid_quality": float(np.mean(quality_r)) if quality_r else None,
                 "exact_seconds": t1 - t0, "cnn_seconds": t2 - t1,
             })
             if s == 0 and img_dir is not None and states:
                 seen, gain = states[min(2, len(states) - 1)]
                 picture(img_dir / f"gain_eval_{name}.png", f"{name}: state after "
                         f"{min(3, len(states))} exact greedy vantage points", free, seen, gain,
-                        model.predict(free, seen))
+                        model.predict(free, seen), refined(free, seen))
         per_map.append({"map": name, "group": group, "shape": list(free.shape),
                         "free": int(free.sum()), "runs": runs})
     groups = sorted({m["group"] for m in per_map})
-    return {"maps": per_map, "summary": summarize(per_map),
-            "groups": {g: summarize([m for m in per_map if m["group"] == g]) for g in groups}}
+    families = sorted({family_of(m["map"]) for m in per_map})
+    return {"maps": per_map, "summary": summarize(per_map), "k": k, "spacing": spacing,
+            "groups": {g: summarize([m for m in per_map if m["group"] == g]) for g in groups},
+            "families": {f: summarize([m for m in per_map if family_of(m["map"]) == f])
+                         for f in families}}
+
+
+def family_of(name: str) -> str:
+    """``city_128_s90000`` -> ``city``; the authors' Chicago maps -> ``real``."""
+    return "real" if name.startswith("chicago") else name.split("_")[0]
 
 
 def summarize(per_map: list[dict]) -> dict:
@@ -214,14 +245,19 @@ def summarize(per_map: list[dict]) -> dict:
         ok = [(e, c) for e, c in zip(ex, cn, strict=True) if e is not None and c is not None]
         fr = [r["frontier_steps"][key] for r in runs]
         okf = [(e, f) for e, f in zip(ex, fr, strict=True) if e is not None and f is not None]
+        hy = [r["hybrid_steps"][key] for r in runs]
+        okh = [(e, h) for e, h in zip(ex, hy, strict=True) if e is not None and h is not None]
         out[f"steps_{key}"] = {
             "exact_total": sum(e for e, _ in ok), "cnn_total": sum(c for _, c in ok),
             "ratio": (sum(c for _, c in ok) / sum(e for e, _ in ok)) if ok else None,
             "cnn_failed": sum(1 for e, c in zip(ex, cn, strict=True) if e and c is None),
             "frontier_ratio": (sum(f for _, f in okf) / sum(e for e, _ in okf)) if okf else None,
             "frontier_failed": sum(1 for e, f in zip(ex, fr, strict=True) if e and f is None),
+            "hybrid_total": sum(h for _, h in okh),
+            "hybrid_ratio": (sum(h for _, h in okh) / sum(e for e, _ in okh)) if okh else None,
+            "hybrid_failed": sum(1 for e, h in zip(ex, hy, strict=True) if e and h is None),
         }
-    for k in ("spearman_cnn", "spearman_frontier", "argmax_quality"):
+    for k in ("spearman_cnn", "spearman_frontier", "argmax_quality", "hybrid_quality"):
         vals = [r[k] for r in runs if r[k] is not None]
         out[k] = float(np.mean(vals)) if vals else None
     return out
@@ -240,12 +276,19 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--quick", action="store_true", help="fewer maps")
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--markdown", action="store_true", help="also print the tables as Markdown")
+    ap.add_argument("--k", type=int, default=PROPOSALS,
+                    help="proposals of the hybrid (CNN proposes, exact gain decides)")
+    ap.add_argument("--spacing", type=int, default=SPACING,
+                    help="the hybrid's proposals are local maxima over 2 S + 1 cells")
     args = ap.parse_args(argv)
     model = GainModel.load(args.weights, threads=args.threads)
     out = Path(args.out)
     img = Path(args.img_dir) if args.img_dir else out
+    if args.k < 1 or args.spacing < 0:
+        ap.error(f"--k must be at least 1 and --spacing at least 0, got {args.k}, "
+                 f"{args.spacing}")
     res = evaluate(model, heldout_maps(quick=args.quick), starts=args.starts, seed=args.seed,
-                   img_dir=img)
+                   img_dir=img, k=args.k, spacing=args.spacing)
     res["backend"] = model.backend
     atomic_write_bytes(out / "results.json", json.dumps(res, indent=1).encode())
     print_table(res)
@@ -259,18 +302,21 @@ def print_markdown(res: dict) -> None:
         return " / ".join("–" if r[key][f"{t:.2f}"] is None else str(r[key][f"{t:.2f}"])
                           for t in THRESHOLDS)
 
-    print("| map | group | start | exact | CNN | frontier | ρ CNN | ρ frontier | argmax quality |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| map | group | start | exact | CNN | hybrid | frontier | ρ CNN | ρ frontier | "
+          "argmax quality CNN | hybrid |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for m in res["maps"]:
         for r in m["runs"]:
             print(f"| {m['map']} | {m['group']} | {tuple(r['start'])} | "
                   f"{steps(r, 'exact_steps')} | {steps(r, 'cnn_steps')} | "
+                  f"{steps(r, 'hybrid_steps')} | "
                   f"{steps(r, 'frontier_steps')} | {r['spearman_cnn']:.3f} | "
-                  f"{r['spearman_frontier']:.3f} | {r['argmax_quality']:.3f} |")
+                  f"{r['spearman_frontier']:.3f} | {r['argmax_quality']:.3f} | "
+                  f"{r['hybrid_quality']:.3f} |")
     print()
     print("| maps | runs | exact 90 / 95 / 99 % | CNN | CNN vs exact | CNN never reached | "
-          "ρ CNN | ρ frontier |")
-    print("|---|---|---|---|---|---|---|---|")
+          "hybrid vs exact | ρ CNN | ρ frontier |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for title, s in [("all", res["summary"])] + sorted(res.get("groups", {}).items()):
         keys = [f"steps_{t:.2f}" for t in THRESHOLDS]
         ex = " / ".join(str(s[k]["exact_total"]) for k in keys)
@@ -278,22 +324,25 @@ def print_markdown(res: dict) -> None:
         ratio = " / ".join("–" if s[k]["ratio"] is None else f"{100 * (s[k]['ratio'] - 1):+.1f} %"
                            for k in keys)
         failed = " / ".join(str(s[k]["cnn_failed"]) for k in keys)
-        print(f"| {title} | {s['runs']} | {ex} | {cn} | {ratio} | {failed} | "
+        hyb = " / ".join("–" if s[k]["hybrid_ratio"] is None
+                         else f"{100 * (s[k]['hybrid_ratio'] - 1):+.1f} %" for k in keys)
+        print(f"| {title} | {s['runs']} | {ex} | {cn} | {ratio} | {failed} | {hyb} | "
               f"{s['spearman_cnn']:.3f} | {s['spearman_frontier']:.3f} |")
 
 
 def print_table(res: dict) -> None:
-    print(f"{'map':28s} {'start':>10s} | exact 90/95/99 | cnn 90/95/99 | frontier 90/95/99 | "
-          "rho cnn | rho frontier | argmax q")
+    print(f"{'map':28s} {'start':>10s} | exact 90/95/99 | cnn 90/95/99 | hybrid 90/95/99 | "
+          "frontier 90/95/99 | rho cnn | rho frontier | argmax q cnn hybrid")
     for m in res["maps"]:
         for r in m["runs"]:
             e = "/".join(str(r["exact_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
             c = "/".join(str(r["cnn_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
             f = "/".join(str(r["frontier_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
+            h = "/".join(str(r["hybrid_steps"][f"{t:.2f}"]) for t in THRESHOLDS)
             print(f"{m['map'][:28]:28s} {str(tuple(r['start'])):>10s} | {e:>14s} | {c:>12s} | "
-                  f"{f:>17s} | "
+                  f"{h:>15s} | {f:>17s} | "
                   f"{_f(r['spearman_cnn'])} | {_f(r['spearman_frontier']):>12s} | "
-                  f"{_f(r['argmax_quality'])}")
+                  f"{_f(r['argmax_quality'])} {_f(r['hybrid_quality'])}")
         for r in m["runs"]:
             if r["cnn_steps"]["0.90"] is None or r["frontier_steps"]["0.90"] is None:
                 fc, st = r["final_coverage"], r["steps_taken"]
@@ -306,10 +355,20 @@ def print_table(res: dict) -> None:
             k = f"steps_{t:.2f}"
             print(f"{int(t * 100)} % coverage: exact {s[k]['exact_total']} steps, cnn "
                   f"{s[k]['cnn_total']} steps, ratio {_f(s[k]['ratio'])}, cnn never reached: "
-                  f"{s[k]['cnn_failed']}; frontier ratio {_f(s[k]['frontier_ratio'])}, never "
-                  f"reached: {s[k]['frontier_failed']}")
+                  f"{s[k]['cnn_failed']}; hybrid {s[k]['hybrid_total']} steps, ratio "
+                  f"{_f(s[k]['hybrid_ratio'])}, never reached: {s[k]['hybrid_failed']}; frontier "
+                  f"ratio {_f(s[k]['frontier_ratio'])}, never reached: {s[k]['frontier_failed']}")
         print(f"mean Spearman rho: cnn {_f(s['spearman_cnn'])}, frontier heuristic "
-              f"{_f(s['spearman_frontier'])}; mean argmax quality {_f(s['argmax_quality'])}")
+              f"{_f(s['spearman_frontier'])}; mean argmax quality: cnn {_f(s['argmax_quality'])}, "
+              f"hybrid {_f(s['hybrid_quality'])}")
+    print("-- per family: extra greedy steps against the exact gain at 90 / 95 / 99 %")
+    for fam, s in res.get("families", {}).items():
+        def pct(key: str, s: dict = s) -> str:
+            return " / ".join("-" if s[f"steps_{t:.2f}"][key] is None
+                              else f"{100 * (s[f'steps_{t:.2f}'][key] - 1):+.1f}"
+                              for t in THRESHOLDS)
+        print(f"{fam:>8s} ({s['runs']} runs): cnn {pct('ratio')} %, hybrid {pct('hybrid_ratio')} "
+              f"%; rho cnn {_f(s['spearman_cnn'])}")
 
 
 def _f(v) -> str:

@@ -6,6 +6,10 @@ count set deliberately); without weights it falls back to the exact gain with a 
 ``g / max_L g``, paper V-C trains on that), zero off free cells; the planner only needs its argmax.
 The exact fallback returns the normalized exact gain, so both backends share one scale.
 
+``model.refined(grid, seen)`` is the hybrid the planner uses on large maps: the CNN proposes a few
+vantage points (the cells it rates highest, :func:`proposals`) and the exact gain, computed at
+those cells only (one field of view each), decides among them.
+
 Weights file: ``torch.save`` of a dict ``{"format": "gain_model/1", "widths": [...],
 "channels": [...], "state_dict": {...}, "card": {...}}`` loaded with ``weights_only=True``.
 """
@@ -28,6 +32,8 @@ from .features import CHANNELS, input_stack, normalized_label, pad, padded_shape
 FORMAT = "gain_model/1"
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
 DEFAULT_WEIGHTS = WEIGHTS_DIR / "gain_unet.pt"
+PROPOSALS = 16  # vantage points the CNN proposes to the exact gain (docs/gain-model.md section 4)
+SPACING = 0  # > 0: proposals only at local maxima over (2 SPACING + 1)^2 windows
 
 
 class WeightsError(SynthError):
@@ -129,6 +135,34 @@ def fuse_batchnorm(net):
     return fused
 
 
+def proposals(score: np.ndarray, allowed: np.ndarray, spacing: int = SPACING,
+              limit: int | None = None) -> np.ndarray:
+    """The cells of ``allowed`` by decreasing ``score`` (ties in raster order), as an (n, 2) array
+    of (row, col); only the best ``limit`` if given.  ``spacing`` s > 0 keeps only the local
+    maxima of ``score`` over their ``(2 s + 1)^2`` window (among allowed cells), so that the
+    proposals spread over several peaks; s = 0 (the default) keeps every cell: on the evaluation
+    maps the plain best cells did as well as or better than the spread ones
+    (docs/gain-model.md section 4)."""
+    masked = np.where(allowed, score, -np.inf)
+    keep = allowed
+    if spacing > 0:
+        from scipy import ndimage
+
+        peak = ndimage.maximum_filter(masked, size=2 * spacing + 1, mode="constant",
+                                      cval=-np.inf)
+        keep = allowed & (masked >= peak)
+    cells = np.argwhere(keep)
+    values = -masked[cells[:, 0], cells[:, 1]]
+    if limit is not None and limit < len(cells):
+        # the best `limit` (ties at the boundary broken in raster order, as a full sort would)
+        cut = np.partition(values, limit - 1)[limit - 1]
+        first = np.flatnonzero(values < cut)
+        tied = np.flatnonzero(values == cut)[: limit - len(first)]
+        pick = np.concatenate([first, tied])
+        cells, values = cells[np.sort(pick)], values[np.sort(pick)]
+    return cells[np.argsort(values, kind="stable")]
+
+
 class GainModel:
     """The planner's gain: the CNN (``backend == "cnn"``) or the exact fallback (``"exact"``)."""
 
@@ -176,6 +210,36 @@ class GainModel:
             out = self._forward(free, seen_mask)
             if candidates is not None:
                 out[~candidate_mask(candidates, free)] = 0.0
+        return out
+
+    def refined(self, grid: object, seen: object, candidates: object | None = None, *,
+                k: int = PROPOSALS, spacing: int = SPACING) -> np.ndarray:
+        """The exact gain g (paper eq. 1, a count of cells) at the CNN's ``k`` best cells among
+        the free cells (of ``candidates`` if given; see :func:`proposals` for ``spacing``), zero
+        elsewhere; its argmax is the planner's next vantage point.  If none of the ``k`` has
+        gain left, the next ``k`` are tried, and so on, so the argmax has positive gain whenever
+        some candidate has.  The exact backend returns the exact gain at all candidates."""
+        free = as_free_grid(grid)
+        seen_mask = as_seen_mask(seen, free.shape)
+        allowed = free if candidates is None else candidate_mask(candidates, free)
+        if k < 1 or spacing < 0:
+            raise ValueError(f"k must be at least 1 and spacing at least 0, got {k}, {spacing}")
+        if self.net is None:
+            return exact_gain(free, seen_mask, allowed)
+        score = self._forward(free, seen_mask)
+        cells = proposals(score, allowed, spacing, limit=k)  # the usual case: one chunk
+        out = np.zeros(free.shape, dtype=np.float64)
+        lo = 0
+        while lo < len(cells):
+            chunk = np.zeros(free.shape, dtype=bool)
+            chunk[cells[lo:lo + k, 0], cells[lo:lo + k, 1]] = True
+            gain = exact_gain(free, seen_mask, chunk, method="direct")
+            out[chunk] = gain[chunk]
+            if gain.max() > 0:
+                break
+            if lo == 0:  # nothing left to see at the best k: walk down the full order
+                cells = proposals(score, allowed, spacing)
+            lo += k
         return out
 
     def _forward(self, free: np.ndarray, seen: np.ndarray) -> np.ndarray:

@@ -138,7 +138,9 @@ def slugs_winning(problem, backend: str, slugs_path: str | None = None) -> tuple
 
 
 def gain_function(kind: str, vantage_area: int):
-    """exact | cnn | auto (the CNN above 256^2 cells when weights exist, else exact)."""
+    """exact | cnn | hybrid | auto.  ``hybrid``: the CNN proposes vantage points among the
+    candidates (R*), the exact gain at those few cells decides (``GainModel.refined``).  ``auto``:
+    the exact gain up to 256^2 cells, above that the hybrid when weights exist, else exact."""
     from synth.model.gain import exact_gain
 
     def exact(free, seen, cand):
@@ -155,7 +157,10 @@ def gain_function(kind: str, vantage_area: int):
     def cnn(free, seen, cand):
         return model.predict(free, seen)
 
-    return cnn, "cnn"
+    def hybrid(free, seen, cand):
+        return model.refined(free, seen, cand)
+
+    return (cnn, "cnn") if kind == "cnn" else (hybrid, "hybrid")
 
 
 # reach -----------------------------------------------------------------------------------------
@@ -317,7 +322,7 @@ def _simulate_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, default=None, help="time steps (default: spec's, 60)")
     p.add_argument("--target", default=None,
                    help="random | evasive | keyboard | scripted:FILE (default: spec's)")
-    p.add_argument("--gain", choices=("exact", "cnn", "auto"), default=None)
+    p.add_argument("--gain", choices=("exact", "cnn", "hybrid", "auto"), default=None)
     p.add_argument("--baseline", choices=("still",), default=None,
                    help="surveillance only: a winning strategy that keeps still when it can")
     p.add_argument("--seed", type=int, default=None)

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import MAPS
 
@@ -119,3 +120,28 @@ def test_main_job_writes_everything(arena_spec, tmp_path):
     assert summary["realizable"] and summary["check"]["sound"]
     leftovers = [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
     assert not leftovers
+
+
+def test_simulate_with_the_hybrid_gain(arena_spec, tmp_path):
+    from synth.commands import gain_function
+    from synth.model.gain import exact_gain
+
+    r = synth("simulate", str(arena_spec), "--json", "--gain", "hybrid", "--no-pictures",
+              "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["gain"] == "hybrid" and out["guard_violations"] == 0
+    # the hybrid is the exact gain at the CNN's proposals among the candidates (R*)
+    fn, used = gain_function("hybrid", 100)
+    assert used == "hybrid"
+    free = np.ones((20, 20), dtype=bool)
+    free[5:15, 9] = False
+    seen = np.zeros_like(free)
+    seen[:, :9] = True
+    cand = np.zeros_like(free)
+    cand[:, 5:12] = True
+    g = fn(free, seen, cand)
+    assert g.max() > 0 and not (g * ~cand).any()
+    assert np.array_equal(g[g > 0], exact_gain(free, seen)[g > 0])
+    assert gain_function("auto", 100)[1] == "exact"
+    assert gain_function("auto", 512 * 512)[1] == "hybrid"

@@ -168,8 +168,66 @@ def test_evaluation_reports_steps_rank_correlation_and_groups(tmp_path):
     assert run["exact_steps"]["0.90"] is not None
     assert run["exact_steps"]["0.90"] <= run["exact_steps"]["0.99"]
     assert -1 <= run["spearman_cnn"] <= 1 and 0 <= run["argmax_quality"] <= 1
+    # the hybrid's first proposal is the CNN's argmax, so it never chooses worse
+    assert run["argmax_quality"] <= run["hybrid_quality"] <= 1
+    assert run["hybrid_steps"]["0.90"] is not None
     assert set(res["groups"]) == {HELD_OUT_FAMILY}
     assert (tmp_path / "gain_eval_rooms_32.png").stat().st_size > 1000
+
+
+def test_proposals_best_first_or_local_maxima():
+    from gain_model.model import proposals
+
+    score = np.zeros((6, 9))
+    score[1, 1], score[1, 2] = 0.9, 0.8  # one peak and its shoulder
+    score[4, 7] = 0.5
+    score[4, 4] = 0.95
+    allowed = np.ones_like(score, dtype=bool)
+    best = [tuple(c) for c in proposals(score, allowed)]
+    assert best[:4] == [(4, 4), (1, 1), (1, 2), (4, 7)] and len(best) == score.size
+    assert best[4:] == [tuple(c) for c in np.argwhere(score == 0)]  # ties in raster order
+    for limit in (1, 3, 4, 6, 54, 99):
+        assert [tuple(c) for c in proposals(score, allowed, limit=limit)] == best[:limit]
+    peaks = [tuple(c) for c in proposals(score, allowed, spacing=1)]
+    assert peaks[:3] == [(4, 4), (1, 1), (4, 7)] and (1, 2) not in peaks  # no shoulder
+    allowed[4, 4] = False  # not a candidate: the next cell leads
+    assert tuple(proposals(score, allowed, limit=2)[0]) == (1, 1)
+    assert len(proposals(score, allowed)) == allowed.sum()
+
+
+def test_refined_gain_is_exact_at_the_cnn_proposals(monkeypatch):
+    model = GainModel.load(threads=1)
+    free = caves_map(64, seed=3).free
+    seen = np.zeros_like(free)
+    seen[:, :30] = True
+    exact = exact_gain(free, seen)
+    pred = model.predict(free, seen)
+    ref = model.refined(free, seen, k=5)
+    chosen = ref > 0
+    assert 1 <= chosen.sum() <= 5
+    assert np.array_equal(ref[chosen], exact[chosen])
+    # the CNN's argmax is among the proposals, so the hybrid's choice is at least as good
+    assert exact.flat[int(np.argmax(ref))] >= exact.flat[int(np.argmax(pred))]
+    # candidates restrict the proposals
+    box = np.zeros_like(free)
+    box[40:, 40:] = True
+    assert not (model.refined(free, seen, box, k=5) * ~box).any()
+    # when the best k proposals see nothing new, the next k are tried
+    from synth.model.gain import seen_from
+
+    vantage = [tuple(c) for c in np.argwhere(free)[::300][:3]]
+    omega = seen_from(free, vantage)
+    score = free.astype(float)
+    for c in vantage:  # the CNN "prefers" the vantage points, whose gain is zero
+        score[c] = 2.0
+    monkeypatch.setattr(model, "_forward", lambda f, o: score)
+    ref = model.refined(free, omega, k=3)
+    assert ref.max() > 0 and all(ref[c] == 0 for c in vantage)
+    assert np.array_equal(ref[ref > 0], exact_gain(free, omega)[ref > 0])
+    with pytest.raises(ValueError, match="k must be"):
+        model.refined(free, seen, k=0)
+    assert model.refined(free, omega, k=3, spacing=2).max() > 0
+    assert np.array_equal(GainModel(None).refined(free, seen), exact)
 
 
 def test_greedy_exploration_increases_coverage():

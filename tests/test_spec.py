@@ -64,6 +64,10 @@ def test_defaults() -> None:
     assert s.objective == "GF" and s.k == 3 and s.block is None and s.visibility is None
     assert s.patrol_k == 5 and s.planner_defaults["gain"] == "auto"
     assert isinstance(s.target_start.terms[0], Anywhere)
+    for gain in ("exact", "cnn", "hybrid", "auto"):
+        t = parse_spec(f'map "m.txt"\nagent speed 1 start (0,0)\ntarget speed 1 start anywhere\n'
+                       f"always belief <= 3\nplanner gain {gain}\n", "g.surv")
+        assert t.planner_defaults["gain"] == gain
 
 
 def test_problem_of_the_full_spec() -> None:

@@ -11,7 +11,8 @@ takes a winning-strategy move instead (staying when that is winning).
 
 The planner receives the gain as a function ``gain(free, seen, candidates) -> array`` on the
 *vantage map* (``candidates`` is a boolean mask of the cells that will be read; an exact gain
-computes only those, a CNN may ignore it):
+computes only those, a CNN may ignore it, and the hybrid of ``gain_model`` proposes its best cells
+among them to the exact gain):
 the game's own grid, or for a block abstraction the fine map, where every abstract location is
 represented by the free cell of its block nearest the block's centre.  ``synth`` never imports
 ``gain_model``; the CLI passes the CNN in.
