@@ -15,7 +15,8 @@ Columns (seconds):
   exact incr.   GainField.visit: the incremental update of the whole-map gain for one more
                 vantage point (one field of view per newly seen cell), median of 5 greedy steps
   R* 500        exact gain on 500 candidate cells only (direct method; the planner's case)
-  CNN           GainModel.predict (shipped weights), median of 3 after a warm-up
+  CNN           GainModel.predict (shipped weights), median of 3 after a warm-up; with
+                --symmetries N averaged over N symmetries of the square (N forward passes)
   hybrid        GainModel.refined: the CNN, then the exact gain at its best --k proposals (local
                 maxima; one field of view each), median of 3; its argmax is the planner's choice
 Runs under 2 s are repeated three times and the median is printed.  Sizes above --max-exact
@@ -24,7 +25,7 @@ consecutive ones) and extrapolate linearly (marked "~"); pass --full to measure 
 (1024^2 takes tens of minutes).  The default run takes about 15 minutes, mostly the 1024^2
 incremental column; ``--no-exact`` times only the CNN and the hybrid (about a minute).
 ``python bench/bench_gain.py [--sizes 64 128 ...] [--full] [--workers W] [--threads N] [--no-cnn]
-[--no-exact] [--k K]``
+[--no-exact] [--k K] [--symmetries N]``
 """
 
 from __future__ import annotations
@@ -128,6 +129,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2, help="processes of the 'cold xW' column")
     ap.add_argument("--no-exact", action="store_true", help="only the CNN and hybrid columns")
     ap.add_argument("--k", type=int, default=PROPOSALS, help="proposals of the hybrid column")
+    ap.add_argument("--symmetries", type=int, default=1,
+                    help="CNN averaged over N symmetries of the square (N forward passes)")
     args = ap.parse_args()
     model = None
     if not args.no_cnn:
@@ -135,8 +138,9 @@ def main() -> None:
 
         with warnings.catch_warnings(record=True) as w:
             warnings.simplefilter("always")
-            model = GainModel.load(threads=args.threads)
-        print(f"CNN: {model.threads} torch thread(s)")
+            model = GainModel.load(threads=args.threads, symmetries=args.symmetries)
+        print(f"CNN: {model.threads} torch thread(s), {model.symmetries} symmetr"
+              f"{'y' if model.symmetries == 1 else 'ies'}")
         if model.backend != "cnn":
             print("no shipped weights: CNN column skipped", *(str(x.message) for x in w))
             model = None

@@ -278,10 +278,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--markdown", action="store_true", help="also print the tables as Markdown")
     ap.add_argument("--k", type=int, default=PROPOSALS,
                     help="proposals of the hybrid (CNN proposes, exact gain decides)")
+    ap.add_argument("--symmetries", type=int, default=1,
+                    help="average the CNN over the first N symmetries of the square (N passes)")
     ap.add_argument("--spacing", type=int, default=SPACING,
                     help="the hybrid's proposals are local maxima over 2 S + 1 cells")
     args = ap.parse_args(argv)
-    model = GainModel.load(args.weights, threads=args.threads)
+    if not 1 <= args.symmetries <= 8:
+        ap.error(f"--symmetries must be 1..8, got {args.symmetries}")
+    model = GainModel.load(args.weights, threads=args.threads, symmetries=args.symmetries)
     out = Path(args.out)
     img = Path(args.img_dir) if args.img_dir else out
     if args.k < 1 or args.spacing < 0:
@@ -290,6 +294,7 @@ def main(argv: list[str] | None = None) -> None:
     res = evaluate(model, heldout_maps(quick=args.quick), starts=args.starts, seed=args.seed,
                    img_dir=img, k=args.k, spacing=args.spacing)
     res["backend"] = model.backend
+    res["symmetries"] = model.symmetries
     atomic_write_bytes(out / "results.json", json.dumps(res, indent=1).encode())
     print_table(res)
     if args.markdown:

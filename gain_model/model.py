@@ -33,6 +33,9 @@ FORMAT = "gain_model/1"
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
 DEFAULT_WEIGHTS = WEIGHTS_DIR / "gain_unet.pt"
 PROPOSALS = 16  # vantage points the CNN proposes to the exact gain (docs/gain-model.md section 4)
+# the symmetries of the square as (quarter turns, then mirror columns); the first n are averaged
+SYMMETRIES = ((0, False), (2, False), (1, False), (3, False), (0, True), (2, True), (1, True),
+              (3, True))
 SPACING = 0  # > 0: proposals only at local maxima over (2 SPACING + 1)^2 windows
 
 
@@ -166,9 +169,12 @@ def proposals(score: np.ndarray, allowed: np.ndarray, spacing: int = SPACING,
 class GainModel:
     """The planner's gain: the CNN (``backend == "cnn"``) or the exact fallback (``"exact"``)."""
 
-    def __init__(self, net=None, threads: int | None = None) -> None:
+    def __init__(self, net=None, threads: int | None = None, symmetries: int = 1) -> None:
+        if not 1 <= symmetries <= len(SYMMETRIES):
+            raise ValueError(f"symmetries must be 1..{len(SYMMETRIES)}, got {symmetries}")
         self.net = net
         self.threads = threads or default_threads()
+        self.symmetries = symmetries
         self._infer = None
         if net is not None:
             import torch
@@ -186,16 +192,18 @@ class GainModel:
 
     @classmethod
     def load(cls, path: str | Path | None = None, *, threads: int | None = None,
-             fallback: bool = True) -> GainModel:
+             fallback: bool = True, symmetries: int = 1) -> GainModel:
         """Load the shipped (or the given) weights.  A missing default file falls back to the exact
         gain with a warning (``fallback=False``: raise instead); a corrupt or mismatched file, or a
-        missing explicitly given one, raises :class:`WeightsError`."""
+        missing explicitly given one, raises :class:`WeightsError`.  ``symmetries`` n > 1 averages
+        the prediction over the first n symmetries of the square (:data:`SYMMETRIES`; n forward
+        passes)."""
         target = Path(path) if path is not None else DEFAULT_WEIGHTS
         if not target.exists() and path is None and fallback:
             warnings.warn(f"no gain model weights at {target}; falling back to the exact gain "
                           "(slow on large maps)", RuntimeWarning, stacklevel=2)
-            return cls(None, threads)
-        return cls(load_network(target), threads)
+            return cls(None, threads, symmetries)
+        return cls(load_network(target), threads, symmetries)
 
     def predict(self, grid: object, seen: object, candidates: object | None = None
                 ) -> np.ndarray:
@@ -243,6 +251,23 @@ class GainModel:
         return out
 
     def _forward(self, free: np.ndarray, seen: np.ndarray) -> np.ndarray:
+        """The prediction, averaged over ``self.symmetries`` symmetries of the square: visibility,
+        and so the gain, is invariant under them (g(T l; T L, T Omega) = g(l; L, Omega)), the
+        network only approximately."""
+        if self.symmetries == 1:
+            return self._forward_once(free, seen)
+        total = np.zeros(free.shape, dtype=np.float64)
+        for k, flip in SYMMETRIES[: self.symmetries]:
+            f, o = np.rot90(free, k), np.rot90(seen, k)
+            if flip:
+                f, o = f[:, ::-1], o[:, ::-1]
+            out = self._forward_once(np.ascontiguousarray(f), np.ascontiguousarray(o))
+            if flip:
+                out = out[:, ::-1]
+            total += np.rot90(out, -k)
+        return total / self.symmetries
+
+    def _forward_once(self, free: np.ndarray, seen: np.ndarray) -> np.ndarray:
         import torch
 
         torch.set_num_threads(self.threads)

@@ -414,3 +414,29 @@ def test_fused_inference_network_matches_the_trained_one():
     x = torch.rand(2, 3, 64, 128)
     with torch.inference_mode():
         assert torch.allclose(net(x), fuse_batchnorm(net)(x), atol=1e-4)
+
+
+def test_averaging_over_the_symmetries_makes_the_prediction_invariant():
+    free = caves_map(64, 48, seed=5).free  # not square: quarter turns change the shape
+    seen = np.zeros_like(free)
+    seen[:20] = True
+    plain = GainModel.load(threads=1)
+    sym = GainModel.load(threads=1, symmetries=8)
+    p = sym.predict(free, seen)
+    assert p.shape == free.shape and not p[~free].any()
+    for k in range(4):
+        for flip in (False, True):
+            f, o = np.rot90(free, k), np.rot90(seen, k)
+            if flip:
+                f, o = f[:, ::-1], o[:, ::-1]
+            q = sym.predict(np.ascontiguousarray(f), np.ascontiguousarray(o))
+            q = q[:, ::-1] if flip else q
+            assert np.allclose(np.rot90(q, -k), p, atol=1e-5)
+    # the plain network is not invariant, and 8 passes average it
+    rot = np.rot90(plain.predict(np.rot90(free).copy(), np.rot90(seen).copy()), -1)
+    assert not np.allclose(rot, plain.predict(free, seen), atol=1e-3)
+    two = GainModel.load(threads=1, symmetries=2).predict(free, seen)
+    half = np.rot90(plain.predict(np.rot90(free, 2).copy(), np.rot90(seen, 2).copy()), -2)
+    assert np.allclose(two, (plain.predict(free, seen) + half) / 2, atol=1e-6)
+    with pytest.raises(ValueError, match="symmetries"):
+        GainModel.load(threads=1, symmetries=9)
