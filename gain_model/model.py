@@ -224,9 +224,11 @@ class GainModel:
                 k: int = PROPOSALS, spacing: int = SPACING) -> np.ndarray:
         """The exact gain g (paper eq. 1, a count of cells) at the CNN's ``k`` best cells among
         the free cells (of ``candidates`` if given; see :func:`proposals` for ``spacing``), zero
-        elsewhere; its argmax is the planner's next vantage point.  If none of the ``k`` has
-        gain left, the next ``k`` are tried, and so on, so the argmax has positive gain whenever
-        some candidate has.  The exact backend returns the exact gain at all candidates."""
+        elsewhere; its argmax is the planner's next vantage point.  If none of the ``k`` has gain
+        left, the exact gain at all candidates is returned instead (``exact_gain`` then takes the
+        cheaper of one field of view per candidate or per unseen cell; late in an exploration few
+        cells are unseen), so the argmax has positive gain whenever some candidate has.  The exact
+        backend returns the exact gain at all candidates."""
         free = as_free_grid(grid)
         seen_mask = as_seen_mask(seen, free.shape)
         allowed = free if candidates is None else candidate_mask(candidates, free)
@@ -234,21 +236,13 @@ class GainModel:
             raise ValueError(f"k must be at least 1 and spacing at least 0, got {k}, {spacing}")
         if self.net is None:
             return exact_gain(free, seen_mask, allowed)
-        score = self._forward(free, seen_mask)
-        cells = proposals(score, allowed, spacing, limit=k)  # the usual case: one chunk
-        out = np.zeros(free.shape, dtype=np.float64)
-        lo = 0
-        while lo < len(cells):
-            chunk = np.zeros(free.shape, dtype=bool)
-            chunk[cells[lo:lo + k, 0], cells[lo:lo + k, 1]] = True
-            gain = exact_gain(free, seen_mask, chunk, method="direct")
-            out[chunk] = gain[chunk]
-            if gain.max() > 0:
-                break
-            if lo == 0:  # nothing left to see at the best k: walk down the full order
-                cells = proposals(score, allowed, spacing)
-            lo += k
-        return out
+        cells = proposals(self._forward(free, seen_mask), allowed, spacing, limit=k)
+        chosen = np.zeros(free.shape, dtype=bool)
+        chosen[cells[:, 0], cells[:, 1]] = True
+        out = exact_gain(free, seen_mask, chosen, method="direct")
+        if out.max() > 0 or not (allowed & ~chosen).any():
+            return out
+        return exact_gain(free, seen_mask, allowed)
 
     def _forward(self, free: np.ndarray, seen: np.ndarray) -> np.ndarray:
         """The prediction, averaged over ``self.symmetries`` symmetries of the square: visibility,

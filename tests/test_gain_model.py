@@ -212,7 +212,7 @@ def test_refined_gain_is_exact_at_the_cnn_proposals(monkeypatch):
     box = np.zeros_like(free)
     box[40:, 40:] = True
     assert not (model.refined(free, seen, box, k=5) * ~box).any()
-    # when the best k proposals see nothing new, the next k are tried
+    # when the best k proposals see nothing new, the exact gain at all candidates is used
     from synth.model.gain import seen_from
 
     vantage = [tuple(c) for c in np.argwhere(free)[::300][:3]]
@@ -223,7 +223,9 @@ def test_refined_gain_is_exact_at_the_cnn_proposals(monkeypatch):
     monkeypatch.setattr(model, "_forward", lambda f, o: score)
     ref = model.refined(free, omega, k=3)
     assert ref.max() > 0 and all(ref[c] == 0 for c in vantage)
-    assert np.array_equal(ref[ref > 0], exact_gain(free, omega)[ref > 0])
+    assert np.array_equal(ref, exact_gain(free, omega))
+    everything = np.ones_like(free)  # nothing left to see anywhere: zeros, quickly
+    assert not model.refined(free, everything, k=3).any()
     with pytest.raises(ValueError, match="k must be"):
         model.refined(free, seen, k=0)
     assert model.refined(free, omega, k=3, spacing=2).max() > 0
