@@ -442,3 +442,14 @@ def test_averaging_over_the_symmetries_makes_the_prediction_invariant():
     assert np.allclose(two, (plain.predict(free, seen) + half) / 2, atol=1e-6)
     with pytest.raises(ValueError, match="symmetries"):
         GainModel.load(threads=1, symmetries=9)
+
+
+@pytest.mark.parametrize("argv", [["--k", "0"], ["--spacing", "-1"], ["--symmetries", "9"]])
+def test_evaluate_cli_rejects_bad_options(argv, tmp_path, capsys):
+    from gain_model.evaluate import main
+
+    with pytest.raises(SystemExit) as err:
+        main([*argv, "--out", str(tmp_path / "out")])
+    assert err.value.code == 2
+    assert argv[0] in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
