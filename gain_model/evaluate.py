@@ -25,7 +25,8 @@ The same residual decay and argmax quality are measured for the **hybrid** ``Gai
 (the CNN proposes the ``k`` cells it rates highest, the exact gain at those cells picks one;
 ``--k``, default 16; ``--spacing``), which the planner uses on large maps.
 
-Writes ``OUT/results.json`` and a PNG per map (map, seen set, exact gain, predicted gain).
+Writes ``OUT/results.json`` (with every run's coverage curves), a PNG per map (map, seen set, exact
+gain, predicted gain) and ``gain_eval_residual_decay.png`` (the decay curves per map family).
 """
 
 from __future__ import annotations
@@ -214,6 +215,7 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
                 "argmax_quality": float(np.mean(quality)) if quality else None,
                 "hybrid_quality": float(np.mean(quality_r)) if quality_r else None,
                 "exact_seconds": t1 - t0, "cnn_seconds": t2 - t1,
+                "coverage": {"exact": cov_e, "cnn": cov_c, "hybrid": cov_r, "frontier": cov_h},
             })
             if s == 0 and img_dir is not None and states:
                 seen, gain = states[min(2, len(states) - 1)]
@@ -224,10 +226,62 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
                         "free": int(free.sum()), "runs": runs})
     groups = sorted({m["group"] for m in per_map})
     families = sorted({family_of(m["map"]) for m in per_map})
+    if img_dir is not None and per_map:
+        decay_picture(img_dir / "gain_eval_residual_decay.png", per_map)
     return {"maps": per_map, "summary": summarize(per_map), "k": k, "spacing": spacing,
             "groups": {g: summarize([m for m in per_map if m["group"] == g]) for g in groups},
             "families": {f: summarize([m for m in per_map if family_of(m["map"]) == f])
                          for f in families}}
+
+
+DECAY_STYLE = {"exact": ("black", "exact gain"), "cnn": ("tab:blue", "CNN"),
+               "hybrid": ("tab:orange", "hybrid"), "frontier": ("tab:gray", "frontier heuristic")}
+
+
+def decay_picture(path: Path, per_map: list[dict]) -> None:
+    """Residual decay (paper VII-C): the unseen fraction 1 - |Omega| / |L| after each greedy
+    vantage point, one panel per map family, one line per run and gain (log scale; the dotted
+    lines are the 90 / 95 / 99 % coverage thresholds)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    families = sorted({family_of(m["map"]) for m in per_map})
+    cols = min(3, len(families))
+    rows = -(-len(families) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), dpi=100,
+                             squeeze=False)
+    for ax, fam in zip(axes.flat, families, strict=False):
+        runs = [r for m in per_map if family_of(m["map"]) == fam for r in m["runs"]]
+        longest = 0
+        for key, (color, label) in DECAY_STYLE.items():
+            for i, r in enumerate(runs):
+                cov = np.asarray(r["coverage"][key])
+                residual = np.maximum(1.0 - cov, 1e-4)
+                ax.plot(np.arange(1, len(cov) + 1), residual, color=color, lw=1, alpha=0.8,
+                        label=label if i == 0 else None)
+                if key != "frontier":
+                    longest = max(longest, len(cov))
+        for t in THRESHOLDS:
+            ax.axhline(1 - t, color="gray", lw=0.6, ls=":")
+        ax.set_yscale("log")
+        ax.set_ylim(5e-3, 1.0)
+        ax.set_xlim(0, max(5, int(longest * 1.3)))
+        ax.set_title(f"{fam} ({len(runs)} runs)", fontsize=9)
+        ax.set_xlabel("greedy vantage points", fontsize=8)
+        ax.set_ylabel("unseen fraction", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[len(families):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="lower left")
+    fig.suptitle("residual decay: greedy exploration on the exact gain, the CNN, the hybrid and "
+                 "the frontier heuristic", fontsize=10)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def family_of(name: str) -> str:

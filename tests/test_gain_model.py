@@ -173,6 +173,11 @@ def test_evaluation_reports_steps_rank_correlation_and_groups(tmp_path):
     assert run["hybrid_steps"]["0.90"] is not None
     assert set(res["groups"]) == {HELD_OUT_FAMILY}
     assert (tmp_path / "gain_eval_rooms_32.png").stat().st_size > 1000
+    assert (tmp_path / "gain_eval_residual_decay.png").stat().st_size > 1000
+    cov = run["coverage"]
+    assert set(cov) == {"exact", "cnn", "hybrid", "frontier"}
+    assert all(a <= b for a, b in zip(cov["exact"], cov["exact"][1:], strict=False))
+    assert len(cov["exact"]) == run["steps_taken"]["exact"]
 
 
 def test_proposals_best_first_or_local_maxima():
