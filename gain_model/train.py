@@ -7,6 +7,10 @@ learning-rate schedule; each sample gets a random symmetry of the square (rotati
 visibility is invariant under them).  A fixed 5 % of the maps (never their samples) is held out
 for the validation loss.
 
+``--distill N`` (with ``--init``) trains toward ``(p + t) / 2`` instead of p, t being the
+``--init`` network averaged over N symmetries of the square (a fixed teacher, one batched pass of
+N views per batch): self-distillation of the symmetric average into one pass.
+
 Checkpoints (model, optimizer, schedule, step, random states, loss history) are written atomically
 to ``OUT/checkpoint.pt`` every ``--checkpoint-every`` steps and at the end (never half-written:
 temporary file, then rename); ``--resume`` continues from the last one with bit-identical results
@@ -65,6 +69,27 @@ def batch_arrays(ds: GainDataset, idx: np.ndarray, rng: np.random.Generator | No
         ms.append(free)
     return (np.stack(xs).astype(np.float32), np.stack(ys).astype(np.float32),
             np.stack(ms).astype(np.float32))
+
+
+def symmetric_teacher(net, symmetries: int):
+    """``x -> mean over the first n symmetries T of the square of T^-1 sigmoid(net(T x))``: the
+    prediction of ``net`` averaged like ``GainModel(symmetries=n)`` (one batched pass)."""
+    import torch
+
+    from .model import SYMMETRIES, fuse_batchnorm
+
+    fused = fuse_batchnorm(net).eval()
+    syms = SYMMETRIES[:symmetries]
+
+    def teacher(x):
+        with torch.inference_mode():
+            views = [torch.rot90(x.flip(3) if flip else x, k, (2, 3)) for k, flip in syms]
+            outs = torch.sigmoid(fused(torch.cat(views))).split(len(x))
+            back = [torch.rot90(o, -k, (1, 2)) for o, (k, _) in zip(outs, syms, strict=True)]
+            back = [o.flip(2) if flip else o for o, (_, flip) in zip(back, syms, strict=True)]
+            return torch.stack(back).mean(0)
+
+    return teacher
 
 
 def masked_bce(logits, target, mask, peak_weight: float = 0.0):
@@ -147,6 +172,11 @@ def train(args: argparse.Namespace) -> dict:
                 raise TrainingInputError(
                     f"{args.init}: weights have widths {list(start.widths)}, this run "
                     f"{list(widths)}: --widths must match or widen every level") from None
+    if not 1 <= args.distill <= 8:
+        raise TrainingInputError(f"--distill must be 1..8, got {args.distill}")
+    if args.distill > 1 and not args.init:
+        raise TrainingInputError("--distill needs --init (the teacher's weights)")
+    teacher = symmetric_teacher(start, args.distill) if args.distill > 1 else None
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,
                                                 pct_start=0.1)
@@ -192,6 +222,8 @@ def train(args: argparse.Namespace) -> dict:
         while step < args.steps:
             idx = rng.choice(train_idx, size=args.batch, replace=False)
             x, y, m = (torch.from_numpy(a) for a in batch_arrays(ds, idx, rng))
+            if teacher is not None:  # distillation: halfway between label and teacher
+                y = 0.5 * (y + teacher(x) * m)
             loss = masked_bce(net(x), y, m, args.peak_weight)
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -225,6 +257,7 @@ def train(args: argparse.Namespace) -> dict:
                  "train_samples": int(len(train_idx)), "val_maps": int(len(val_maps)),
                  "map_size": ds.size},
         "init": str(args.init) if args.init else None, "peak_weight": args.peak_weight,
+        "distill": args.distill,
         "steps": step, "batch": args.batch, "lr": args.lr, "seed": args.seed,
         "threads": args.threads, "widths": list(widths), "train_seconds": round(seconds, 1),
         "final_train_loss": running, "final_val_loss": vals[-1] if vals else None,
@@ -258,6 +291,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--peak-weight", type=float, default=0.0,
                     help="training loss weight 1 + a * label per cell (0: the paper's BCE; the "
                          "validation loss is always the paper's)")
+    ap.add_argument("--distill", type=int, default=1,
+                    help="N > 1: train toward (label + teacher) / 2, the teacher being the --init "
+                         "network averaged over N symmetries of the square (fixed)")
     ap.add_argument("--init", default=None,
                     help="start from these weights (fine-tuning; a new schedule of --steps); "
                          "with larger --widths the network is widened first (same function)")

@@ -316,6 +316,30 @@ def test_fine_tuning_starts_from_the_given_weights(tiny_data, tmp_path):
         train(_tiny_args(tmp_path / "d", tiny_data, init=str(tmp_path / "junk.pt")))
 
 
+def test_distillation_from_the_symmetric_teacher(tiny_data, tmp_path):
+    from gain_model.features import input_stack
+    from gain_model.train import symmetric_teacher
+
+    base = train(_tiny_args(tmp_path / "a", tiny_data))
+    net = load_network(tmp_path / "a" / "w.pt")
+    # the teacher is the network averaged like GainModel(symmetries=n)
+    free = caves_map(64, seed=5).free
+    seen = np.zeros_like(free)
+    seen[:20] = True
+    x = torch.from_numpy(input_stack(free, seen))[None]
+    for n in (2, 8):
+        t = symmetric_teacher(net, n)(x)[0].numpy()
+        want = GainModel(net, threads=1, symmetries=n).predict(free, seen)
+        assert np.allclose(t * free, want, atol=1e-5)
+    card = train(_tiny_args(tmp_path / "b", tiny_data, init=str(tmp_path / "a" / "w.pt"),
+                            distill=4, lr=1e-3))
+    assert card["distill"] == 4 and base["distill"] == 1
+    assert card["history"][0]["val"] < base["history"][0]["val"]
+    for bad, msg in ((dict(distill=4), "needs --init"), (dict(distill=9), "1..8")):
+        with pytest.raises(TrainingInputError, match=msg):
+            train(_tiny_args(tmp_path / "c", tiny_data, **bad))
+
+
 @pytest.mark.parametrize("case", ["missing data", "junk data", "junk init"])
 def test_train_cli_bad_input_is_one_line_exit_2(tmp_path, tiny_data, capsys, case):
     from gain_model.train import main
