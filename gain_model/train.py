@@ -83,11 +83,12 @@ def symmetric_teacher(net, symmetries: int):
 
     def teacher(x):
         with torch.inference_mode():
-            views = [torch.rot90(x.flip(3) if flip else x, k, (2, 3)) for k, flip in syms]
+            turned = [torch.rot90(x, k, (2, 3)) for k, _ in syms]  # quarter turns, then mirror
+            views = [v.flip(3) if flip else v for v, (_, flip) in zip(turned, syms, strict=True)]
             outs = torch.sigmoid(fused(torch.cat(views))).split(len(x))
-            back = [torch.rot90(o, -k, (1, 2)) for o, (k, _) in zip(outs, syms, strict=True)]
-            back = [o.flip(2) if flip else o for o, (_, flip) in zip(back, syms, strict=True)]
-            return torch.stack(back).mean(0)
+            back = [o.flip(2) if flip else o for o, (_, flip) in zip(outs, syms, strict=True)]
+            return torch.stack([torch.rot90(o, -k, (1, 2))
+                                for o, (k, _) in zip(back, syms, strict=True)]).mean(0)
 
     return teacher
 
@@ -140,9 +141,13 @@ def train(args: argparse.Namespace) -> dict:
     import torch
     from tqdm import tqdm
 
-    from .model import save_weights
+    from .model import SYMMETRIES, save_weights
     from .unet import DEFAULT_WIDTHS, GainUNet, widen
 
+    if not 1 <= args.distill <= len(SYMMETRIES):  # before the (slow) data is read
+        raise TrainingInputError(f"--distill must be 1..{len(SYMMETRIES)}, got {args.distill}")
+    if args.distill > 1 and not args.init:
+        raise TrainingInputError("--distill needs --init (the teacher's weights)")
     torch.set_num_threads(args.threads)
     torch.manual_seed(args.seed)
     out = Path(args.out)
@@ -172,10 +177,6 @@ def train(args: argparse.Namespace) -> dict:
                 raise TrainingInputError(
                     f"{args.init}: weights have widths {list(start.widths)}, this run "
                     f"{list(widths)}: --widths must match or widen every level") from None
-    if not 1 <= args.distill <= 8:
-        raise TrainingInputError(f"--distill must be 1..8, got {args.distill}")
-    if args.distill > 1 and not args.init:
-        raise TrainingInputError("--distill needs --init (the teacher's weights)")
     teacher = symmetric_teacher(start, args.distill) if args.distill > 1 else None
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,

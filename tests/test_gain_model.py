@@ -327,7 +327,7 @@ def test_distillation_from_the_symmetric_teacher(tiny_data, tmp_path):
     seen = np.zeros_like(free)
     seen[:20] = True
     x = torch.from_numpy(input_stack(free, seen))[None]
-    for n in (2, 8):
+    for n in (2, 7, 8):  # 7: a mirrored quarter turn without its partner
         t = symmetric_teacher(net, n)(x)[0].numpy()
         want = GainModel(net, threads=1, symmetries=n).predict(free, seen)
         assert np.allclose(t * free, want, atol=1e-5)
