@@ -51,7 +51,7 @@ from synth.model.generators import (
 from synth.model.grid import atomic_write_bytes, load_map
 
 from .features import shadow_boundary
-from .model import PROPOSALS, SPACING
+from .model import PROPOSALS, SPACING, SYMMETRIES, refine
 
 REFERENCE_MAPS = Path(__file__).resolve().parents[1] / ".." / "shared" / "reference" / "maps"
 THRESHOLDS = (0.90, 0.95, 0.99)
@@ -198,7 +198,7 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
                 rho_c.append(spearman(pred[m], gain[m]))
                 rho_h.append(spearman(frontier_heuristic(free, seen)[m], gain[m]))
                 quality.append(float(gain.flat[int(np.argmax(pred))] / gain.max()))
-                best = int(np.argmax(refined(free, seen)))
+                best = int(np.argmax(refine(pred, free, seen, free, k, spacing)))
                 quality_r.append(float(gain.flat[best] / gain.max()))
             runs.append({
                 "start": list(start),
@@ -219,9 +219,10 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
             })
             if s == 0 and img_dir is not None and states:
                 seen, gain = states[min(2, len(states) - 1)]
+                pred = model.predict(free, seen)
                 picture(img_dir / f"gain_eval_{name}.png", f"{name}: state after "
                         f"{min(3, len(states))} exact greedy vantage points", free, seen, gain,
-                        model.predict(free, seen), refined(free, seen))
+                        pred, refine(pred, free, seen, free, k, spacing))
         per_map.append({"map": name, "group": group, "shape": list(free.shape),
                         "free": int(free.sum()), "runs": runs})
     groups = sorted({m["group"] for m in per_map})
@@ -337,14 +338,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--spacing", type=int, default=SPACING,
                     help="the hybrid's proposals are local maxima over 2 S + 1 cells")
     args = ap.parse_args(argv)
-    if not 1 <= args.symmetries <= 8:
-        ap.error(f"--symmetries must be 1..8, got {args.symmetries}")
-    model = GainModel.load(args.weights, threads=args.threads, symmetries=args.symmetries)
-    out = Path(args.out)
-    img = Path(args.img_dir) if args.img_dir else out
+    if not 1 <= args.symmetries <= len(SYMMETRIES):
+        ap.error(f"--symmetries must be 1..{len(SYMMETRIES)}, got {args.symmetries}")
     if args.k < 1 or args.spacing < 0:
         ap.error(f"--k must be at least 1 and --spacing at least 0, got {args.k}, "
                  f"{args.spacing}")
+    model = GainModel.load(args.weights, threads=args.threads, symmetries=args.symmetries)
+    out = Path(args.out)
+    img = Path(args.img_dir) if args.img_dir else out
     res = evaluate(model, heldout_maps(quick=args.quick), starts=args.starts, seed=args.seed,
                    img_dir=img, k=args.k, spacing=args.spacing)
     res["backend"] = model.backend

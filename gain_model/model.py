@@ -161,9 +161,23 @@ def proposals(score: np.ndarray, allowed: np.ndarray, spacing: int = SPACING,
         cut = np.partition(values, limit - 1)[limit - 1]
         first = np.flatnonzero(values < cut)
         tied = np.flatnonzero(values == cut)[: limit - len(first)]
-        pick = np.concatenate([first, tied])
-        cells, values = cells[np.sort(pick)], values[np.sort(pick)]
+        pick = np.sort(np.concatenate([first, tied]))
+        cells, values = cells[pick], values[pick]
     return cells[np.argsort(values, kind="stable")]
+
+
+def refine(score: np.ndarray, free: np.ndarray, seen: np.ndarray, allowed: np.ndarray,
+           k: int = PROPOSALS, spacing: int = SPACING) -> np.ndarray:
+    """The hybrid of :meth:`GainModel.refined` on an already computed CNN ``score``: the exact
+    gain at the best ``k`` :func:`proposals` of ``allowed``, zero elsewhere, or at all of
+    ``allowed`` when none of the ``k`` has gain left."""
+    cells = proposals(score, allowed, spacing, limit=k)
+    chosen = np.zeros(free.shape, dtype=bool)
+    chosen[cells[:, 0], cells[:, 1]] = True
+    out = exact_gain(free, seen, chosen, method="direct")
+    if out.max() > 0 or not (allowed & ~chosen).any():
+        return out
+    return exact_gain(free, seen, allowed)
 
 
 class GainModel:
@@ -236,13 +250,7 @@ class GainModel:
             raise ValueError(f"k must be at least 1 and spacing at least 0, got {k}, {spacing}")
         if self.net is None:
             return exact_gain(free, seen_mask, allowed)
-        cells = proposals(self._forward(free, seen_mask), allowed, spacing, limit=k)
-        chosen = np.zeros(free.shape, dtype=bool)
-        chosen[cells[:, 0], cells[:, 1]] = True
-        out = exact_gain(free, seen_mask, chosen, method="direct")
-        if out.max() > 0 or not (allowed & ~chosen).any():
-            return out
-        return exact_gain(free, seen_mask, allowed)
+        return refine(self._forward(free, seen_mask), free, seen_mask, allowed, k, spacing)
 
     def _forward(self, free: np.ndarray, seen: np.ndarray) -> np.ndarray:
         """The prediction, averaged over ``self.symmetries`` symmetries of the square: visibility,
