@@ -27,7 +27,15 @@ from synth.errors import SynthError
 from synth.model.gain import as_free_grid, as_seen_mask, candidate_mask, exact_gain
 from synth.model.grid import atomic_write_bytes
 
-from .features import CHANNELS, input_stack, normalized_label, pad, padded_shape
+from .features import (
+    CHANNELS,
+    KNOWN_CHANNELS,
+    check_channels,
+    input_stack,
+    normalized_label,
+    pad,
+    padded_shape,
+)
 
 FORMAT = "gain_model/1"
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
@@ -65,6 +73,15 @@ def default_threads() -> int:
     return max(1, min(2, cpus - busy))
 
 
+def channels_of(net) -> tuple[str, ...]:
+    """The input channels a network reads: its ``channels`` attribute (set by :func:`load_network`
+    and by training), else the basic three."""
+    channels = tuple(getattr(net, "channels", CHANNELS))
+    if len(channels) != net.in_channels:
+        raise ValueError(f"network reads {net.in_channels} channels, named {list(channels)}")
+    return channels
+
+
 def save_weights(net, path: str | Path, card: dict | None = None) -> None:
     """Write the network's weights atomically in the format above."""
     import torch
@@ -72,7 +89,7 @@ def save_weights(net, path: str | Path, card: dict | None = None) -> None:
     blob = {
         "format": FORMAT,
         "widths": list(net.widths),
-        "channels": list(CHANNELS),
+        "channels": list(channels_of(net)),
         "state_dict": {k: v.detach().cpu() for k, v in net.state_dict().items()},
         "card": card or {},
     }
@@ -100,16 +117,20 @@ def load_network(path: str | Path):
         got = blob.get("format") if isinstance(blob, dict) else type(blob).__name__
         raise WeightsError(f"not a gain_model weights file (format {got!r}, expected {FORMAT!r})",
                            file=str(path))
-    if list(blob.get("channels", [])) != list(CHANNELS):
-        raise WeightsError(f"weights expect input channels {blob.get('channels')}, this code "
-                           f"builds {list(CHANNELS)}", file=str(path))
     try:
-        net = GainUNet(len(CHANNELS), tuple(blob["widths"]))
+        channels = check_channels(blob.get("channels", []))
+    except (TypeError, ValueError):
+        raise WeightsError(f"weights expect input channels {blob.get('channels')}, this code "
+                           f"builds {list(CHANNELS)} and optionally {list(KNOWN_CHANNELS[3:])}",
+                           file=str(path)) from None
+    try:
+        net = GainUNet(len(channels), tuple(blob["widths"]))
         net.load_state_dict(blob["state_dict"], strict=True)
     except (KeyError, TypeError, ValueError, RuntimeError) as exc:
         msg = str(exc).splitlines()[0]
         raise WeightsError(f"weights do not match the network: {msg}", file=str(path)) from None
     net.eval()
+    net.channels = channels  # type: ignore[attr-defined]
     net.card = blob.get("card", {})  # type: ignore[attr-defined]
     return net
 
@@ -190,11 +211,15 @@ class GainModel:
         self.threads = threads or default_threads()
         self.symmetries = symmetries
         self._infer = None
+        self.channels = CHANNELS
         if net is not None:
+            self.channels = channels_of(net)
             import torch
 
             torch.set_num_threads(self.threads)
-            self._infer = fuse_batchnorm(net)
+            # NHWC ("channels last") convolutions: half the CPU time of NCHW at 1024^2 for the
+            # same result (bench/bench_unet.py, docs/gain-model.md section 4)
+            self._infer = fuse_batchnorm(net).to(memory_format=torch.channels_last)
 
     @property
     def backend(self) -> str:
@@ -273,9 +298,10 @@ class GainModel:
         import torch
 
         torch.set_num_threads(self.threads)
-        x = pad(input_stack(free, seen), padded_shape(free.shape))
+        x = pad(input_stack(free, seen, self.channels), padded_shape(free.shape))
         with torch.inference_mode():
-            logit = self._infer(torch.from_numpy(x)[None])[0]
+            x_in = torch.from_numpy(x)[None].to(memory_format=torch.channels_last)
+            logit = self._infer(x_in)[0]
             prob = torch.sigmoid(logit).numpy()
         out = prob[: free.shape[0], : free.shape[1]].astype(np.float64)
         out[~free] = 0.0

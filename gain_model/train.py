@@ -33,7 +33,7 @@ import numpy as np
 from synth.model.grid import atomic_write_bytes
 
 from .data import GainDataset
-from .features import shadow_boundary
+from .features import CHANNELS, KNOWN_CHANNELS, check_channels, input_stack
 
 
 class TrainingInputError(ValueError):
@@ -52,9 +52,10 @@ def load_dataset(paths: Sequence[str | Path]) -> GainDataset:
         raise TrainingInputError(str(exc)) from None
 
 
-def batch_arrays(ds: GainDataset, idx: np.ndarray, rng: np.random.Generator | None
+def batch_arrays(ds: GainDataset, idx: np.ndarray, rng: np.random.Generator | None,
+                 channels: Sequence[str] = CHANNELS
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Inputs (B, 3, S, S), labels (B, S, S), free masks (B, S, S); random D4 symmetry if rng."""
+    """Inputs (B, C, S, S), labels (B, S, S), free masks (B, S, S); random D4 symmetry if rng."""
     xs, ys, ms = [], [], []
     for i in idx:
         free, seen = ds.masks(int(i))
@@ -64,7 +65,7 @@ def batch_arrays(ds: GainDataset, idx: np.ndarray, rng: np.random.Generator | No
             free, seen, y = (np.rot90(a, k) for a in (free, seen, y))
             if flip:
                 free, seen, y = (a[:, ::-1] for a in (free, seen, y))
-        xs.append(np.stack([free, seen & free, shadow_boundary(free, seen)]))
+        xs.append(input_stack(np.ascontiguousarray(free), np.ascontiguousarray(seen), channels))
         ys.append(y)
         ms.append(free)
     return (np.stack(xs).astype(np.float32), np.stack(ys).astype(np.float32),
@@ -85,7 +86,8 @@ def symmetric_teacher(net, symmetries: int):
         with torch.inference_mode():
             turned = [torch.rot90(x, k, (2, 3)) for k, _ in syms]  # quarter turns, then mirror
             views = [v.flip(3) if flip else v for v, (_, flip) in zip(turned, syms, strict=True)]
-            outs = torch.sigmoid(fused(torch.cat(views))).split(len(x))
+            x_in = torch.cat(views)[:, : fused.in_channels]  # a teacher may read fewer channels
+            outs = torch.sigmoid(fused(x_in)).split(len(x))
             back = [o.flip(2) if flip else o for o, (_, flip) in zip(outs, syms, strict=True)]
             return torch.stack([torch.rot90(o, -k, (1, 2))
                                 for o, (k, _) in zip(back, syms, strict=True)]).mean(0)
@@ -142,12 +144,16 @@ def train(args: argparse.Namespace) -> dict:
     from tqdm import tqdm
 
     from .model import SYMMETRIES, save_weights
-    from .unet import DEFAULT_WIDTHS, GainUNet, widen
+    from .unet import DEFAULT_WIDTHS, GainUNet, add_inputs, widen
 
     if not 1 <= args.distill <= len(SYMMETRIES):  # before the (slow) data is read
         raise TrainingInputError(f"--distill must be 1..{len(SYMMETRIES)}, got {args.distill}")
     if args.distill > 1 and not args.init:
         raise TrainingInputError("--distill needs --init (the teacher's weights)")
+    try:
+        channels = check_channels(args.channels)
+    except ValueError as exc:
+        raise TrainingInputError(f"--channels: {exc}") from None
     torch.set_num_threads(args.threads)
     torch.manual_seed(args.seed)
     out = Path(args.out)
@@ -160,7 +166,7 @@ def train(args: argparse.Namespace) -> dict:
     train_idx, val_idx = np.flatnonzero(~is_val), np.flatnonzero(is_val)[:: max(1, is_val.sum()
                                                                                  // 256)]
     widths = tuple(args.widths) if args.widths else DEFAULT_WIDTHS
-    net = GainUNet(3, widths)
+    net = GainUNet(len(channels), widths)
     if args.init:  # fine-tuning: start from trained weights
         from .model import WeightsError, load_network
 
@@ -168,15 +174,24 @@ def train(args: argparse.Namespace) -> dict:
             start = load_network(args.init)
         except WeightsError as exc:  # one line, no traceback
             raise TrainingInputError(str(exc)) from None
+        if start.channels != channels[: len(start.channels)]:
+            raise TrainingInputError(
+                f"{args.init}: weights read channels {list(start.channels)}, this run "
+                f"{list(channels)}: --channels must extend them")
+        grown = add_inputs(start, len(channels))  # new input channels: zero weights, same function
         if tuple(start.widths) == widths:
-            net.load_state_dict(start.state_dict())
+            net.load_state_dict(grown.state_dict())
         else:  # wider levels: the same function to start from, new channels to train
             try:
-                net = widen(start, widths)
+                net = widen(grown, widths)
             except ValueError:
                 raise TrainingInputError(
                     f"{args.init}: weights have widths {list(start.widths)}, this run "
                     f"{list(widths)}: --widths must match or widen every level") from None
+    net.channels = channels
+    # NHWC convolutions: a training step takes 0.12 s instead of 0.20 s (bench/bench_unet.py)
+    nhwc = torch.channels_last
+    net = net.to(memory_format=nhwc)
     teacher = symmetric_teacher(start, args.distill) if args.distill > 1 else None
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.steps,
@@ -185,9 +200,10 @@ def train(args: argparse.Namespace) -> dict:
     step, history, seconds = 0, [], 0.0
     if args.resume and ckpt_path.exists():
         ck = torch.load(ckpt_path, map_location="cpu", weights_only=False)
-        if ck["config"]["steps"] != args.steps or tuple(ck["config"]["widths"]) != widths:
+        if (ck["config"]["steps"] != args.steps or tuple(ck["config"]["widths"]) != widths
+                or tuple(ck["config"].get("channels", CHANNELS)) != channels):
             raise TrainingInputError(f"{ckpt_path}: checkpoint was made with other "
-                                     "--steps/--widths")
+                                     "--steps/--widths/--channels")
         net.load_state_dict(ck["model"])
         opt.load_state_dict(ck["opt"])
         sched.load_state_dict(ck["sched"])
@@ -201,7 +217,7 @@ def train(args: argparse.Namespace) -> dict:
             "model": net.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
             "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(), "step": step,
             "history": history, "seconds": seconds,
-            "config": {"steps": args.steps, "widths": list(widths)},
+            "config": {"steps": args.steps, "widths": list(widths), "channels": list(channels)},
         }))
 
     def validate() -> float:
@@ -209,7 +225,9 @@ def train(args: argparse.Namespace) -> dict:
         total, count = 0.0, 0
         with torch.inference_mode():
             for s in range(0, len(val_idx), 64):
-                x, y, m = (torch.from_numpy(a) for a in batch_arrays(ds, val_idx[s:s + 64], None))
+                x, y, m = (torch.from_numpy(a) for a in batch_arrays(ds, val_idx[s:s + 64], None,
+                                                                        channels))
+                x = x.to(memory_format=nhwc)
                 total += float(masked_bce(net(x), y, m)) * len(x)
                 count += len(x)
         net.train()
@@ -222,7 +240,8 @@ def train(args: argparse.Namespace) -> dict:
     try:
         while step < args.steps:
             idx = rng.choice(train_idx, size=args.batch, replace=False)
-            x, y, m = (torch.from_numpy(a) for a in batch_arrays(ds, idx, rng))
+            x, y, m = (torch.from_numpy(a) for a in batch_arrays(ds, idx, rng, channels))
+            x = x.to(memory_format=nhwc)
             if teacher is not None:  # distillation: halfway between label and teacher
                 y = 0.5 * (y + teacher(x) * m)
             loss = masked_bce(net(x), y, m, args.peak_weight)
@@ -260,7 +279,8 @@ def train(args: argparse.Namespace) -> dict:
         "init": str(args.init) if args.init else None, "peak_weight": args.peak_weight,
         "distill": args.distill,
         "steps": step, "batch": args.batch, "lr": args.lr, "seed": args.seed,
-        "threads": args.threads, "widths": list(widths), "train_seconds": round(seconds, 1),
+        "threads": args.threads, "widths": list(widths), "channels": list(channels),
+        "train_seconds": round(seconds, 1),
         "final_train_loss": running, "final_val_loss": vals[-1] if vals else None,
         "history": history,
     }
@@ -285,6 +305,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2, help="torch threads (set deliberately)")
     ap.add_argument("--widths", type=int, nargs=7, default=None, help="channels per level 0..6")
+    ap.add_argument("--channels", nargs="+", default=list(CHANNELS),
+                    help=f"input channels, {' '.join(CHANNELS)} then any of "
+                         f"{' '.join(KNOWN_CHANNELS[3:])} (gain_model/features.py)")
     ap.add_argument("--log-every", type=int, default=50)
     ap.add_argument("--val-every", type=int, default=250)
     ap.add_argument("--checkpoint-every", type=int, default=250)

@@ -121,4 +121,22 @@ def widen(net: GainUNet, widths: tuple[int, ...]) -> GainUNet:
         out.head.weight.zero_()
         out.head.weight[:, : old[0]] = net.head.weight
         out.head.bias.copy_(net.head.bias)
+    if hasattr(net, "channels"):
+        out.channels = net.channels
+    return out
+
+
+def add_inputs(net: GainUNet, in_channels: int) -> GainUNet:
+    """A copy of ``net`` reading ``in_channels`` >= ``net.in_channels`` input channels, the old
+    ones first, that computes the same function: the stem's weights from the new channels are
+    zero (their gradients are not), everything else is copied."""
+    if in_channels < net.in_channels:
+        raise ValueError(f"cannot drop input channels ({net.in_channels} -> {in_channels})")
+    out = GainUNet(in_channels, net.widths)
+    out.load_state_dict({k: v for k, v in net.state_dict().items() if k != "stem.0.weight"},
+                        strict=False)
+    with torch.no_grad():
+        w = out.stem[0].weight
+        w.zero_()
+        w[:, : net.in_channels] = net.stem[0].weight
     return out

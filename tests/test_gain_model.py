@@ -8,16 +8,18 @@ import warnings
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import gain_model
 from gain_model import GainModel, exact_gain
 from gain_model import model as model_mod
 from gain_model.data import GainDataset, generate, greedy_exploration, save
 from gain_model.evaluate import HELD_OUT_FAMILY, evaluate, frontier_heuristic, spearman
-from gain_model.features import input_stack, shadow_boundary
+from gain_model.features import input_stack, ray_counts, ray_gain, shadow_boundary
 from gain_model.model import WeightsError, load_network, save_weights
 from gain_model.train import TrainingInputError, masked_bce, parser, train
-from gain_model.unet import GainUNet, count_layers, widen
+from gain_model.unet import GainUNet, add_inputs, count_layers, widen
 from synth.model.generators import caves_map, rooms_map
 
 SMALL = (4, 4, 8, 8, 8, 8, 8)
@@ -83,6 +85,86 @@ def test_shadow_boundary_excludes_obstacles():
     assert band[2, 2] and band[2, 3] and not band[0, 0]
     x = input_stack(free, seen)
     assert x.shape == (3, 5, 6) and x.dtype == np.float32
+
+
+def _rays_by_walking(free, seen):
+    """The ray count by walking each of the eight rays cell by cell (the reference)."""
+    h, w = free.shape
+    out = np.zeros((h, w), dtype=int)
+    for r, c in np.argwhere(free):
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                rr, cc = r + dr, c + dc
+                while (dr or dc) and 0 <= rr < h and 0 <= cc < w and free[rr, cc]:
+                    out[r, c] += not seen[rr, cc]
+                    rr, cc = rr + dr, cc + dc
+    return out
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 11), st.integers(1, 11), st.integers(0, 2**32 - 1))
+def test_ray_counts_against_walking_the_rays(h, w, seed):
+    rng = np.random.default_rng(seed)
+    free = rng.random((h, w)) < 0.75
+    seen = rng.random((h, w)) < 0.4
+    assert np.array_equal(ray_counts(free, seen), _rays_by_walking(free, seen))
+
+
+def test_ray_gain_channel():
+    free = caves_map(64, seed=3).free
+    seen = np.zeros_like(free)
+    seen[:, :30] = True
+    r = ray_gain(free, seen)
+    assert r.max() == 1.0 and not r[~free].any()
+    # invariant under the symmetries of the square, like the gain
+    for k in range(4):
+        turned = ray_gain(np.rot90(free, k).copy(), np.rot90(seen, k).copy())
+        assert np.allclose(np.rot90(turned, -k), r)
+        assert np.allclose(ray_gain(free[:, ::-1].copy(), seen[:, ::-1].copy())[:, ::-1], r)
+    # the rays are part of the field of view: on an open map (no corners to argue about) the
+    # ray count never exceeds the exact gain
+    open_map = np.ones((9, 9), dtype=bool)
+    part = np.zeros_like(open_map)
+    part[:4] = True
+    assert (ray_counts(open_map, part) <= exact_gain(open_map, part)).all()
+    x = input_stack(free, seen, ("free", "seen", "shadow", "rays"))
+    assert x.shape == (4, 64, 64) and np.allclose(x[3], r)
+    assert not ray_gain(free, free).any()  # nothing left to see
+
+
+def test_added_input_channels_keep_the_function_and_load_back(tmp_path):
+    torch.manual_seed(0)
+    net = GainUNet(3, SMALL)
+    net.train()
+    for _ in range(3):
+        net(torch.rand(4, 3, 64, 64))
+    grown = add_inputs(net, 4)
+    x = torch.rand(2, 4, 64, 64)
+    for mode in (False, True):
+        net.train(mode), grown.train(mode)
+        with torch.no_grad():
+            assert torch.allclose(net(x[:, :3]), grown(x), atol=1e-6)
+    grown(x).square().mean().backward()
+    assert grown.stem[0].weight.grad[:, 3].abs().sum() > 0  # the new channel trains
+    with pytest.raises(ValueError, match="cannot drop"):
+        add_inputs(grown, 3)
+    grown.channels = ("free", "seen", "shadow", "rays")
+    save_weights(grown.eval(), tmp_path / "w4.pt")
+    model = GainModel.load(tmp_path / "w4.pt", threads=1)
+    assert model.channels == ("free", "seen", "shadow", "rays")
+    free = caves_map(64, seed=4).free
+    seen = np.zeros_like(free)
+    seen[:32] = True
+    with torch.no_grad():
+        want = torch.sigmoid(grown(torch.from_numpy(input_stack(free, seen, grown.channels))[None]))
+    assert np.allclose(model.predict(free, seen), want[0].numpy() * free, atol=1e-5)
+    blob = torch.load(tmp_path / "w4.pt", weights_only=True)
+    for bad in (["free", "seen", "shadow", "colour"], ["seen", "free", "shadow", "rays"],
+                ["free", "seen", "shadow", "rays", "rays"]):
+        blob["channels"] = bad
+        torch.save(blob, tmp_path / "bad.pt")
+        with pytest.raises(WeightsError, match="input channels"):
+            GainModel.load(tmp_path / "bad.pt")
 
 
 def _tiny_args(tmp_path, data, **kw):
@@ -311,6 +393,18 @@ def test_fine_tuning_starts_from_the_given_weights(tiny_data, tmp_path):
     narrower.widths = [2, 4, 8, 8, 8, 8, 8]
     with pytest.raises(TrainingInputError, match="widths"):
         train(narrower)
+    # an added input channel: zero weights from it, so the same start again
+    rays = _tiny_args(tmp_path / "e", tiny_data, init=str(tmp_path / "a" / "w.pt"), lr=1e-3,
+                      channels=["free", "seen", "shadow", "rays"])
+    with_rays = train(rays)
+    assert with_rays["channels"] == ["free", "seen", "shadow", "rays"]
+    assert with_rays["history"][0]["val"] < (first_base + last_base) / 2
+    assert load_network(tmp_path / "e" / "w.pt").channels == ("free", "seen", "shadow", "rays")
+    fewer = _tiny_args(tmp_path / "f", tiny_data, init=str(tmp_path / "e" / "w.pt"))
+    with pytest.raises(TrainingInputError, match="must extend them"):
+        train(fewer)  # 4-channel weights, a 3-channel run
+    with pytest.raises(TrainingInputError, match="--channels"):
+        train(_tiny_args(tmp_path / "g", tiny_data, channels=["free", "seen", "colour"]))
     (tmp_path / "junk.pt").write_bytes(b"not weights")
     with pytest.raises(TrainingInputError, match="junk.pt"):
         train(_tiny_args(tmp_path / "d", tiny_data, init=str(tmp_path / "junk.pt")))
