@@ -539,6 +539,13 @@ def test_fused_inference_network_matches_the_trained_one():
     x = torch.rand(2, 3, 64, 128)
     with torch.inference_mode():
         assert torch.allclose(net(x), fuse_batchnorm(net)(x), atol=1e-4)
+    # GainModel runs the fused network in the NHWC layout: the same prediction
+    free = caves_map(64, 128, seed=6).free
+    seen = np.zeros_like(free)
+    seen[:, :40] = True
+    with torch.inference_mode():
+        want = torch.sigmoid(net(torch.from_numpy(input_stack(free, seen))[None]))[0].numpy()
+    assert np.allclose(GainModel(net, threads=1).predict(free, seen), want * free, atol=1e-5)
 
 
 def test_averaging_over_the_symmetries_makes_the_prediction_invariant():
