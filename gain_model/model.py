@@ -218,7 +218,7 @@ class GainModel:
 
             torch.set_num_threads(self.threads)
             # NHWC ("channels last") convolutions: half the CPU time of NCHW at 1024^2 for the
-            # same result (bench/bench_unet.py, docs/gain-model.md section 4)
+            # same result (bench/bench_unet.py, docs/gain-model.md section 3)
             self._infer = fuse_batchnorm(net).to(memory_format=torch.channels_last)
 
     @property
