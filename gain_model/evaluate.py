@@ -192,9 +192,13 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
             cov_h = predicted_run(free, start, frontier_heuristic, max_steps)
             cov_r = predicted_run(free, start, refined, max_steps)
             rho_c, rho_h, quality, quality_r = [], [], [], []
-            for seen, gain in states:
+            shown = min(2, len(states) - 1)  # the state of the picture, the third if there is one
+            shown_pred = None
+            for i, (seen, gain) in enumerate(states):
                 m = free
                 pred = model.predict(free, seen)
+                if i == shown:
+                    shown_pred = pred
                 rho_c.append(spearman(pred[m], gain[m]))
                 rho_h.append(spearman(frontier_heuristic(free, seen)[m], gain[m]))
                 quality.append(float(gain.flat[int(np.argmax(pred))] / gain.max()))
@@ -218,11 +222,10 @@ def evaluate(model, maps, *, starts: int = 2, seed: int = 0, max_steps: int = 20
                 "coverage": {"exact": cov_e, "cnn": cov_c, "hybrid": cov_r, "frontier": cov_h},
             })
             if s == 0 and img_dir is not None and states:
-                seen, gain = states[min(2, len(states) - 1)]
-                pred = model.predict(free, seen)
+                seen, gain = states[shown]
                 picture(img_dir / f"gain_eval_{name}.png", f"{name}: state after "
-                        f"{min(3, len(states))} exact greedy vantage points", free, seen, gain,
-                        pred, refine(pred, free, seen, free, k, spacing))
+                        f"{shown + 1} exact greedy vantage points", free, seen, gain,
+                        shown_pred, refine(shown_pred, free, seen, free, k, spacing))
         per_map.append({"map": name, "group": group, "shape": list(free.shape),
                         "free": int(free.sum()), "runs": runs})
     groups = sorted({m["group"] for m in per_map})

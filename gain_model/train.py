@@ -65,7 +65,7 @@ def batch_arrays(ds: GainDataset, idx: np.ndarray, rng: np.random.Generator | No
             free, seen, y = (np.rot90(a, k) for a in (free, seen, y))
             if flip:
                 free, seen, y = (a[:, ::-1] for a in (free, seen, y))
-        xs.append(input_stack(np.ascontiguousarray(free), np.ascontiguousarray(seen), channels))
+        xs.append(input_stack(free, seen, channels))
         ys.append(y)
         ms.append(free)
     return (np.stack(xs).astype(np.float32), np.stack(ys).astype(np.float32),
