@@ -44,7 +44,7 @@ test: setup
 	$(PY) -m pytest
 
 synth: setup
-	$(PY) -m synth.cli main --spec $(SPEC) $(if $(MAP),--map $(MAP),)
+	$(PY) -m synth main --spec $(SPEC) $(if $(MAP),--map $(MAP),)
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done

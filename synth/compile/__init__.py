@@ -5,7 +5,7 @@
 * :mod:`synth.compile.encoding` -- the bit layout shared by both outputs, and the manifest;
 * :mod:`synth.compile.relations` -- the IR factored into relations, truth tables, BDDs;
 * :mod:`synth.compile.to_structured` / :mod:`synth.compile.to_slugsin` -- the two lowerings;
-* :mod:`synth.compile.structured` -- our structuredslugs -> slugsin translation;
+* :mod:`synth.slugs.structured` -- our structuredslugs -> slugsin translation;
 * :mod:`synth.compile.compiler` -- everything together, written atomically.
 """
 

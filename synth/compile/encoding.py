@@ -6,11 +6,8 @@ Two integer variables (DESIGN.md section 4, upstream structuredslugs conventions
   ``v < n``: the target was seen at location v; ``v >= n``: a belief, a set of regions;
 * ``a:0...n-1`` (an OUTPUT, the system's): the agent's location, the IR's location index.
 
-An integer ``x:lo...hi`` uses the least ``b`` with ``2**b > hi - lo`` bits holding ``x - lo``,
-least significant bit first; bit 0 is named ``x@0.lo.hi``, the others ``x@1``, ``x@2``, ...; the
-primed copy of a bit appends ``'``.  When ``hi - lo + 1`` is not a power of two the upstream
-compiler adds a range constraint: unprimed to ``ENV_INIT``/``SYS_INIT``, primed to
-``ENV_TRANS``/``SYS_TRANS``, each preceded by a ``## Variable limits: lo<=x<=hi`` comment.
+Both are :class:`synth.slugs.intvar.IntVar` (bits, names and range constraints there).  Range
+constraints go unprimed to ``ENV_INIT``/``SYS_INIT`` and primed to ``ENV_TRANS``/``SYS_TRANS``.
 
 Declaration order (and so the order of variables in a slugs solver's BDD manager, each ``v``
 followed by ``v'``) is ``t``'s bits, then ``a``'s bits, both least significant first.
@@ -26,57 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from synth.compile.problem import Problem
-from synth.compile.structured import bit_width
+from synth.slugs.intvar import IntVar
 
 MANIFEST_FORMAT = "synth-encoding/1"
-
-
-@dataclass(frozen=True)
-class IntVar:
-    """An integer slugs variable ``name:lo...hi`` (``kind``: input or output)."""
-
-    name: str
-    lo: int
-    hi: int
-    kind: str
-    role: str
-
-    @property
-    def nbits(self) -> int:
-        return bit_width(self.lo, self.hi)
-
-    @property
-    def size(self) -> int:
-        """Number of encodings, ``2**nbits``."""
-        return 1 << self.nbits
-
-    @property
-    def needs_limit(self) -> bool:
-        return self.size != self.hi - self.lo + 1
-
-    def bit(self, j: int, primed: bool = False) -> str:
-        base = f"{self.name}@0.{self.lo}.{self.hi}" if j == 0 else f"{self.name}@{j}"
-        return base + ("'" if primed else "")
-
-    def bits(self, primed: bool = False) -> list[str]:
-        return [self.bit(j, primed) for j in range(self.nbits)]
-
-    def declaration(self) -> str:
-        return f"{self.name}:{self.lo}...{self.hi}"
-
-    def limit_comment(self, primed: bool) -> str:
-        p = "'" if primed else ""
-        return f"## Variable limits: {self.lo}<={self.name}{p}<={self.hi}"
-
-    def limit_formula(self, primed: bool) -> str:
-        """Upstream's range constraint ``x - lo < hi - lo + 1`` over the bits, in prefix form
-        (the exact token sequence of upstream's structuredslugs compiler)."""
-        diff = self.hi - self.lo + 1
-        tokens = ["0"]
-        for j in range(self.nbits):
-            op = "| !" if (1 << j) & diff else "& !"
-            tokens = [op, self.bit(j, primed)] + tokens
-        return " ".join(tokens)
 
 
 @dataclass(frozen=True)

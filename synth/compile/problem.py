@@ -104,13 +104,6 @@ class Problem:
             out.append((f"agent in {g.text}", np.repeat(g.mask[:, None], nv, axis=1)))
         return out
 
-    def solve_explicit(self):
-        """Solve on the IR with :func:`synth.solve.explicit.solve`."""
-        from synth.solve.explicit import solve
-
-        return solve(self.game, self.objective, k_live=self.k_live,
-                     agent_goals=[g.mask for g in self.goals])
-
     def describe_location(self, loc: int) -> str:
         """``(r, c)`` for a cell; ``block (R, C) = rows r0..r1, cols c0..c1`` for a block."""
         r, c = (int(x) for x in self.arena.coords[loc])

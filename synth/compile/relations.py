@@ -31,8 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 from dd import cudd
 
-from synth.compile.encoding import Encoding, IntVar
+from synth.compile.encoding import Encoding
 from synth.compile.problem import Problem
+from synth.slugs.intvar import IntVar
 
 Axis = tuple[IntVar, bool]  # (variable, primed)
 

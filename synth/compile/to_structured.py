@@ -28,10 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synth.compile.encoding import Encoding, IntVar
+from synth.compile.encoding import Encoding
 from synth.compile.problem import Problem
 from synth.compile.relations import decompose
 from synth.compile.to_slugsin import header_comments
+from synth.slugs.intvar import IntVar
 
 
 @dataclass

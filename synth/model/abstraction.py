@@ -12,7 +12,7 @@ succ_a, succ_t (at those speeds) and fine visibility vis:
 
 These are the theorem's rules with the agent's "either A' or A" folded in (staying is a move).  The
 abstract game under-approximates the agent and over-approximates the target and its hiding, so an
-abstract win is a concrete win; :mod:`synth.region.soundness` states and checks the exact claim.
+abstract win is a concrete win; :mod:`synth.check.soundness` states and checks the exact claim.
 """
 
 from __future__ import annotations

@@ -12,31 +12,19 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def decode_int(assignment: dict[str, bool], bits: list[str]) -> int:
-    return sum(1 << j for j, b in enumerate(bits) if assignment.get(b, False))
+from synth.slugs.intvar import IntVar
 
 
-def _expand(cube: dict[str, bool], bits: list[str]) -> np.ndarray:
-    """All integers whose bits agree with a cube (bits missing from the cube are free)."""
-    fixed = sum(1 << j for j, b in enumerate(bits) if cube.get(b, False))
-    free_j = [j for j, b in enumerate(bits) if b not in cube]
-    combos = np.arange(1 << len(free_j), dtype=np.int64)
-    values = np.full(len(combos), fixed, dtype=np.int64)
-    for i, j in enumerate(free_j):
-        values += ((combos >> i) & 1) << j
-    return values
-
-
-def decode_winning(bdd, winning, agent_bits: list[str], target_bits: list[str], n: int,
-                   n_values: int) -> np.ndarray:
+def decode_winning(bdd, winning, agent: IntVar, target: IntVar, n: int, n_values: int
+                   ) -> np.ndarray:
     """W as an (n, n_values) boolean matrix (out-of-range encodings dropped).
 
     The BDD's nodes are copied into arrays (variable, low child, high child; complemented edges
     resolved, since dd.cudd's ``low``/``high`` of a negated function are the children of its
     regular node), then every state walks the diagram at once: one vectorised step per level.
     """
-    col = {b: i for i, b in enumerate(list(agent_bits) + list(target_bits))}
+    agent_bits, target_bits = agent.bits(), target.bits()
+    col = {b: i for i, b in enumerate(agent_bits + target_bits)}
     true_id, false_id = 0, 1
     ids = {int(bdd.true): true_id, int(bdd.false): false_id}
     var, low, high = [-1, -1], [true_id, false_id], [true_id, false_id]
@@ -62,11 +50,11 @@ def decode_winning(bdd, winning, agent_bits: list[str], target_bits: list[str], 
         lo, hi = (~u.low, ~u.high) if u.negated else (u.low, u.high)
         low[i], high[i] = index(lo), index(hi)
     var_a, low_a, high_a = np.array(var), np.array(low), np.array(high)
-    agent = np.repeat(np.arange(n, dtype=np.int64), n_values)
-    value = np.tile(np.arange(n_values, dtype=np.int64), n)
+    loc = np.repeat(np.arange(n, dtype=np.int64), n_values) - agent.lo
+    value = np.tile(np.arange(n_values, dtype=np.int64), n) - target.lo
     bits = np.zeros((len(col), n * n_values), dtype=bool)
     for j in range(len(agent_bits)):
-        bits[j] = (agent >> j) & 1
+        bits[j] = (loc >> j) & 1
     for j in range(len(target_bits)):
         bits[len(agent_bits) + j] = (value >> j) & 1
     cur = np.full(n * n_values, root, dtype=np.int64)
@@ -78,37 +66,3 @@ def decode_winning(bdd, winning, agent_bits: list[str], target_bits: list[str], 
         c = cur[inner]
         cur[inner] = np.where(bits[var_a[c], states[inner]], high_a[c], low_a[c])
     return (cur == true_id).reshape(n, n_values)
-
-
-def decode_winning_by_cofactors(bdd, winning, agent_bits: list[str], target_bits: list[str],
-                                n: int, n_values: int) -> np.ndarray:
-    """The same matrix by a different road (the cross-check of :func:`decode_winning`).
-
-    The agent bits are fixed one at a time, most significant first (``let``, a binary tree of
-    cofactors; false branches and out-of-range prefixes are cut); at a leaf, a function of the
-    target bits, the disjoint cubes of ``pick_iter`` are expanded to values.
-    """
-    out = np.zeros((n, n_values), dtype=bool)
-    target_set = set(target_bits)
-    order = list(range(len(agent_bits)))[::-1]
-
-    def walk(f, depth: int, prefix: int) -> None:
-        if f == bdd.false:
-            return
-        if depth == len(order):
-            for cube in bdd.pick_iter(f):
-                if set(cube) - target_set:
-                    raise ValueError("W depends on variables outside the encoding: "
-                                     f"{sorted(set(cube) - target_set)}")
-                values = _expand(cube, target_bits)
-                out[prefix, values[values < n_values]] = True
-            return
-        j = order[depth]
-        for bit in (0, 1):
-            nxt = prefix | (bit << j)
-            if nxt >= n:  # the remaining (lower) bits only add to it
-                continue
-            walk(bdd.let({agent_bits[j]: bool(bit)}, f), depth + 1, nxt)
-
-    walk(winning, 0, 0)
-    return out

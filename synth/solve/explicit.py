@@ -25,11 +25,15 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from synth.model.game import BeliefGame
+
+if TYPE_CHECKING:
+    from synth.compile.problem import Problem
 
 UNREACHED = np.iinfo(np.int32).max
 
@@ -330,3 +334,9 @@ def solve(game: BeliefGame, objective: str = "G", k_live: int | None = None,
     if objective == "G+GF":
         return solve_gr1(game, [game.p(k_live)] + goal_masks, safe=game.safe, objective="G+GF")
     raise ValueError(f"unknown objective {objective!r}")
+
+
+def solve_problem(problem: Problem) -> Solution:
+    """Solve a problem's objective and agent goals on its IR with :func:`solve`."""
+    return solve(problem.game, problem.objective, k_live=problem.k_live,
+                 agent_goals=[g.mask for g in problem.goals])

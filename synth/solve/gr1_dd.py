@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from dd import cudd
 
-from synth.solve.slugsin import Node, SlugsSpec, fold
+from synth.slugs.slugsin import Node, SlugsSpec, fold
 
 
 def prime(name: str) -> str:

@@ -39,9 +39,9 @@ from pathlib import Path
 
 from dd import cudd
 
+from synth.slugs.dddmp import load_dddmp
+from synth.slugs.slugsin import read_slugsin
 from synth.solve import gr1_dd
-from synth.solve.dddmp import load_dddmp
-from synth.solve.slugsin import read_slugsin
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 NATIVE_BINARY = REPO_ROOT / "tools" / "slugs" / "build" / "slugs"

@@ -1,0 +1,112 @@
+"""``synth main [--spec SPEC] [--map FILE]``: the main job of ``make synth``, end to end.
+
+Compile, solve with every available backend and compare, R*, the abstraction check, the patrol
+simulation against the surveillance-only baseline, pictures and a report under ``out/NAME/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from synth.cli.common import EXIT_CHECK_FAILED, EXIT_OK, load, progress, say, write_json
+
+NAME = "main"
+HELP = "the main job: a spec end to end, results under out/NAME/"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--spec", default="specs/case_study.surv", help="the spec (default: the case "
+                                                                    "study)")
+    p.add_argument("--map", metavar="FILE", help="use this map instead of the spec's")
+    p.add_argument("--out", metavar="DIR", help="results folder (default out/NAME)")
+    p.add_argument("--steps", type=int, default=None)
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON line")
+
+
+def run(args: argparse.Namespace) -> int:
+    from synth.check.agreement import solve_all
+    from synth.check.policy import check_problem
+    from synth.cli.reach import reach_json
+    from synth.cli.report import report_markdown
+    from synth.cli.simulate import render_simulation, simulate_problem
+    from synth.compile import compile_problem
+    from synth.model.grid import atomic_write_bytes
+    from synth.region.reach import maximal_reach_set
+    from synth.render import render_map, render_reach, render_winning_region
+
+    t_start = time.perf_counter()
+    ns = argparse.Namespace(spec=args.spec, map=args.map)
+    say(f"[1/6] building the game of {args.spec}" + (f" on {args.map}" if args.map else ""))
+    problem = load(ns)
+    name = problem.name if not args.map else f"{problem.name}_{Path(args.map).stem}"
+    out_dir = Path(args.out) if args.out else Path("out") / name
+    game = problem.game
+    summary: dict = {"spec": args.spec, "map": str(problem.grid.source), "out": str(out_dir),
+                     "locations": game.n, "values": game.n_values, "states": game.n_states,
+                     "objective": problem.objective, "k": problem.k, "block": problem.block,
+                     "build_seconds": sum(problem.seconds.values())}
+
+    say(f"[2/6] compiling to slugs formats ({game.n_states:,} states)")
+    t0 = time.perf_counter()
+    compiled = compile_problem(problem)
+    files = compiled.write(out_dir)
+    summary["compile"] = {"seconds": time.perf_counter() - t0,
+                          "files": {k: str(v) for k, v in files.items()},
+                          "bytes": {k: v.stat().st_size for k, v in files.items()}}
+
+    say("[3/6] solving (explicit oracle and native solver, compared state by state)")
+    sol, backends = solve_all(problem, None)
+    summary["solve"] = backends
+    summary["realizable"] = bool(sol.realizable)
+    summary["winning_states"] = sol.winning_states
+    render_map(problem.grid, out_dir / "map.png")
+    render_winning_region(game, sol.winning, out_dir / "winning_region.png",
+                          title=f"W of {problem.objective} p_{problem.k}: "
+                                f"{sol.winning_states:,} states")
+
+    say("[4/6] maximal reach set R* from the initial state")
+    a0, v0 = game.initial_states()[0]
+    R = maximal_reach_set(game, sol.winning, a0, v0)
+    reach = reach_json(problem, R, a0, v0, bool(sol.winning[a0, v0]))
+    write_json(out_dir / "reach.json", reach)
+    render_reach(game, R, a0, v0, out_dir / "reach.png")
+    summary["reach"] = {"size": len(R.cells), "depth": R.depth}
+
+    say("[5/6] checking the abstraction against the concrete game")
+    chk = check_problem(problem, "auto", plays=6, steps=60, solved=(sol, backends),
+                        progress=progress("concrete plays"))
+    write_json(out_dir / "check.json", chk)
+    summary["check"] = {k: chk[k] for k in ("sound", "violations", "conservatism",
+                                            "backends_agree", "seconds")}
+
+    runs = {}
+    if sol.realizable:
+        say("[6/6] simulating patrol + surveillance and surveillance only")
+        d = problem.planner
+        steps = args.steps or int(d.get("steps", 60))
+        for label, baseline in (("run", False), ("baseline", True)):
+            res, gain_used = simulate_problem(
+                problem, sol, steps=steps, target=str(d.get("target", "random")),
+                gain=str(d.get("gain", "auto")), baseline=baseline, seed=int(d.get("seed", 0)))
+            m = res.to_json()
+            m["gain"] = gain_used or "none (baseline)"
+            m["files"] = {k: str(v) for k, v in
+                          render_simulation(problem, res, out_dir, label).items()}
+            write_json(out_dir / f"{label}.json", m)
+            runs[label] = m
+    else:
+        say("[6/6] unrealizable from the initial state: no simulation")
+    summary["simulation"] = runs
+    summary["seconds"] = time.perf_counter() - t_start
+    write_json(out_dir / "summary.json", summary)
+    atomic_write_bytes(out_dir / "report.md", report_markdown(summary).encode())
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(report_markdown(summary))
+    failed = (not chk["sound"]) or (not chk["backends_agree"]) or any(
+        r["guard_violations"] for r in runs.values())
+    return EXIT_CHECK_FAILED if failed else EXIT_OK

@@ -1,0 +1,96 @@
+"""``synth simulate SPEC``: the patrol under the surveillance guard (or the baseline), with
+pictures."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from synth.cli.common import EXIT_CHECK_FAILED, EXIT_OK, add_spec_args, load, progress, write_json
+from synth.errors import SynthError
+
+NAME = "simulate"
+HELP = "patrol under the surveillance guard (or the baseline), with pictures"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_spec_args(p)
+    p.add_argument("--steps", type=int, default=None, help="time steps (default: spec's, 60)")
+    p.add_argument("--target", default=None,
+                   help="random | evasive | keyboard | scripted:FILE (default: spec's)")
+    p.add_argument("--gain", choices=("exact", "cnn", "hybrid", "auto"), default=None)
+    p.add_argument("--baseline", choices=("still",), default=None,
+                   help="surveillance only: a winning strategy that keeps still when it can")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--mode", choices=("paper", "path"), default="paper", help="R* reading")
+    p.add_argument("--out", metavar="DIR", help="pictures and simulate.json (default out/NAME)")
+    p.add_argument("--no-pictures", action="store_true", help="skip PNG/GIF output")
+
+
+def simulate_problem(problem, sol, *, steps: int, target: str, gain: str | None,
+                     baseline: bool, seed: int, mode: str = "paper"):
+    """One simulation: the patrol planner with the gain ``gain`` (or the baseline) against the
+    target policy ``target``; returns ``(result, name of the gain used)``."""
+    from synth.cli.gains import gain_function
+    from synth.plan.planner import PatrolPlanner
+    from synth.plan.simulate import simulate
+    from synth.plan.targets import make_target_policy
+
+    if not sol.realizable:
+        raise SynthError("the spec is unrealizable from its initial state: nothing to simulate",
+                         file=problem.spec.file)
+    policy = make_target_policy(target)
+    planner, gain_used = None, None
+    if not baseline:
+        fn, gain_used = gain_function(gain or "auto", problem.grid.free.size)
+        planner = PatrolPlanner(problem.game, sol.winning, problem.grid, fn,
+                                K=problem.patrol_window, reach_mode=mode)
+    res = simulate(problem.game, sol, problem.grid, steps, policy, planner=planner,
+                   K=problem.patrol_window, seed=seed, progress=progress("simulating"))
+    return res, gain_used
+
+
+def render_simulation(problem, res, out_dir: Path, name: str) -> dict:
+    """The run's GIF and receding-gain plot under ``out_dir``."""
+    from synth.model.gain import window_seen
+    from synth.render import render_run
+
+    cells = res.cells
+
+    def seen_fn(hist):
+        return window_seen(problem.grid.free, [tuple(cells[x]) for x in hist], None)
+
+    return render_run(problem.grid, res, out_dir, problem.patrol_window, seen_fn, name=name)
+
+
+def run(args: argparse.Namespace) -> int:
+    from synth.solve.explicit import solve_problem
+
+    problem = load(args)
+    defaults = problem.planner
+    steps = args.steps or int(defaults.get("steps", 60))
+    target = args.target or str(defaults.get("target", "random"))
+    seed = args.seed if args.seed is not None else int(defaults.get("seed", 0))
+    gain = args.gain or str(defaults.get("gain", "auto"))
+    sol = solve_problem(problem)
+    res, gain_used = simulate_problem(problem, sol, steps=steps, target=target, gain=gain,
+                                      baseline=args.baseline is not None, seed=seed,
+                                      mode=args.mode)
+    out = res.to_json()
+    out.update(spec=args.spec, target=target, gain=gain_used or "none (baseline)",
+               baseline=args.baseline, seed=seed, K=problem.patrol_window)
+    d = Path(args.out) if args.out else Path("out") / problem.name
+    name = "baseline" if args.baseline else "run"
+    if not args.no_pictures:
+        files = render_simulation(problem, res, d, name)
+        out["files"] = {k: str(v) for k, v in files.items()}
+    write_json(d / f"{name}.json", out)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{steps} steps, target {target}, gain {out['gain']}: receding gain sum "
+              f"{out['receding_gain_sum']:.3f} ({100 * out['receding_gain_mean']:.2f} % per "
+              f"step), {out['decisions']} decisions (median {out['decision_seconds_median']:.3f}"
+              f" s), guard violations {out['guard_violations']}")
+    return EXIT_OK if res.guard_violations == 0 else EXIT_CHECK_FAILED

@@ -1,0 +1,112 @@
+"""One winning region per backend: the door through which every command solves a problem.
+
+:func:`winning_region` solves a :class:`~synth.compile.problem.Problem` with one backend and
+returns W on the IR's states, as the explicit solver defines it (``W & S`` on valid encodings,
+S = p_k for the objectives with ``G``; docs/semantics-compile.md):
+
+* ``explicit``: the explicit-state solver on the IR (:mod:`synth.solve.explicit`), the oracle;
+* ``native``: the project's slugs-compatible solver (``tools/slugs``) on the compiled
+  ``.slugsin``, its W read back as DDDMP;
+* ``slugs``: an upstream slugs binary for the verdict, W recomputed from the spec in dd.cudd.
+
+For the slugs backends W comes as a BDD over the encoding's bits (slugs' own W, which is
+CPre(W_explicit) since ``G p_k`` sits in SYS_TRANS) and is decoded by
+:func:`synth.region.winning.decode_winning`, the one decoder.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from synth.compile import compile_problem
+from synth.compile.problem import Problem
+from synth.errors import SolverError
+from synth.model.grid import atomic_write_bytes
+from synth.region.winning import decode_winning
+from synth.solve.explicit import Solution, solve_problem
+from synth.solve.slugs_backend import NATIVE_BINARY, SlugsError, solve_slugsin
+
+BACKENDS = ("native", "explicit", "slugs")
+
+
+def default_backend() -> str:
+    """``native`` when the solver is built, else ``explicit``."""
+    return "native" if NATIVE_BINARY.exists() else "explicit"
+
+
+@dataclass
+class BackendResult:
+    """W of one backend on the IR's states, with what the backend measured.
+
+    ``info`` holds at least ``realizable``, ``winning_states`` (= ``winning.sum()``) and
+    ``seconds`` (the solver's own time); slugs backends add ``winning_states_slugs`` (slugs'
+    |W| on valid encodings), ``winning_all_encodings``, ``total_all_encodings``, ``binary``,
+    ``compile_seconds``, ``decode_seconds`` and ``slugsin_bytes``.  ``solution`` is the explicit
+    solution (strategies, ranks) for the explicit backend, else ``None``.
+    """
+
+    backend: str
+    winning: np.ndarray
+    info: dict = field(default_factory=dict)
+    solution: Solution | None = None
+
+    @property
+    def realizable(self) -> bool:
+        return bool(self.info["realizable"])
+
+
+def winning_region(problem: Problem, backend: str, slugs_path: str | None = None,
+                   out_dir: str | Path | None = None) -> BackendResult:
+    """Solve ``problem`` with ``backend``; ``out_dir`` also receives the compiled files."""
+    if backend == "explicit":
+        sol = solve_problem(problem)
+        if out_dir is not None:
+            compile_problem(problem).write(out_dir)
+        info = {"realizable": bool(sol.realizable), "winning_states": sol.winning_states,
+                "seconds": sol.seconds, "iterations": sol.iterations}
+        return BackendResult("explicit", sol.winning, info, sol)
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r} ({', '.join(BACKENDS)})")
+    return _slugs_winning(problem, backend, slugs_path, out_dir)
+
+
+def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
+                   out_dir: str | Path | None) -> BackendResult:
+    t0 = time.perf_counter()
+    compiled = compile_problem(problem, structured=out_dir is not None)
+    compile_seconds = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory(prefix="synth-solve-") as tmp:
+        if out_dir is not None:
+            path = compiled.write(out_dir)["slugsin"]
+        else:
+            path = Path(tmp) / f"{problem.name}.slugsin"
+            atomic_write_bytes(path, compiled.slugsin.encode())
+        try:
+            res = solve_slugsin(path, backend=backend, slugs_path=slugs_path)
+        except SlugsError as exc:
+            where = str(path) if out_dir is not None else problem.spec.file
+            raise SolverError(str(exc), file=where) from None
+    enc = compiled.encoding
+    t1 = time.perf_counter()
+    w_slugs = decode_winning(res.bdd, res.winning, enc.agent, enc.target, enc.n, enc.n_values)
+    decode_seconds = time.perf_counter() - t1
+    safe = problem.safety()
+    w = w_slugs if safe is None else w_slugs & safe
+    info = {
+        "realizable": bool(res.realizable),
+        "winning_states": int(w.sum()),
+        "seconds": float(res.seconds),
+        "winning_states_slugs": int(w_slugs.sum()),
+        "winning_all_encodings": res.winning_states,
+        "total_all_encodings": res.total_states,
+        "binary": res.binary,
+        "compile_seconds": compile_seconds,
+        "decode_seconds": decode_seconds,
+        "slugsin_bytes": len(compiled.slugsin.encode()),
+    }
+    return BackendResult(backend, w, info)

@@ -1,0 +1,148 @@
+"""The composing subcommands (reach, check, simulate, main) end to end on small specs."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from support import MAPS
+
+SMALL = """
+map "{map}"
+{abstraction}
+agent speed 2 start (0, 0)
+target speed 1 start (0, 2)
+visibility permissive
+belief partition one
+always belief <= 1
+collision allowed
+patrol window 5
+planner steps 12 gain exact target random seed 3
+"""
+
+
+def write_spec(tmp_path: Path, map_name: str, block: int | None = None) -> Path:
+    text = SMALL.format(map=(MAPS / map_name).as_posix(),
+                        abstraction=f"abstraction block {block}" if block else "")
+    p = tmp_path / "small.surv"
+    p.write_text(text)
+    return p
+
+
+def synth(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "synth", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def arena_spec(tmp_path_factory) -> Path:
+    """The case-study configuration on a 16x16 arena (the 64x64 generator, 4x4 blocks)."""
+    from synth.model.generators import arena_map
+    from synth.model.grid import save_ascii
+    from synth.model.mapset import coarse
+
+    d = tmp_path_factory.mktemp("spec")
+    save_ascii(coarse(arena_map(64, seed=1), 4), d / "arena_16.txt")
+    text = SMALL.format(map=(d / "arena_16.txt").as_posix(), abstraction="")
+    (d / "small.surv").write_text(text)
+    return d / "small.surv"
+
+
+def test_reach_json(arena_spec, tmp_path):
+    r = synth("reach", str(arena_spec), "--json", "-o", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    for key in ("reach_set", "paths", "seconds", "layers", "winning"):
+        assert key in out
+    assert out["winning"] and len(out["reach_set"]) == sum(1 for _ in out["paths"])
+    for cell, path in out["paths"].items():
+        assert path[-1] == [int(x) for x in cell.split(",")]
+    assert (tmp_path / "reach.png").stat().st_size > 0
+
+
+def test_reach_bad_cells_are_one_line_errors(arena_spec):
+    r = synth("reach", str(arena_spec), "--agent", "999,0")
+    assert r.returncode == 2 and "outside" in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    r = synth("reach", str(arena_spec), "--agent", "zero")
+    assert r.returncode == 2 and "ROW,COL" in r.stderr
+
+
+def test_check_concrete_grid(arena_spec):
+    r = synth("check", str(arena_spec), "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["sound"] and out["violations"] == 0 and out["backends_agree"]
+    assert {"sound", "violations", "conservatism", "seconds"} <= set(out)
+
+
+def test_check_abstraction_full_and_plays(tmp_path):
+    spec = write_spec(tmp_path, "clutter_32.txt", block=2)
+    r = synth("check", str(spec), "--json", "--plays", "2", "--steps", "10")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["sound"] and "concrete_game" in out
+    assert 0.0 <= out["conservatism"] <= 1.0
+
+
+def test_simulate_patrol_and_baseline(arena_spec, tmp_path):
+    r = synth("simulate", str(arena_spec), "--json", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["steps"] == 12 and out["guard_violations"] == 0
+    assert {"receding_gain_sum", "decision_seconds_median"} <= set(out)
+    assert (tmp_path / "run.gif").stat().st_size > 0
+    r = synth("simulate", str(arena_spec), "--json", "--baseline", "still", "--no-pictures",
+              "--target", "evasive", "--out", str(tmp_path))
+    assert r.returncode == 0 and json.loads(r.stdout)["decisions"] == 0
+
+
+def test_simulate_scripted_target_errors(arena_spec, tmp_path):
+    script = tmp_path / "t.txt"
+    script.write_text("0 2\n5 5 5\n")
+    r = synth("simulate", str(arena_spec), "--target", f"scripted:{script}", "--no-pictures",
+              "--out", str(tmp_path))
+    assert r.returncode == 2 and f"{script}:2:1:" in r.stderr
+
+
+def test_main_job_writes_everything(arena_spec, tmp_path):
+    r = synth("main", "--spec", str(arena_spec), "--out", str(tmp_path), "--steps", "8")
+    assert r.returncode == 0, r.stderr
+    for f in ("summary.json", "report.md", "map.png", "winning_region.png", "reach.png",
+              "run.gif", "baseline.gif", "small.slugsin", "small.structuredslugs",
+              "small.encoding.json", "check.json"):
+        assert (tmp_path / f).exists(), f
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["realizable"] and summary["check"]["sound"]
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    assert not leftovers
+
+
+def test_simulate_with_the_hybrid_gain(arena_spec, tmp_path):
+    from synth.cli.gains import gain_function
+
+    from synth.model.gain import exact_gain
+
+    r = synth("simulate", str(arena_spec), "--json", "--gain", "hybrid", "--no-pictures",
+              "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["gain"] == "hybrid" and out["guard_violations"] == 0
+    # the hybrid is the exact gain at the CNN's proposals among the candidates (R*)
+    fn, used = gain_function("hybrid", 100)
+    assert used == "hybrid"
+    free = np.ones((20, 20), dtype=bool)
+    free[5:15, 9] = False
+    seen = np.zeros_like(free)
+    seen[:, :9] = True
+    cand = np.zeros_like(free)
+    cand[:, 5:12] = True
+    g = fn(free, seen, cand)
+    assert g.max() > 0 and not (g * ~cand).any()
+    assert np.array_equal(g[g > 0], exact_gain(free, seen)[g > 0])
+    assert gain_function("auto", 100)[1] == "exact"
+    assert gain_function("auto", 512 * 512)[1] == "hybrid"

@@ -1,0 +1,53 @@
+"""Every shipped spec parses, builds, and has its documented verdict (explicit solver)."""
+
+from __future__ import annotations
+
+import pytest
+from support import SPECS
+
+from synth.compile import load_problem, parse_spec
+from synth.compile.problem import build_problem
+from synth.solve.explicit import solve_problem
+
+VERDICTS = {
+    "tiny_ring.surv": False,
+    "tiny_room.surv": True,
+    "tiny_corridor.surv": True,
+    "city_blocks.surv": True,
+    "city_patrol.surv": False,
+    "rooms_quadrants.surv": False,
+}
+
+
+def test_every_shipped_spec_has_a_verdict() -> None:
+    shipped = {p.name for p in SPECS.glob("*.surv")}
+    assert shipped == set(VERDICTS) | {"case_study.surv"}
+
+
+@pytest.mark.parametrize("name", sorted(VERDICTS))
+def test_verdict(name: str) -> None:
+    problem = load_problem(SPECS / name)
+    assert solve_problem(problem).realizable is VERDICTS[name]
+
+
+def test_ring_least_realizable_bound_is_7() -> None:
+    text = (SPECS / "tiny_ring.surv").read_text()
+    for k, want in ((6, False), (7, True)):
+        t = text.replace("always belief <= 6", f"always belief <= {k}")
+        p = build_problem(parse_spec(t, str(SPECS / "tiny_ring.surv")))
+        assert solve_problem(p).realizable is want
+
+
+def test_constructs_reach_the_game() -> None:
+    room = load_problem(SPECS / "tiny_room.surv")
+    assert room.game.collision == "forbidden"
+    corridor = load_problem(SPECS / "tiny_corridor.surv")
+    assert corridor.objective == "GF" and len(corridor.goals) == 1
+    assert corridor.patrol_window == 3
+    assert corridor.planner == {"steps": 20, "gain": "exact", "target": "evasive", "seed": 7}
+    city = load_problem(SPECS / "city_patrol.surv")
+    assert city.objective == "G+GF" and city.arena.shape == (16, 16) and city.game.n_regions == 4
+    # corner = block (15, 0) + two cells of block (0, 15): only the whole block is a goal
+    assert city.goals[1].mask.sum() == 1
+    rooms = load_problem(SPECS / "rooms_quadrants.surv")
+    assert rooms.game.n_regions == 4 and rooms.planner["target"] == "scripted:moves.txt"

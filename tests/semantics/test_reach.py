@@ -1,0 +1,73 @@
+"""R*: witness paths keep every visited state in W against every target behaviour."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from support import random_grid
+
+from synth.model.arena import grid_arena
+from synth.model.game import block_regions, build_game
+from synth.region.reach import env_image, maximal_reach_set
+from synth.solve.explicit import solve
+
+
+def follow(game, W, start, value, path):
+    """All knowledge values possible along ``path`` (not reacting); True iff all states in W."""
+    K = np.array([value])
+    here = start
+    for nxt in path:
+        assert nxt in set(game.agent_successors(here).tolist()), "illegal witness step"
+        K = env_image(game, np.array([here]), K)
+        if not W[nxt, K].all():
+            return False
+        here = nxt
+    return True
+
+
+@settings(max_examples=15)
+@given(st.integers(0, 10_000), st.integers(3, 6), st.integers(3, 6), st.integers(1, 3),
+       st.integers(1, 2), st.sampled_from(["paper", "path"]))
+def test_witness_paths_stay_in_w(seed, h, w, va, k, mode):
+    grid = random_grid(seed, h, w)
+    arena = grid_arena(grid, va, 1)
+    game = build_game(arena, k=k, agent_start=0, target_start=0,
+                      regions=block_regions(arena, 2, 2))
+    W = solve(game).winning
+    rng = np.random.default_rng(seed)
+    states = np.argwhere(W)
+    picks = rng.choice(len(states), size=min(5, len(states)), replace=False)
+    for i in picks if len(states) else []:
+        a, v = map(int, states[i])
+        R = maximal_reach_set(game, W, a, v, mode=mode)
+        for j, layer in enumerate(R.layers, start=1):
+            for loc in layer.tolist():
+                path = R.path_to(loc, layer=j)
+                assert len(path) == j and path[-1] == loc
+                assert follow(game, W, a, v, path)
+
+
+@given(st.integers(0, 10_000), st.integers(3, 6), st.integers(3, 6), st.integers(1, 3))
+def test_path_mode_is_tighter_layer_by_layer(seed, h, w, va):
+    grid = random_grid(seed, h, w)
+    arena = grid_arena(grid, va, 1)
+    game = build_game(arena, k=1, agent_start=0, target_start=0)
+    W = solve(game).winning
+    for a, v in np.argwhere(W)[:5]:
+        P = maximal_reach_set(game, W, int(a), int(v), mode="paper")
+        Q = maximal_reach_set(game, W, int(a), int(v), mode="path")
+        for x, y in zip(P.layers, Q.layers, strict=False):
+            assert set(x.tolist()) <= set(y.tolist())
+
+
+def test_open_room_reaches_everything_in_one_layer():
+    from synth.model.grid import parse_ascii
+
+    grid = parse_ascii("....\n....\n....\n")
+    arena = grid_arena(grid, 5, 1)
+    game = build_game(arena, k=1, agent_start=0, target_start=5)
+    W = solve(game).winning
+    R = maximal_reach_set(game, W, 0, 5)
+    assert set(R.layers[0].tolist()) == set(range(arena.n))
+    assert R.path_to(11) == [11]

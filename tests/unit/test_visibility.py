@@ -1,0 +1,117 @@
+"""Visibility: symmetry, the exact reference, range behaviour, bitset tables."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from support import random_grid
+
+from synth.model.grid import parse_ascii
+from synth.model.visibility import (
+    VisibilityModel,
+    asymmetric_pairs,
+    segment_clear,
+    visibility_table,
+    visible_from,
+)
+
+seeds = st.integers(0, 10_000)
+sizes = st.integers(3, 9)
+
+
+@given(seeds, sizes, sizes)
+def test_permissive_is_symmetric_without_help(seed, h, w):
+    """tcod's FOV_PERMISSIVE_8 itself is symmetric on random maps (DESIGN section 5)."""
+    g = random_grid(seed, h, w)
+    assert asymmetric_pairs(g.free) == 0
+
+
+@given(seeds, sizes, sizes)
+def test_exact_los_is_contained_in_permissive(seed, h, w):
+    """Where the models are meant to agree: a clear centre-to-centre segment is a permissive
+    line."""
+    g = random_grid(seed, h, w)
+    los = visibility_table(g.free, VisibilityModel("los")).matrix()
+    perm = visibility_table(g.free).matrix()
+    assert not (los & ~perm).any()
+    assert np.array_equal(los, los.T)
+
+
+def test_convex_room_sees_everything():
+    g = parse_ascii("....\n....\n....\n")
+    for model in ("permissive", "los"):
+        assert visibility_table(g.free, VisibilityModel(model)).matrix().all()
+
+
+def test_wall_blocks_and_corner_touch_does_not():
+    g = parse_ascii("...\n###\n...\n")
+    m = visibility_table(g.free).matrix()
+    assert not m[0, 3] and not m[0, 5]  # across the wall
+    # the segment from (0,0) to (1,1) through the shared corner of two obstacles
+    free = np.array([[True, False], [False, True]])
+    assert segment_clear(free, (0, 0), (1, 1))
+
+
+def test_segment_clear_by_hand():
+    free = np.ones((3, 5), dtype=bool)
+    free[1, 2] = False
+    assert not segment_clear(free, (1, 0), (1, 4))  # straight through the obstacle
+    assert segment_clear(free, (0, 0), (0, 4))
+    # from (0,0) to (2,4): passes x=2.5 at y=1.5 -> the centre of (1,2): blocked
+    assert not segment_clear(free, (0, 0), (2, 4))
+    # from (0,1) to (2,4): at row 1 (y in [1,2]) x runs 1.5+(0.5)*3/2.. = 2.25..3.75: cols 2,3
+    assert not segment_clear(free, (0, 1), (2, 4))
+    assert segment_clear(free, (0, 3), (2, 4))
+
+
+@pytest.mark.parametrize("model", ["permissive", "los"])
+@pytest.mark.parametrize("radius", [0, 1, 1.5, 3])
+def test_range_is_euclidean_and_symmetric(model, radius):
+    g = parse_ascii("......\n......\n......\n......\n")
+    vm = VisibilityModel(model, radius)
+    m = visibility_table(g.free, vm).matrix()
+    cells = np.argwhere(g.free)
+    d2 = ((cells[:, None, :] - cells[None, :, :]) ** 2).sum(-1)
+    assert np.array_equal(m, d2 <= radius * radius + 1e-9)
+
+
+def test_obstacle_viewpoint_sees_nothing():
+    g = parse_ascii(".#.\n")
+    assert not visible_from(g.free, (0, 1)).any()
+
+
+def test_table_bitsets_and_grids():
+    g = random_grid(5, 7, 8)
+    t = visibility_table(g.free)
+    assert t.bits.dtype == np.uint8 and t.bits.shape == (t.n, (t.n + 7) // 8)
+    m = t.matrix()
+    for i in (0, t.n // 2, t.n - 1):
+        assert np.array_equal(t.row(i), m[i])
+        r, c = divmod(int(t.cells[i]), g.width)
+        assert np.array_equal(t.grid_of(i), visible_from(g.free, (r, c)))
+    assert np.array_equal(t.counts(), m.sum(1))
+
+
+def test_one_cell_high_and_wide_maps_see_along_the_line():
+    """tcod alone sees only the source on a 1 x N map; the padded call sees the whole corridor."""
+    row = parse_ascii("......\n")
+    col = parse_ascii(".\n.\n.\n.\n")
+    assert visible_from(row.free, (0, 2)).all()
+    assert visible_from(col.free, (1, 0)).all()
+    assert not visible_from(parse_ascii("..#..\n").free, (0, 0))[0, 3]
+
+
+@given(seeds, sizes, sizes)
+def test_padding_changes_nothing_on_ordinary_maps(seed, h, w):
+    import tcod
+
+    g = random_grid(seed, h, w)
+    for r, c in np.argwhere(g.free)[:4]:
+        plain = tcod.map.compute_fov(g.free, (int(r), int(c)), light_walls=False,
+                                     algorithm=tcod.constants.FOV_PERMISSIVE_8)
+        padded = np.pad(g.free, 1, constant_values=False)
+        via_pad = tcod.map.compute_fov(padded, (int(r) + 1, int(c) + 1), light_walls=False,
+                                       algorithm=tcod.constants.FOV_PERMISSIVE_8)[1:-1, 1:-1]
+        assert np.array_equal(plain & g.free, via_pad & g.free)

@@ -1,0 +1,51 @@
+"""Decoding a winning-region BDD into IR states: two implementations and brute force agree."""
+
+from __future__ import annotations
+
+import numpy as np
+from dd import cudd
+from hypothesis import given
+from hypothesis import strategies as st
+from oracles.cofactors import decode_winning_by_cofactors
+
+from synth.region.winning import decode_winning
+from synth.slugs.intvar import IntVar
+
+A, T = IntVar("a", 0, 4), IntVar("t", 0, 5)
+AGENT, TARGET = A.bits(), T.bits()
+
+
+def random_function(bdd, seed: int):
+    rng = np.random.default_rng(seed)
+    names = AGENT + TARGET
+    f = bdd.false
+    for _ in range(int(rng.integers(1, 6))):
+        picks = rng.choice(names, size=int(rng.integers(1, 4)), replace=False)
+        term = bdd.true
+        for x in picks:
+            term &= bdd.var(x) if rng.random() < 0.5 else ~bdd.var(x)
+        f = (f | term) if rng.random() < 0.7 else ((f & ~term) | (~f & term))
+    return ~f if rng.random() < 0.5 else f
+
+
+@given(st.integers(0, 100_000))
+def test_decoders_agree_with_brute_force(seed):
+    bdd = cudd.BDD()
+    bdd.declare(*(AGENT + TARGET))
+    f = random_function(bdd, seed)
+    n, nv = 5, 6  # out-of-range encodings (agent 5..7, value 6..7) are dropped
+    fast = decode_winning(bdd, f, A, T, n, nv)
+    slow = decode_winning_by_cofactors(bdd, f, AGENT, TARGET, n, nv)
+    assert np.array_equal(fast, slow)
+    for a in range(n):
+        for v in range(nv):
+            assign = {b: bool(a >> j & 1) for j, b in enumerate(AGENT)}
+            assign.update({b: bool(v >> j & 1) for j, b in enumerate(TARGET)})
+            assert fast[a, v] == (bdd.let(assign, f) == bdd.true)
+
+
+def test_constant_functions():
+    bdd = cudd.BDD()
+    bdd.declare(*(AGENT + TARGET))
+    assert decode_winning(bdd, bdd.true, A, T, 5, 6).all()
+    assert not decode_winning(bdd, bdd.false, A, T, 5, 6).any()
