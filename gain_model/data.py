@@ -52,7 +52,7 @@ from synth.model.generators import (
     rooms_map,
 )
 from synth.model.grid import atomic_write_bytes
-from synth.model.visibility import process_pool
+from synth.model.pool import process_pool
 
 from .features import normalized_label
 

@@ -189,7 +189,7 @@ def train(args: argparse.Namespace) -> dict:
                     f"{args.init}: weights have widths {list(start.widths)}, this run "
                     f"{list(widths)}: --widths must match or widen every level") from None
     net.channels = channels
-    # NHWC convolutions: a training step takes 0.12 s instead of 0.20 s (bench/bench_unet.py)
+    # NHWC convolutions: faster on the CPU (timings in docs/gain-model.md, bench/bench_unet.py)
     nhwc = torch.channels_last
     net = net.to(memory_format=nhwc)
     teacher = symmetric_teacher(start, args.distill) if args.distill > 1 else None

@@ -55,27 +55,106 @@ def _ball(free: np.ndarray, seed: np.ndarray, radius: int) -> np.ndarray:
     return ndimage.binary_dilation(seed, CROSS, iterations=radius, mask=free) | seed
 
 
+class _Fine:
+    """The fine map as the plays see it: free cells, the block of every cell (-1 off free
+    cells), and fields of view computed once per cell."""
+
+    def __init__(self, fine: GridMap, block: int, visibility: VisibilityModel | None) -> None:
+        self.free = fine.free
+        self.width = fine.width
+        self.visibility = visibility
+        block_of_free, _ = block_partition(fine, block)
+        grid = -np.ones(self.free.size, dtype=np.int64)
+        grid[fine.free_cells()] = block_of_free
+        self.block_of = grid.reshape(self.free.shape)
+        self._views: dict[tuple[int, int], np.ndarray] = {}
+
+    def V(self, cell: tuple[int, int]) -> np.ndarray:
+        if cell not in self._views:
+            self._views[cell] = visible_from(self.free, cell, self.visibility)
+        return self._views[cell]
+
+    def singleton(self, cell: tuple[int, int]) -> np.ndarray:
+        out = np.zeros_like(self.free)
+        out[cell] = True
+        return out
+
+
+def _pick(rng: np.random.Generator, cells: np.ndarray) -> tuple[int, int]:
+    return tuple(int(x) for x in cells[rng.integers(len(cells))])  # type: ignore[return-value]
+
+
+def _initial_state(fm: _Fine, game: BeliefGame, start_cells: np.ndarray, target_start,
+                   rng: np.random.Generator):
+    """A concrete start (agent cell a in the start block, target cell t in the start set), the
+    agent's exact belief B, and the related abstract state (A, w)."""
+    A = game.init_agent
+    members = game.arena.members[A]
+    a = divmod(int(members[rng.integers(len(members))]), fm.width)
+    t = _pick(rng, start_cells)
+    if len(start_cells) == 1:
+        return a, t, fm.singleton(t), A, int(game.init_values[0])
+    Va = fm.V(a)
+    B = fm.singleton(t) if Va[t] else target_start & fm.free & ~Va
+    T = int(fm.block_of[t])
+    w = T if game.arena.vis[A, T] else int(game.init_values[-1])
+    return a, t, B, A, w
+
+
+def _target_move(fm: _Fine, t: tuple[int, int], Va: np.ndarray, reach: int, evasive: bool,
+                 rng: np.random.Generator) -> tuple[int, int]:
+    """The concrete target's move: any cell within ``reach`` steps (an evasive target prefers
+    the cells hidden from the agent)."""
+    options = np.argwhere(_ball(fm.free, fm.singleton(t), reach))
+    if evasive:
+        hidden = options[~Va[options[:, 0], options[:, 1]]]
+        options = hidden if len(hidden) else options
+    return _pick(rng, options)
+
+
+def _abstract_observation(game: BeliefGame, A: int, w: int, T: int) -> tuple[int | None, str]:
+    """The abstract successor value matching the concrete observation of a target now in block
+    T: "seen at T" if vis_psi(A, T), else the belief successor; ``(None, why)`` if it is
+    missing (a broken simulation)."""
+    succ = game.env_successors(A, w)
+    if game.arena.vis[A, T]:
+        w2 = T
+    else:
+        beliefs = succ[succ >= game.n]
+        if len(beliefs) == 0:
+            return None, ("target hidden concretely-abstractly inconsistent (no abstract "
+                          "belief successor)")
+        w2 = int(beliefs[0])
+    if w2 not in set(succ.tolist()):
+        return None, "abstract successor missing"
+    return w2, ""
+
+
+def _agent_move(fm: _Fine, solution: Solution, a: tuple[int, int], A: int, w2: int, reach: int,
+                rng: np.random.Generator) -> tuple[tuple[int, int] | None, int, str]:
+    """The abstract strategy picks a block A' keeping (A', w') in W; the concrete agent walks to
+    a cell of A' within ``reach`` steps (the "for all" rule promises one)."""
+    moves = solution.safe_moves(A, w2)
+    if len(moves) == 0:
+        return None, A, "abstract state lost"
+    A2 = int(moves[rng.integers(len(moves))])
+    cand = np.argwhere(_ball(fm.free, fm.singleton(a), reach) & (fm.block_of == A2))
+    if len(cand) == 0:
+        return None, A2, "no concrete move into the chosen block"
+    return _pick(rng, cand), A2, ""
+
+
 def concrete_plays(fine: GridMap, game: BeliefGame, solution: Solution, agent_speed: int,
                    target_speed: int, k: int, visibility: VisibilityModel | None = None,
                    plays: int = 4, steps: int = 40, seed: int = 0,
                    target_start: np.ndarray | None = None, progress=None) -> PlayReport:
-    """Run ``plays`` concrete plays of ``steps`` steps from the game's initial state."""
-    arena = game.arena
-    s = arena.block
-    free = fine.free
-    block_of_free, _ = block_partition(fine, s)
-    block_grid = -np.ones(free.size, dtype=np.int64)
-    block_grid[fine.free_cells()] = block_of_free
-    block_grid = block_grid.reshape(free.shape)
+    """Run ``plays`` concrete plays of ``steps`` steps from the game's initial state (odd plays
+    with an evasive target); every step checks the relation and p^psi_k (module docstring)."""
+    s = game.arena.block
+    fm = _Fine(fine, s, visibility)
     W = solution.winning
     rng = np.random.default_rng(seed)
     report = PlayReport(plays, 0, 0)
-    vis_cache: dict[tuple[int, int], np.ndarray] = {}
-
-    def V(cell: tuple[int, int]) -> np.ndarray:
-        if cell not in vis_cache:
-            vis_cache[cell] = visible_from(free, cell, visibility)
-        return vis_cache[cell]
 
     def violation(msg: str) -> None:
         report.violations += 1
@@ -83,83 +162,34 @@ def concrete_plays(fine: GridMap, game: BeliefGame, solution: Solution, agent_sp
             report.first_violations.append(msg)
 
     if target_start is None:
-        target_start = np.isin(block_grid, game.target_start)
-    start_cells = np.argwhere(target_start & free)
+        target_start = np.isin(fm.block_of, game.target_start)
+    start_cells = np.argwhere(target_start & fm.free)
     for play in range(plays):
-        A = game.init_agent
-        members = arena.members[A]
-        a = divmod(int(members[rng.integers(len(members))]), fine.width)
-        t = tuple(int(x) for x in start_cells[rng.integers(len(start_cells))])
-        if len(start_cells) == 1:
-            B = np.zeros_like(free)
-            B[t] = True
-            w = int(game.init_values[0])
-        else:
-            Va = V(a)
-            if Va[t]:
-                B = np.zeros_like(free)
-                B[t] = True
-            else:
-                B = target_start & free & ~Va
-            T = int(block_grid[t])
-            w = T if arena.vis[A, T] else int(game.init_values[-1])
+        a, t, B, A, w = _initial_state(fm, game, start_cells, target_start, rng)
         if not W[A, w]:
             violation(f"play {play}: initial abstract state not winning")
             continue
         evasive = play % 2 == 1
         for step in range(steps):
             report.steps += 1
-            Va = V(a)
-            # 1. the concrete target moves
-            seed_t = np.zeros_like(free)
-            seed_t[t] = True
-            options = np.argwhere(_ball(free, seed_t, s * target_speed))
-            if evasive:
-                hidden = options[~Va[options[:, 0], options[:, 1]]]
-                options = hidden if len(hidden) else options
-            t = tuple(int(x) for x in options[rng.integers(len(options))])
-            # 2. observations: concrete (exact belief) and abstract
-            if Va[t]:
-                B = np.zeros_like(free)
-                B[t] = True
-            else:
-                B = _ball(free, B, s * target_speed) & ~Va
-            T = int(block_grid[t])
-            succ = game.env_successors(A, w)
-            if arena.vis[A, T]:
-                w2 = T
-            else:
-                beliefs = succ[succ >= game.n]
-                if len(beliefs) == 0:
-                    violation(f"play {play} step {step}: target hidden concretely-abstractly "
-                              "inconsistent (no abstract belief successor)")
-                    break
-                w2 = int(beliefs[0])
-            if w2 not in set(succ.tolist()):
-                violation(f"play {play} step {step}: abstract successor missing")
+            Va = fm.V(a)
+            t = _target_move(fm, t, Va, s * target_speed, evasive, rng)
+            B = fm.singleton(t) if Va[t] else _ball(fm.free, B, s * target_speed) & ~Va
+            w2, why = _abstract_observation(game, A, w, int(fm.block_of[t]))
+            if w2 is None:
+                violation(f"play {play} step {step}: {why}")
                 break
             gamma = game.gamma(w2)
-            covered = gamma[block_grid[B]].all() if B.any() else True
-            if not covered:
+            if B.any() and not gamma[fm.block_of[B]].all():
                 violation(f"play {play} step {step}: concrete belief not covered by the abstract")
-            # 3. the abstract strategy and its concrete copy
-            moves = solution.safe_moves(A, w2)
-            if len(moves) == 0:
-                violation(f"play {play} step {step}: abstract state lost")
+            a2, A2, why = _agent_move(fm, solution, a, A, w2, s * agent_speed, rng)
+            if a2 is None:
+                violation(f"play {play} step {step}: {why}")
                 break
-            A2 = int(moves[rng.integers(len(moves))])
-            seed_a = np.zeros_like(free)
-            seed_a[a] = True
-            reach = _ball(free, seed_a, s * agent_speed) & (block_grid == A2)
-            cand = np.argwhere(reach)
-            if len(cand) == 0:
-                violation(f"play {play} step {step}: no concrete move into the chosen block")
-                break
-            a = tuple(int(x) for x in cand[rng.integers(len(cand))])
-            A, w = A2, w2
-            # 4. the concrete surveillance predicate at the new state
-            hidden = B & ~V(a)
-            hidden_blocks = len(np.unique(block_grid[hidden]))
+            a, A, w = a2, A2, w2
+            # the concrete surveillance predicate at the new state
+            hidden = B & ~fm.V(a)
+            hidden_blocks = len(np.unique(fm.block_of[hidden]))
             report.max_hidden_blocks = max(report.max_hidden_blocks, hidden_blocks)
             report.max_hidden_cells = max(report.max_hidden_cells, int(hidden.sum()))
             if hidden_blocks > k or hidden.sum() > k * s * s:

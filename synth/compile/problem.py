@@ -295,10 +295,11 @@ def build_problem(spec: Spec) -> Problem:
     t0 = time.perf_counter()
     if block is None:
         arena = cached_arena(grid, lambda: grid_arena(grid, va, vt, visibility),
-                             "grid", va, vt, visibility)
+                             "grid", va, vt, visibility, name=grid.name)
     else:
         arena = cached_arena(grid, lambda: block_arena(grid, block, va, vt, visibility),
-                             "block", block, va, vt, visibility)
+                             "block", block, va, vt, visibility,
+                             name=f"{grid.name}/{block}")
     seconds["arena"] = time.perf_counter() - t0
     if arena.n < 2:
         pos = spec.block.pos if spec.block is not None else spec.map_path.pos

@@ -449,6 +449,116 @@ class _Collector:
                     f" (known: {', '.join(known)})")
                 raise self.src.error(f"unknown region '{term.name}'{hint}", term.pos)
 
+    # one method per statement of the grammar (spec.lark), each named after its rule ----------
+    def map_stmt(self, ch: list, pos: Pos) -> None:
+        tok = ch[0]
+        self.once("map_path", "map", Value(str(tok)[1:-1], _pos(tok)), pos)
+
+    def abstraction_block(self, ch: list, pos: Pos) -> None:
+        v = Value(int(ch[0]), _pos(ch[0]))
+        self.at_least(v, 1, "block size")
+        self.once("block", "abstraction", v, pos)
+
+    def abstraction_none(self, ch: list, pos: Pos) -> None:
+        self.once("block", "abstraction", None, pos)
+
+    def _player(self, who: str, ch: list) -> None:
+        for item in ch:
+            ipos = _pos(item)
+            if item.data == "speed":
+                v = Value(int(item.children[0]), _pos(item.children[0]))
+                self.at_least(v, 1, f"{who} speed")
+                self.once(f"{who}_speed", f"{who} speed", v, ipos)
+            else:
+                cs = item.children[0]
+                self.check_refs(cs)
+                if who == "agent" and cs.single_cell() is None:
+                    raise self.src.error("the agent starts on one cell: use `start (row, col)`",
+                                         cs.pos)
+                self.once(f"{who}_start", f"{who} start", cs, ipos)
+
+    def agent_stmt(self, ch: list, pos: Pos) -> None:
+        self._player("agent", ch)
+
+    def target_stmt(self, ch: list, pos: Pos) -> None:
+        self._player("target", ch)
+
+    def visibility_stmt(self, ch: list, pos: Pos) -> None:
+        model = str(ch[0])
+        radius = float(ch[1]) if len(ch) > 1 else None
+        if radius is not None and radius < 0:
+            raise self.src.error(f"visibility range must be >= 0, got {ch[1]}", _pos(ch[1]))
+        self.once("visibility", "visibility", Value((model, radius), pos), pos)
+
+    def partition_stmt(self, ch: list, pos: Pos) -> None:
+        p = ch[0]
+        if p.data == "partition_one":
+            val: tuple = ("one",)
+        elif p.data == "partition_grid":
+            r, c = (Value(int(x), _pos(x)) for x in p.children)
+            self.at_least(r, 1, "partition rows")
+            self.at_least(c, 1, "partition columns")
+            val = ("grid", int(r.value), int(c.value))  # type: ignore[arg-type]
+        else:
+            tok = p.children[0]
+            val = ("image", str(tok)[1:-1], _pos(tok))
+        self.once("partition", "belief partition", Value(val, _pos(p)), pos)
+
+    def always_stmt(self, ch: list, pos: Pos) -> None:
+        req = ch[0]
+        if req.data in ("safety", "liveness"):
+            v = Value(int(req.children[0]), _pos(req.children[0]))
+            self.at_least(v, 1, "k")
+            if req.data == "safety":
+                self.once("safety_k", "`always belief <= k`", v, pos)
+            else:
+                self.once("liveness_k", "`always eventually belief <= k`", v, pos)
+        else:
+            cs = req.children[0]
+            self.check_refs(cs)
+            self.goals.append(Goal(cs, pos))
+
+    def collision_stmt(self, ch: list, pos: Pos) -> None:
+        self.once("collision", "collision", Value(str(ch[0]), _pos(ch[0])), pos)
+
+    def patrol_stmt(self, ch: list, pos: Pos) -> None:
+        v = Value(int(ch[0]), _pos(ch[0]))
+        self.at_least(v, 1, "patrol window")
+        self.once("patrol_window", "patrol window", v, pos)
+
+    def planner_stmt(self, ch: list, pos: Pos) -> None:
+        for item in ch:
+            key = {"planner_steps": "steps", "planner_gain": "gain",
+                   "planner_target": "target", "planner_scripted": "target",
+                   "planner_seed": "seed"}[item.data]
+            tok = item.children[0]
+            if key in ("steps", "seed"):
+                v = Value(int(tok), _pos(tok))
+                self.at_least(v, 0 if key == "seed" else 1, f"planner {key}")
+            elif item.data == "planner_scripted":
+                v = Value(f"scripted:{str(tok)[1:-1]}", _pos(tok))
+            else:
+                v = Value(str(tok), _pos(tok))
+            if key in self.planner:
+                first = self.planner[key].pos
+                raise self.src.error(f"planner {key} given twice (first on line {first.line})",
+                                     _pos(item))
+            self.planner[key] = v
+
+    def region_stmt(self, ch: list, pos: Pos) -> None:
+        name_tok, cs = ch
+        name = str(name_tok)
+        if name in set(keywords()):
+            raise self.src.error(f"'{name}' is a keyword and cannot name a region",
+                                 _pos(name_tok))
+        if name in self.regions:
+            first = self.region_pos[name]
+            raise self.src.error(f"region '{name}' defined twice (first on line {first.line})",
+                                 _pos(name_tok))
+        self.check_refs(cs)
+        self.regions[name] = cs
+        self.region_pos[name] = _pos(name_tok)
+
 
 def _check_region_cycles(src: SourceText, regions: dict[str, CellSet]) -> None:
     """Regions may refer to regions defined anywhere in the spec, but not to themselves."""
@@ -473,110 +583,14 @@ def _check_region_cycles(src: SourceText, regions: dict[str, CellSet]) -> None:
 
 def _build(src: SourceText, tree: Tree) -> Spec:
     col = _Collector(src)
-    kws = set(keywords())
     for st in tree.children:
         if st.data == "region_stmt":
             col.later.setdefault(str(st.children[0]), _pos(st.children[0]))
     for st in tree.children:
-        kind = st.data
-        pos = _pos(st)
-        ch = st.children
-        if kind == "map_stmt":
-            tok = ch[0]
-            col.once("map_path", "map", Value(str(tok)[1:-1], _pos(tok)), pos)
-        elif kind == "abstraction_block":
-            v = Value(int(ch[0]), _pos(ch[0]))
-            col.at_least(v, 1, "block size")
-            col.once("block", "abstraction", v, pos)
-        elif kind == "abstraction_none":
-            col.once("block", "abstraction", None, pos)
-        elif kind in ("agent_stmt", "target_stmt"):
-            who = "agent" if kind == "agent_stmt" else "target"
-            for item in ch:
-                ipos = _pos(item)
-                if item.data == "speed":
-                    v = Value(int(item.children[0]), _pos(item.children[0]))
-                    col.at_least(v, 1, f"{who} speed")
-                    col.once(f"{who}_speed", f"{who} speed", v, ipos)
-                else:
-                    cs = item.children[0]
-                    col.check_refs(cs)
-                    if who == "agent" and cs.single_cell() is None:
-                        raise src.error("the agent starts on one cell: use `start (row, col)`",
-                                        cs.pos)
-                    col.once(f"{who}_start", f"{who} start", cs, ipos)
-        elif kind == "visibility_stmt":
-            model = str(ch[0])
-            radius = float(ch[1]) if len(ch) > 1 else None
-            if radius is not None and radius < 0:
-                raise src.error(f"visibility range must be >= 0, got {ch[1]}", _pos(ch[1]))
-            col.once("visibility", "visibility", Value((model, radius), pos), pos)
-        elif kind == "partition_stmt":
-            p = ch[0]
-            if p.data == "partition_one":
-                val: tuple = ("one",)
-            elif p.data == "partition_grid":
-                r, c = (Value(int(x), _pos(x)) for x in p.children)
-                col.at_least(r, 1, "partition rows")
-                col.at_least(c, 1, "partition columns")
-                val = ("grid", int(r.value), int(c.value))  # type: ignore[arg-type]
-            else:
-                tok = p.children[0]
-                val = ("image", str(tok)[1:-1], _pos(tok))
-            col.once("partition", "belief partition", Value(val, _pos(p)), pos)
-        elif kind == "always_stmt":
-            req = ch[0]
-            if req.data == "safety":
-                v = Value(int(req.children[0]), _pos(req.children[0]))
-                col.at_least(v, 1, "k")
-                col.once("safety_k", "`always belief <= k`", v, pos)
-            elif req.data == "liveness":
-                v = Value(int(req.children[0]), _pos(req.children[0]))
-                col.at_least(v, 1, "k")
-                col.once("liveness_k", "`always eventually belief <= k`", v, pos)
-            else:
-                cs = req.children[0]
-                col.check_refs(cs)
-                col.goals.append(Goal(cs, pos))
-        elif kind == "collision_stmt":
-            col.once("collision", "collision", Value(str(ch[0]), _pos(ch[0])), pos)
-        elif kind == "patrol_stmt":
-            v = Value(int(ch[0]), _pos(ch[0]))
-            col.at_least(v, 1, "patrol window")
-            col.once("patrol_window", "patrol window", v, pos)
-        elif kind == "planner_stmt":
-            for item in ch:
-                key = {"planner_steps": "steps", "planner_gain": "gain",
-                       "planner_target": "target", "planner_scripted": "target",
-                       "planner_seed": "seed"}[item.data]
-                tok = item.children[0]
-                if key in ("steps", "seed"):
-                    v = Value(int(tok), _pos(tok))
-                    col.at_least(v, 0 if key == "seed" else 1, f"planner {key}")
-                elif item.data == "planner_scripted":
-                    v = Value(f"scripted:{str(tok)[1:-1]}", _pos(tok))
-                else:
-                    v = Value(str(tok), _pos(tok))
-                if key in col.planner:
-                    first = col.planner[key].pos
-                    raise src.error(f"planner {key} given twice (first on line {first.line})",
-                                    _pos(item))
-                col.planner[key] = v
-        elif kind == "region_stmt":
-            name_tok, cs = ch
-            name = str(name_tok)
-            if name in kws:
-                raise src.error(f"'{name}' is a keyword and cannot name a region",
-                                _pos(name_tok))
-            if name in col.regions:
-                first = col.region_pos[name]
-                raise src.error(f"region '{name}' defined twice (first on line {first.line})",
-                                _pos(name_tok))
-            col.check_refs(cs)
-            col.regions[name] = cs
-            col.region_pos[name] = _pos(name_tok)
-        else:  # pragma: no cover - the grammar has no other statement
-            raise src.error(f"unsupported statement {kind}", pos)
+        handle = getattr(col, str(st.data), None)
+        if handle is None:  # pragma: no cover - the grammar has no other statement
+            raise src.error(f"unsupported statement {st.data}", _pos(st))
+        handle(st.children, _pos(st))
 
     _check_region_cycles(src, col.regions)
     f = col.fields

@@ -1,5 +1,10 @@
 """The spatial abstraction of paper section VI: a game over blocks of a fine map.
 
+Reference: S. Bharadwaj, R. Ly, B. Wu, R. Tsai, U. Topcu, "Strategy Synthesis for
+Surveillance-Evasion Games with Learning-Enabled Visibility Optimization", CDC 2019 (the paper),
+section VI; the belief abstraction it builds on: S. Bharadwaj, R. Dimitrova, U. Topcu, "Synthesis
+of Surveillance Strategies via Belief Abstraction", CDC 2018.
+
 Reading fixed here (docs/semantics.md, "Spatial abstraction"): a block size s partitions the fine
 map into s x s blocks; every block with at least one free cell is an abstract location.  Speeds are
 given in blocks per step, so one abstract step stands for one concrete step in which the agent
@@ -17,8 +22,6 @@ abstract win is a concrete win; :mod:`synth.check.soundness` states and checks t
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import scipy.sparse as sp
 from scipy import ndimage
@@ -26,7 +29,8 @@ from scipy import ndimage
 from synth.errors import GameError
 from synth.model.arena import Arena, check_speeds
 from synth.model.grid import GridMap
-from synth.model.visibility import VisibilityModel, permissive_fov, process_pool, visible_from
+from synth.model.pool import process_pool, resolve_workers
+from synth.model.visibility import VisibilityModel, permissive_fov, visible_from
 
 
 def block_partition(grid: GridMap, block: int) -> tuple[np.ndarray, np.ndarray]:
@@ -125,7 +129,7 @@ def _block_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
     seen iff all its cells are in the intersection.  Memory stays O(fine cells), one field of view
     per fine free cell.  ``SYNTH_WORKERS=2`` splits the blocks over two processes (same result).
     """
-    workers = int(os.environ.get("SYNTH_WORKERS", "1"))
+    workers = resolve_workers()
     if workers > 1 and nb >= 64:
         bounds = np.linspace(0, nb, 2 * workers + 1).astype(int)
         jobs = [(grid, block_of_free, nb, visibility, int(lo), int(hi))

@@ -1,10 +1,12 @@
 """A content-addressed on-disk cache for arenas (the costly part of building a game).
 
-Building the block abstraction of a large map needs one field of view per fine free cell (about
-1.3 s for the 128 x 128 case-study arena).  Every later run with the same map content, block size,
-speeds and visibility model loads the arena from ``$SYNTH_CACHE`` (default
-``~/.cache/surveillance-synth``) instead.  ``SYNTH_CACHE=off`` disables the cache.  Entries are
-written atomically; an unreadable entry is ignored and rebuilt.
+Building the block abstraction of a large map needs one field of view per fine free cell.  Every
+later run with the same map content, block size, speeds and visibility model loads the arena from
+``$SYNTH_CACHE`` (default ``~/.cache/surveillance-synth``) instead; ``SYNTH_CACHE=off`` disables
+the cache.  The key holds the map's content, the request, :data:`ARENA_VERSION` (bumped whenever
+the arena construction changes), :data:`~synth.model.visibility.VISIBILITY_VERSION` and tcod's
+version.  Entries are written atomically; an entry that cannot be read for any reason is rebuilt.
+The arena's name comes from the request, never from the entry.
 """
 
 from __future__ import annotations
@@ -19,8 +21,9 @@ import numpy as np
 
 from synth.model.arena import Arena
 from synth.model.grid import GridMap, atomic_write_bytes
+from synth.model.visibility import TCOD_VERSION, VISIBILITY_VERSION
 
-CACHE_VERSION = 1
+ARENA_VERSION = 2
 
 
 def cache_dir() -> Path | None:
@@ -32,14 +35,16 @@ def cache_dir() -> Path | None:
 
 def arena_key(grid: GridMap, *parts: object) -> str:
     h = hashlib.sha256()
-    h.update(f"v{CACHE_VERSION}|{grid.shape}|".encode())
+    h.update(f"arena{ARENA_VERSION}|vis{VISIBILITY_VERSION}|tcod{TCOD_VERSION}|"
+             f"{grid.shape}|".encode())
     h.update(np.packbits(grid.free).tobytes())
     h.update(repr(parts).encode())
     return h.hexdigest()[:32]
 
 
-def cached_arena(grid: GridMap, build: Callable[[], Arena], *parts: object) -> Arena:
-    """``build()``, or the cached arena for (map content, ``parts``)."""
+def cached_arena(grid: GridMap, build: Callable[[], Arena], *parts: object, name: str) -> Arena:
+    """``build()``, or the cached arena for (map content, ``parts``), named ``name`` (the name
+    ``build()`` gives)."""
     folder = cache_dir()
     if folder is None:
         return build()
@@ -48,14 +53,15 @@ def cached_arena(grid: GridMap, build: Callable[[], Arena], *parts: object) -> A
         try:
             with np.load(path, allow_pickle=False) as f:
                 d = {k: f[k] for k in f.files}
-            return Arena.from_arrays(d, name=str(d["name"]))
-        except (OSError, ValueError, KeyError):
-            pass  # a damaged entry: rebuild it
+            return Arena.from_arrays(d, name=name)
+        except Exception:  # noqa: BLE001 - any damaged entry (truncated zip, bad arrays) is rebuilt
+            pass
     arena = build()
     buf = io.BytesIO()
-    np.savez_compressed(buf, name=np.asarray(arena.name), **arena.to_arrays())
+    np.savez_compressed(buf, **arena.to_arrays())
     try:
         atomic_write_bytes(path, buf.getvalue())
     except OSError:
         pass  # a read-only cache is not an error
     return arena
+

@@ -11,7 +11,7 @@ Definitions (DESIGN.md section 2, "Gain"):
 * ``g(l) = |V(l) u Omega| - |Omega| = |V(l) \\ Omega|`` for free l; ``g = 0`` on obstacles.  Only
   free cells count (obstacle cells in ``seen`` are ignored: V(l) holds free cells only).
 
-How it is computed (the levers of issue 4, measured in ``bench/bench_gain.py``):
+How it is computed (timings in docs/gain-model.md, from ``bench/bench_gain.py``):
 
 * **symmetry**: visibility is symmetric, so ``g(l) = #{u in U : l in V(u)}`` with ``U = L \\ Omega``
   the unseen free cells: one field of view per *unseen* cell, summed, gives the gain at *every* l.
@@ -22,30 +22,25 @@ How it is computed (the levers of issue 4, measured in ``bench/bench_gain.py``):
   become seen change the gain, ``g <- g - sum_{u newly seen} 1[V(u)]``; when a vantage point leaves
   the receding window, ``g <- g + sum_{u newly unseen} 1[V(u)]``.  A whole greedy exploration costs
   about two fields of view per free cell in total instead of |L| per step.
-* **windowed fields of view** (:func:`visible_window`): the field of view of u is computed on a
-  rectangle around u that is grown while visible cells touch its border.  Permissive visibility
-  between two cells only depends on the cells of any rectangle holding both (a rectangle is
-  convex), and a visible cell outside the rectangle implies a visible cell on its border, so the
-  result equals :func:`~synth.model.visibility.visible_from` (tested); on a 1024^2 city map it
+* **windowed fields of view** (:func:`visible_window`): on large maps the field of view of u is
+  :func:`~synth.model.visibility.grown_fov`, computed on a rectangle around u grown while visible
+  cells touch its border (equal to :func:`~synth.model.visibility.visible_from`, tested), which
   saves the whole-map copy and summation per field of view.
 * **processes** (``workers=``): the sums over cells are split into contiguous runs of cells, each
   summed in its own process; addition commutes, so the result does not depend on the number of
-  processes (tested).  The pool (:func:`~synth.model.visibility.process_pool`) is started on first
-  use and kept for the life of the process (its start-up, up to about 0.5 s from a fork server
-  once torch is loaded, is paid once, not per call).
+  processes (tested).  The pool (:func:`synth.model.pool.shared_pool`) is started on first use and
+  kept for the life of the process, so its start-up is paid once, not per call.
 """
 
 from __future__ import annotations
 
-import os
 from collections import deque
 from collections.abc import Iterable, Sequence
 
 import numpy as np
-import tcod.constants
-import tcod.map
 
-from synth.model.visibility import VisibilityModel, process_pool, visible_from
+from synth.model.pool import resolve_workers, shared_pool
+from synth.model.visibility import FovKernel, VisibilityModel, grown_fov, visible_from
 
 Cell = tuple[int, int]
 
@@ -120,90 +115,8 @@ def visible_window(
         return win, sub
     if not free[r, c]:
         return (slice(r, r + 1), slice(c, c + 1)), np.zeros((1, 1), dtype=bool)
-    win, sub, _ = _grown_fov(free, r, c, (_WINDOW_START,) * 4)
+    win, sub, _ = grown_fov(free, r, c, (_WINDOW_START,) * 4)
     return win, sub
-
-
-def _grown_fov(free: np.ndarray, r: int, c: int, start: tuple[int, int, int, int]
-               ) -> tuple[tuple[slice, slice], np.ndarray, tuple[int, int, int, int]]:
-    """Permissive V((r, c)) on a window grown from the half-sizes ``start`` (up, down, left,
-    right) until no visible cell touches an inner border; also returns the visible extents
-    (a good start for a neighbouring cell: the result never depends on ``start``)."""
-    h, w = free.shape
-    up, down, left, right = start
-    while True:
-        r0, r1 = max(0, r - up), min(h, r + down + 1)
-        c0, c1 = max(0, c - left), min(w, c + right + 1)
-        sub = tcod.map.compute_fov(
-            free[r0:r1, c0:c1], (r - r0, c - c0), radius=0, light_walls=False,
-            algorithm=tcod.constants.FOV_PERMISSIVE_8,
-        )
-        grow = False
-        if r0 > 0 and sub[0].any():
-            up, grow = up * 4, True
-        if r1 < h and sub[-1].any():
-            down, grow = down * 4, True
-        if c0 > 0 and sub[:, 0].any():
-            left, grow = left * 4, True
-        if c1 < w and sub[:, -1].any():
-            right, grow = right * 4, True
-        if not grow:
-            sub &= free[r0:r1, c0:c1]
-            rows = np.flatnonzero(sub.any(axis=1))
-            cols = np.flatnonzero(sub.any(axis=0))
-            ext = (r - r0 - int(rows[0]), int(rows[-1]) + r0 - r,
-                   c - c0 - int(cols[0]), int(cols[-1]) + c0 - c)
-            return (slice(r0, r1), slice(c0, c1)), sub, ext
-
-
-class _PermissiveFov:
-    """``tcod.map.compute_fov(free, (r, c), 0, False, FOV_PERMISSIVE_8)`` with the map structure
-    built once per map instead of once per call: the same libtcod call on the same cells (tcod's
-    own implementation of ``compute_fov``, minus the per-call allocation and copy); libtcod
-    clears the ``fov`` flags at the start of every computation (tested against
-    :func:`~synth.model.visibility.visible_from`)."""
-
-    def __init__(self, free: np.ndarray) -> None:
-        from tcod._libtcod import ffi, lib
-
-        h, w = free.shape
-        self._buf = np.empty(free.shape, dtype=[("transparent", bool), ("walkable", bool),
-                                                ("fov", bool)])
-        self._buf["transparent"] = free
-        self._buf["walkable"] = free
-        self._cdata = ffi.new("struct TCOD_Map*", (
-            w, h, w * h, ffi.from_buffer("struct TCOD_MapCell*", self._buf)))
-        self._compute = lib.TCOD_map_compute_fov
-        self._algo = tcod.constants.FOV_PERMISSIVE_8
-        self.fov = self._buf["fov"]
-
-    def __call__(self, r: int, c: int) -> np.ndarray:
-        """V((r, c)) as a view that the next call overwrites."""
-        self._compute(self._cdata, c, r, 0, False, self._algo)
-        return self.fov
-
-
-def resolve_workers(workers: int | None) -> int:
-    """The process count: ``workers``, else ``$SYNTH_WORKERS``, else 1."""
-    if workers is None:
-        workers = int(os.environ.get("SYNTH_WORKERS", "1"))
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
-    return workers
-
-
-_POOLS: dict[int, object] = {}
-
-
-def _pool(workers: int):
-    """The process pool of ``workers`` processes, started once and kept (closed at exit)."""
-    pool = _POOLS.get(workers)
-    if pool is None:
-        import atexit
-
-        pool = _POOLS[workers] = process_pool(workers)
-        atexit.register(pool.terminate)
-    return pool
 
 
 def warm_pool(workers: int | None = None) -> int:
@@ -214,7 +127,7 @@ def warm_pool(workers: int | None = None) -> int:
     if workers > 1:
         probe = np.ones((8, 8), dtype=bool)
         job = (probe, np.argwhere(probe)[:4], VisibilityModel())
-        _pool(workers).map(_partial_sum, [job] * workers)
+        shared_pool(workers).map(_partial_sum, [job] * workers)
     return workers
 
 
@@ -232,7 +145,7 @@ def _accumulate(total: np.ndarray, free: np.ndarray, cells: np.ndarray, sign: in
     if workers > 1 and len(cells) >= _PARALLEL_MIN_CELLS:
         chunks = np.array_split(cells, 4 * workers)  # contiguous: raster order kept per chunk
         jobs = [(free, ch, model) for ch in chunks if len(ch)]
-        for part in _pool(workers).imap_unordered(_partial_sum, jobs):
+        for part in shared_pool(workers).imap_unordered(_partial_sum, jobs):
             if sign > 0:
                 total += part
             else:
@@ -249,7 +162,7 @@ def _accumulate(total: np.ndarray, free: np.ndarray, cells: np.ndarray, sign: in
             if not free[r, c]:
                 continue
             start = tuple(max(_WINDOW_START, e + 4) for e in ext)
-            win, sub, ext = _grown_fov(free, r, c, start)  # type: ignore[arg-type]
+            win, sub, ext = grown_fov(free, r, c, start)  # type: ignore[arg-type]
             if sign > 0:
                 total[win] += sub
             else:
@@ -270,7 +183,7 @@ def _accumulate_small(total: np.ndarray, free: np.ndarray, cells: np.ndarray, si
     and never lit), with the per-call numpy work batched: fields of view are stacked and summed
     ``batch`` at a time, and the mask ``& free`` is applied once to the sum."""
     buf = np.empty((batch,) + free.shape, dtype=bool)
-    fov = _PermissiveFov(free)
+    fov = FovKernel(free)
     part = np.zeros(free.shape, dtype=np.int32)
     k = 0
     for r, c in cells.tolist():

@@ -1,5 +1,10 @@
 """The belief-set game IR (paper section II-C; DESIGN.md section 2): the single source of truth.
 
+References: S. Bharadwaj, R. Ly, B. Wu, R. Tsai, U. Topcu, "Strategy Synthesis for
+Surveillance-Evasion Games with Learning-Enabled Visibility Optimization", CDC 2019 (the paper);
+S. Bharadwaj, R. Dimitrova, U. Topcu, "Synthesis of Surveillance Strategies via Belief
+Abstraction", CDC 2018 (belief sets over a partition of the locations).
+
 A state is (l_a, v): the agent's location and the agent's knowledge v of the target, a *value*:
 
 * ``0 <= v < n``: the target was seen at location v (a concrete value, knowledge {v});
@@ -76,9 +81,6 @@ class BeliefGame:
         return agent * self.n_values + value
 
     # values ------------------------------------------------------------------------------------
-    def is_belief(self, value: int) -> bool:
-        return value >= self.n
-
     def belief_regions(self, value: int) -> list[int]:
         mask = int(self.beliefs[value - self.n])
         return [q for q in range(self.n_regions) if mask >> q & 1]
@@ -166,6 +168,173 @@ def _alpha_rows(hidden: np.ndarray, bits: np.ndarray) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class _TargetSteps:
+    """succ_t as a padded (n, dmax) table: ``cell[c, j]`` the j-th successor of c (0 where
+    ``valid`` is False), ``bits[c, j]`` its region bit."""
+
+    cell: np.ndarray
+    padded: np.ndarray
+    valid: np.ndarray
+    bits: np.ndarray
+
+    @classmethod
+    def of(cls, tm: sp.csr_matrix, bits: np.ndarray) -> _TargetSteps:
+        n = tm.shape[0]
+        deg = np.diff(tm.indptr)
+        dmax = int(deg.max())
+        padded = np.full((n, dmax), -1, dtype=np.int64)
+        for j in range(dmax):
+            has = deg > j
+            padded[has, j] = tm.indices[tm.indptr[:-1][has] + j]
+        valid = padded >= 0
+        cell = np.where(valid, padded, 0)
+        return cls(cell, padded, valid, np.where(valid, bits[cell], np.uint64(0)))
+
+
+def hidden_successor_masks(vis: np.ndarray, steps: _TargetSteps, chunk: int) -> np.ndarray:
+    """alpha(succ_t(c) minus V(l)) for every agent location l and target cell c, an (n, n)
+    uint64 matrix: the belief after a target seen at c moves out of sight (0: none hidden)."""
+    n = vis.shape[0]
+    out = np.zeros((n, n), dtype=np.uint64)
+    for a0 in range(0, n, chunk):
+        a1 = min(n, a0 + chunk)
+        hidden = ~vis[a0:a1][:, steps.cell] & steps.valid[None]  # (ch, n, dmax)
+        acc = np.zeros((a1 - a0, n), dtype=np.uint64)
+        for j in range(steps.cell.shape[1]):
+            acc |= np.where(hidden[:, :, j], steps.bits[None, :, j], np.uint64(0))
+        out[a0:a1] = acc
+    return out
+
+
+@dataclass(frozen=True)
+class BeliefClosure:
+    """The beliefs that arise, ascending, and per belief A: ``succ_cells[i]`` = succ_t(gamma(A))
+    as a location mask, ``hidden_masks[i][l]`` = alpha(succ_t(gamma(A)) minus V(l))."""
+
+    beliefs: np.ndarray
+    succ_cells: list[np.ndarray]
+    hidden_masks: list[np.ndarray]
+
+
+def belief_closure(vis: np.ndarray, tm: sp.csr_matrix, regions: np.ndarray,
+                   seeds: set[int]) -> BeliefClosure:
+    """The least set of region masks that holds ``seeds`` and is closed under
+    A -> alpha(succ_t(gamma(A)) minus V(l)) for every agent location l (paper II-C; Bharadwaj,
+    Dimitrova, Topcu 2018, section 4)."""
+    bits = _region_bits(regions)
+    found = set(seeds)
+    succ_cells: dict[int, np.ndarray] = {}
+    hidden_masks: dict[int, np.ndarray] = {}
+    frontier = list(found)
+    while frontier:
+        new: list[int] = []
+        for mask in frontier:
+            g = ((np.uint64(mask) >> regions.astype(np.uint64)) & np.uint64(1)).astype(bool)
+            T = (sp.csr_matrix(g[None, :].astype(np.int32)) @ tm).toarray().ravel() > 0
+            succ_cells[mask] = T
+            per_agent = _alpha_rows(~vis & T[None, :], bits)
+            hidden_masks[mask] = per_agent
+            for x in np.unique(per_agent):
+                x = int(x)
+                if x and x not in found:
+                    found.add(x)
+                    new.append(x)
+        frontier = new
+    beliefs = np.array(sorted(found), dtype=np.uint64)
+    return BeliefClosure(beliefs, [succ_cells[int(b)] for b in beliefs],
+                         [hidden_masks[int(b)] for b in beliefs])
+
+
+def environment_successors(vis: np.ndarray, steps: _TargetSteps, conc_masks: np.ndarray,
+                           closure: BeliefClosure, chunk: int) -> tuple[np.ndarray, np.ndarray]:
+    """The successor values of every state (l, v), as CSR arrays ``(env_ptr, env_succ)`` over
+    states s = l * n_values + v, successors ascending: every visible c' in succ_t(gamma(v)) as
+    "seen at c'", then the belief alpha(succ_t(gamma(v)) minus V(l)) if it is nonempty.
+
+    Built one chunk of agents at a time: keys (state * nv + successor) of a chunk sort locally
+    and chunks follow each other in state order, so memory stays at one chunk's worth."""
+    n = vis.shape[0]
+    beliefs = closure.beliefs
+    nbel = len(beliefs)
+    nv = n + nbel
+
+    def value_index(masks: np.ndarray) -> np.ndarray:
+        return n + np.searchsorted(beliefs, masks)
+
+    succ_parts: list[np.ndarray] = []
+    counts = np.zeros(n * nv, dtype=np.int64)
+    for a0 in range(0, n, chunk):
+        a1 = min(n, a0 + chunk)
+        ags = np.arange(a0, a1)
+        parts = []
+        seen = vis[a0:a1][:, steps.cell] & steps.valid[None]  # (ch, n, dmax): visible successors
+        ai, ci, ji = np.nonzero(seen)
+        s = (ags[ai] * nv + ci).astype(np.int64)
+        parts.append(s * nv + steps.padded[ci, ji])
+        cm = conc_masks[a0:a1]
+        ai, ci = np.nonzero(cm)
+        s = (ags[ai] * nv + ci).astype(np.int64)
+        parts.append(s * nv + value_index(cm[ai, ci]))
+        for bi in range(nbel):
+            v = n + bi
+            ai, ci = np.nonzero(vis[a0:a1] & closure.succ_cells[bi][None, :])
+            parts.append(((ags[ai]).astype(np.int64) * nv + v) * nv + ci)
+            pm = closure.hidden_masks[bi][a0:a1]
+            ai = np.flatnonzero(pm)
+            parts.append((ags[ai].astype(np.int64) * nv + v) * nv + value_index(pm[ai]))
+        keys = np.sort(np.concatenate(parts))
+        states, succ = np.divmod(keys, nv)
+        counts[a0 * nv : a1 * nv] = np.bincount(states - a0 * nv, minlength=(a1 - a0) * nv)
+        succ_parts.append(succ.astype(np.int32))
+    env_ptr = np.zeros(n * nv + 1, dtype=np.int64)
+    np.cumsum(counts, out=env_ptr[1:])
+    return env_ptr, np.concatenate(succ_parts)
+
+
+def hidden_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int, beliefs: np.ndarray
+                  ) -> np.ndarray:
+    """|gamma(v) minus V(l)| for every state, an (n, n_values) int32 matrix (p_k is ``<= k``)."""
+    n = vis.shape[0]
+    nbel = len(beliefs)
+    out = np.zeros((n, n + nbel), dtype=np.int32)
+    out[:, :n] = ~vis
+    if nbel:
+        region_size = np.bincount(regions, minlength=n_regions)
+        onehot = np.zeros((n, n_regions), dtype=np.int64)
+        onehot[np.arange(n), regions] = 1
+        visible_per_region = vis.astype(np.int64) @ onehot  # (agent, region)
+        hidden_per_region = region_size[None, :] - visible_per_region
+        member = ((beliefs[:, None] >> np.arange(n_regions, dtype=np.uint64)[None, :])
+                  & np.uint64(1))
+        out[:, n:] = hidden_per_region @ member.astype(np.int64).T  # (agent, belief)
+    return out
+
+
+def initial_belief(vis: np.ndarray, agent_start: int, tstart: np.ndarray, bits: np.ndarray
+                   ) -> int:
+    """alpha of the start cells hidden from the agent's start (0: none; a single start cell is
+    known exactly)."""
+    if len(tstart) <= 1:
+        return 0
+    hidden0 = tstart[~vis[agent_start, tstart]]
+    return int(np.bitwise_or.reduce(bits[hidden0])) if len(hidden0) else 0
+
+
+def initial_values(vis: np.ndarray, agent_start: int, tstart: np.ndarray, bits: np.ndarray,
+                   beliefs: np.ndarray) -> np.ndarray:
+    """The initial values: each start cell seen from the agent's start concretely, the hidden
+    ones together as one belief."""
+    if len(tstart) == 1:
+        return tstart.copy()
+    n = vis.shape[0]
+    init = list(tstart[vis[agent_start, tstart]])
+    mask = initial_belief(vis, agent_start, tstart, bits)
+    if mask:
+        init.append(n + int(np.searchsorted(beliefs, np.uint64(mask))))
+    return np.array(sorted(init), dtype=np.int64)
+
+
 def build_game(
     arena: Arena,
     *,
@@ -204,125 +373,23 @@ def build_game(
     tm = arena.target_moves.tocsr()
     tm.sort_indices()
 
-    # --- 1. which beliefs arise: closure of alpha(T minus V(l)) -------------------------------
-    found: set[int] = set()
-    deg = np.diff(tm.indptr)
-    dmax = int(deg.max())
-    nb_pad = np.full((n, dmax), -1, dtype=np.int64)
-    for j in range(dmax):
-        has = deg > j
-        nb_pad[has, j] = tm.indices[tm.indptr[:-1][has] + j]
-    valid = nb_pad >= 0
-    nb_safe = np.where(valid, nb_pad, 0)
-    nb_bits = np.where(valid, bits[nb_safe], np.uint64(0))
-    conc_masks = np.zeros((n, n), dtype=np.uint64)  # [agent, cell] -> alpha of hidden successors
-    for a0 in range(0, n, chunk):
-        a1 = min(n, a0 + chunk)
-        hidden = ~vis[a0:a1][:, nb_safe] & valid[None]  # (ch, n, dmax)
-        acc = np.zeros((a1 - a0, n), dtype=np.uint64)
-        for j in range(dmax):
-            acc |= np.where(hidden[:, :, j], nb_bits[None, :, j], np.uint64(0))
-        conc_masks[a0:a1] = acc
-    found.update(int(x) for x in np.unique(conc_masks) if x)
+    steps = _TargetSteps.of(tm, bits)
+    conc_masks = hidden_successor_masks(vis, steps, chunk)
+    seeds = {int(x) for x in np.unique(conc_masks) if x}
+    start_mask = initial_belief(vis, agent_start, tstart, bits)
+    if start_mask:
+        seeds.add(start_mask)
+    closure = belief_closure(vis, tm, regions, seeds)
+    env_ptr, env_succ = environment_successors(vis, steps, conc_masks, closure, chunk)
+    hidden = hidden_counts(vis, regions, m, closure.beliefs)
+    init_values = initial_values(vis, agent_start, tstart, bits, closure.beliefs)
 
-    seeds = set()
-    if len(tstart) > 1:
-        hidden0 = tstart[~vis[agent_start, tstart]]
-        if len(hidden0):
-            seeds.add(int(np.bitwise_or.reduce(bits[hidden0])))
-    found |= seeds
-
-    def successor_cells(mask: int) -> np.ndarray:
-        g = ((np.uint64(mask) >> regions.astype(np.uint64)) & np.uint64(1)).astype(bool)
-        return (sp.csr_matrix(g[None, :].astype(np.int32)) @ tm).toarray().ravel() > 0
-
-    belief_succ_cells: dict[int, np.ndarray] = {}
-    belief_masks: dict[int, np.ndarray] = {}
-    frontier = list(found)
-    while frontier:
-        new: list[int] = []
-        for mask in frontier:
-            T = successor_cells(mask)
-            belief_succ_cells[mask] = T
-            hidden = ~vis & T[None, :]
-            per_agent = _alpha_rows(hidden, bits)
-            belief_masks[mask] = per_agent
-            for x in np.unique(per_agent):
-                x = int(x)
-                if x and x not in found:
-                    found.add(x)
-                    new.append(x)
-        frontier = new
-    beliefs = np.array(sorted(found), dtype=np.uint64)
-    nbel = len(beliefs)
-    nv = n + nbel
-
-    def value_index(masks: np.ndarray) -> np.ndarray:
-        return n + np.searchsorted(beliefs, masks)
-
-    # --- 2. environment successors: CSR over states (agent-major) -------------------------------
-    # Built one chunk of agents at a time: keys (state * nv + successor) of a chunk sort locally
-    # and chunks follow each other in state order, so memory stays at one chunk's worth.
-    succ_parts: list[np.ndarray] = []
-    counts = np.zeros(n * nv, dtype=np.int64)
-    belief_T = [belief_succ_cells[int(mask)] for mask in beliefs]
-    belief_pm = [belief_masks[int(mask)] for mask in beliefs]
-    for a0 in range(0, n, chunk):
-        a1 = min(n, a0 + chunk)
-        ags = np.arange(a0, a1)
-        parts = []
-        seen = vis[a0:a1][:, nb_safe] & valid[None]  # (ch, n, dmax): visible successors
-        ai, ci, ji = np.nonzero(seen)
-        s = (ags[ai] * nv + ci).astype(np.int64)
-        parts.append(s * nv + nb_pad[ci, ji])
-        cm = conc_masks[a0:a1]
-        ai, ci = np.nonzero(cm)
-        s = (ags[ai] * nv + ci).astype(np.int64)
-        parts.append(s * nv + value_index(cm[ai, ci]))
-        for bi in range(nbel):
-            v = n + bi
-            ai, ci = np.nonzero(vis[a0:a1] & belief_T[bi][None, :])
-            parts.append(((ags[ai]).astype(np.int64) * nv + v) * nv + ci)
-            pm = belief_pm[bi][a0:a1]
-            ai = np.flatnonzero(pm)
-            parts.append((ags[ai].astype(np.int64) * nv + v) * nv + value_index(pm[ai]))
-        keys = np.sort(np.concatenate(parts))
-        states, succ = np.divmod(keys, nv)
-        counts[a0 * nv : a1 * nv] = np.bincount(states - a0 * nv, minlength=(a1 - a0) * nv)
-        succ_parts.append(succ.astype(np.int32))
-    env_ptr = np.zeros(n * nv + 1, dtype=np.int64)
-    np.cumsum(counts, out=env_ptr[1:])
-    env_succ = np.concatenate(succ_parts)
-
-    # --- 3. hidden counts |gamma(v) minus V(l_a)|, from which p_k follows --------------------
-    hidden_count_all = np.zeros((n, nv), dtype=np.int32)
-    hidden_count_all[:, :n] = ~vis
-    if nbel:
-        region_size = np.bincount(regions, minlength=m)
-        onehot = np.zeros((n, m), dtype=np.int64)
-        onehot[np.arange(n), regions] = 1
-        visible_per_region = vis.astype(np.int64) @ onehot  # (agent, region)
-        hidden_per_region = region_size[None, :] - visible_per_region
-        member = ((beliefs[:, None] >> np.arange(m, dtype=np.uint64)[None, :]) & np.uint64(1))
-        hidden_count = hidden_per_region @ member.astype(np.int64).T  # (agent, belief)
-        hidden_count_all[:, n:] = hidden_count
-
-    # --- 4. initial states ----------------------------------------------------------------------
-    if len(tstart) == 1:
-        init_values = tstart.copy()
-    else:
-        vis0 = vis[agent_start, tstart]
-        init = list(tstart[vis0])
-        hidden0 = tstart[~vis0]
-        if len(hidden0):
-            init.append(int(value_index(np.array([np.bitwise_or.reduce(bits[hidden0])]))[0]))
-        init_values = np.array(sorted(init), dtype=np.int64)
-
-    for arr in (beliefs, env_ptr, env_succ, hidden_count_all, init_values, regions, tstart):
+    beliefs = closure.beliefs
+    for arr in (beliefs, env_ptr, env_succ, hidden, init_values, regions, tstart):
         arr.setflags(write=False)
     return BeliefGame(
         arena=arena, regions=regions, n_regions=m, k=k, collision=collision, beliefs=beliefs,
-        env_ptr=env_ptr, env_succ=env_succ, hidden=hidden_count_all, init_agent=int(agent_start),
+        env_ptr=env_ptr, env_succ=env_succ, hidden=hidden, init_agent=int(agent_start),
         init_values=init_values, target_start=tstart,
     )
 

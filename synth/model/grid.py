@@ -74,9 +74,6 @@ class GridMap:
     def in_bounds(self, row: int, col: int) -> bool:
         return 0 <= row < self.height and 0 <= col < self.width
 
-    def is_free(self, row: int, col: int) -> bool:
-        return self.in_bounds(row, col) and bool(self.free[row, col])
-
     def free_cells(self) -> np.ndarray:
         """Flat indices of the free cells, ascending."""
         return np.flatnonzero(self.free.ravel())
@@ -210,10 +207,3 @@ def save_png(grid: GridMap, path: str | os.PathLike) -> None:
     buf = io.BytesIO()
     Image.fromarray(np.where(grid.free, 255, 0).astype(np.uint8), mode="L").save(buf, "PNG")
     atomic_write_bytes(path, buf.getvalue())
-
-
-def save_map(grid: GridMap, path: str | os.PathLike) -> None:
-    if str(path).lower().endswith(".png"):
-        save_png(grid, path)
-    else:
-        save_ascii(grid, path)

@@ -15,6 +15,12 @@ Reading fixed here (docs/semantics.md, "Visibility"):
 
 Only free cells see or are seen; ``visible_from`` returns False on obstacles.
 
+This module is the project's only door to tcod: :func:`permissive_fov` (one field of view),
+:class:`FovKernel` (many fields of view on one map, the map structure built once) and
+:func:`grown_fov` (a field of view on a window grown until nothing visible touches its border)
+all give the same sets (tested).  :data:`VISIBILITY_VERSION` and tcod's version key every cache
+of visibility results.
+
 Visible sets of every free cell are stored as packed bitsets (:class:`VisibilityTable`): row i is
 the set V(l_i) over the map's free cells in index order, packed with ``np.packbits`` (bit order
 "big"), the form synthesis and the gain both use.
@@ -22,15 +28,19 @@ the set V(l_i) over the map's free cells in index order, packed with ``np.packbi
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
+import tcod
+import tcod.constants
 import tcod.map
 
 from synth.errors import GameError
+from synth.model.pool import process_pool, resolve_workers
 
 MODELS = ("permissive", "los")
+VISIBILITY_VERSION = 1  # bump whenever a visibility result may change
+TCOD_VERSION = tcod.__version__
 
 
 @dataclass(frozen=True)
@@ -70,6 +80,77 @@ def permissive_fov(free: np.ndarray, r: int, c: int, radius: int = 0) -> np.ndar
     out = tcod.map.compute_fov(padded, (int(r) + 1, int(c) + 1), radius=radius,
                                light_walls=False, algorithm=tcod.constants.FOV_PERMISSIVE_8)
     return out[1:-1, 1:-1]
+
+
+class FovKernel:
+    """:func:`permissive_fov` (unlimited range) for many viewpoints on one map.
+
+    The libtcod map structure is built once and reused: the same libtcod call on the same cells
+    as ``tcod.map.compute_fov`` (tcod's own implementation, minus the per-call allocation and
+    copy); libtcod clears the ``fov`` flags at the start of every computation.  Maps one cell
+    high or wide are padded as in :func:`permissive_fov`.
+    """
+
+    def __init__(self, free: np.ndarray) -> None:
+        from tcod._libtcod import ffi, lib
+
+        self._pad = 1 if min(free.shape) == 1 else 0
+        grid = np.pad(free, 1, constant_values=False) if self._pad else free
+        h, w = grid.shape
+        self._buf = np.empty(grid.shape, dtype=[("transparent", bool), ("walkable", bool),
+                                                ("fov", bool)])
+        self._buf["transparent"] = grid
+        self._buf["walkable"] = grid
+        self._cdata = ffi.new("struct TCOD_Map*", (
+            w, h, w * h, ffi.from_buffer("struct TCOD_MapCell*", self._buf)))
+        self._compute = lib.TCOD_map_compute_fov
+        self._algo = tcod.constants.FOV_PERMISSIVE_8
+        fov = self._buf["fov"]
+        self.fov = fov[1:-1, 1:-1] if self._pad else fov
+
+    def __call__(self, r: int, c: int) -> np.ndarray:
+        """V((r, c)) as a view that the next call overwrites (False on obstacles)."""
+        self._compute(self._cdata, c + self._pad, r + self._pad, 0, False, self._algo)
+        return self.fov
+
+
+def grown_fov(free: np.ndarray, r: int, c: int, start: tuple[int, int, int, int]
+              ) -> tuple[tuple[slice, slice], np.ndarray, tuple[int, int, int, int]]:
+    """Permissive V((r, c)) (unlimited range) on a window of ``free``, as ``(window, mask,
+    extents)``: ``mask`` is V((r, c)) restricted to ``free[window]``, and V((r, c)) is empty
+    outside the window.
+
+    The window starts at the half-sizes ``start`` (up, down, left, right) and grows fourfold on
+    every side where a visible cell touches an inner border.  Permissive visibility between two
+    cells depends only on the cells of any rectangle holding both (a rectangle is convex), and a
+    visible cell outside the window implies a visible cell on its border, so the result equals
+    :func:`visible_from` whatever ``start`` is (tested).  ``extents`` are the visible cells'
+    distances from (r, c) per side: a good ``start`` for a neighbouring cell.
+    """
+    h, w = free.shape
+    up, down, left, right = start
+    while True:
+        r0, r1 = max(0, r - up), min(h, r + down + 1)
+        c0, c1 = max(0, c - left), min(w, c + right + 1)
+        sub = permissive_fov(free[r0:r1, c0:c1], r - r0, c - c0)
+        grow = False
+        if r0 > 0 and sub[0].any():
+            up, grow = up * 4, True
+        if r1 < h and sub[-1].any():
+            down, grow = down * 4, True
+        if c0 > 0 and sub[:, 0].any():
+            left, grow = left * 4, True
+        if c1 < w and sub[:, -1].any():
+            right, grow = right * 4, True
+        if not grow:
+            sub &= free[r0:r1, c0:c1]
+            rows = np.flatnonzero(sub.any(axis=1))
+            cols = np.flatnonzero(sub.any(axis=0))
+            if len(rows) == 0:  # (r, c) is an obstacle: nothing is visible
+                return (slice(r0, r1), slice(c0, c1)), sub, (0, 0, 0, 0)
+            ext = (r - r0 - int(rows[0]), int(rows[-1]) + r0 - r,
+                   c - c0 - int(cols[0]), int(cols[-1]) + c0 - c)
+            return (slice(r0, r1), slice(c0, c1)), sub, ext
 
 
 def visible_from(
@@ -161,15 +242,6 @@ class VisibilityTable:
         return np.unpackbits(self.bits, axis=1, count=self.n).sum(axis=1)
 
 
-def process_pool(workers: int):
-    """A pool of ``workers`` processes: forked, or from a fork server once torch (whose threads
-    make a plain fork unsafe) is loaded."""
-    import multiprocessing as mp
-    import sys
-
-    return mp.get_context("forkserver" if "torch" in sys.modules else "fork").Pool(workers)
-
-
 def _rows(free: np.ndarray, model: VisibilityModel, cells: np.ndarray, lo: int, hi: int
           ) -> np.ndarray:
     w = free.shape[1]
@@ -199,8 +271,7 @@ def visibility_table(
     model = model or VisibilityModel()
     cells = np.flatnonzero(free.ravel())
     n = len(cells)
-    if workers is None:
-        workers = int(os.environ.get("SYNTH_WORKERS", "1"))
+    workers = resolve_workers(workers)
     if n < 4000:
         workers = 1
     if workers > 1:

@@ -5,7 +5,10 @@ Notation (one round: the target moves, then the agent answers having seen the ne
     CPre(Z) = { (l, v) : for every v' in succ_env(l, v)
                           there is l' in succ_a(l) with (l', v') in Z }
 
-Objectives, each a fixpoint (Mazala 2001; slugs' GR(1) fixpoint with no environment liveness):
+Objectives, each a fixpoint (safety: R. Mazala, "Infinite games", in Automata, Logics, and Infinite
+Games, LNCS 2500, 2002; GR(1): R. Bloem, B. Jobstmann, N. Piterman, A. Pnueli, Y. Sa'ar,
+"Synthesis of Reactive(1) designs", Journal of Computer and System Sciences 78(3), 2012, with
+no environment liveness):
 
 * safety ``G S``:          W = nu Z. S & CPre(Z)
 * GR(1) ``G S & AND_j GF g_j`` (``GF p_k`` is one goal):
@@ -106,9 +109,6 @@ class Solution:
     def winning_states(self) -> int:
         return int(self.winning.sum())
 
-    def is_winning(self, agent: int, value: int) -> bool:
-        return bool(self.winning[agent, value])
-
     # the agent's strategy ------------------------------------------------------------------------
     def safe_moves(self, agent: int, value_next: int, goal: int | None = None,
                    value: int | None = None) -> np.ndarray:
@@ -152,46 +152,11 @@ class Solution:
 
     # the target's counter-strategy for GR(1) objectives --------------------------------------
     def env_ranks(self) -> tuple[np.ndarray, np.ndarray]:
-        """The dual fixpoint of the GR(1) formula, for the target's counter-strategy:
-
-            not W = mu Z'. OR_j nu Y'. not S | ((not g_j | EPre(Z')) & EPre(Y'))
-
-        Returns ``rank`` (the mu-iteration at which a losing state entered Z'; 0 for states
-        violating S, ``UNREACHED`` for winning states) and ``ymask`` (bit j set iff the state is
-        in the nu-set Y'_j of its own iteration)."""
+        """The target's ranks from :func:`dual_fixpoint` (computed once per solution)."""
         cached = self.__dict__.get("_env_ranks")
-        if cached is not None:
-            return cached
-        cpre = _CPre(self.game)
-        S = self.safe
-        goals = self.goals or [np.ones_like(S)]
-        rank = np.where(S, UNREACHED, 0).astype(np.int32)
-        ymask = np.zeros(S.shape, dtype=np.uint64)
-        Zp = ~S
-        i = 0
-        while True:
-            i += 1
-            ez = cpre.env_pre(Zp)
-            Znew = Zp.copy()
-            masks = []
-            for g in goals:
-                Y = np.ones_like(S)
-                while True:
-                    Ynew = ~S | ((~g | ez) & cpre.env_pre(Y))
-                    if np.array_equal(Ynew, Y):
-                        break
-                    Y = Ynew
-                masks.append(Y)
-                Znew |= Y
-            new = Znew & ~Zp
-            if not new.any():
-                break
-            rank[new] = i
-            for j, Y in enumerate(masks):
-                ymask[new & Y] |= np.uint64(1) << np.uint64(j)
-            Zp = Znew
-        self._env_ranks = (rank, ymask)
-        return rank, ymask
+        if cached is None:
+            cached = self._env_ranks = dual_fixpoint(self.game, self.safe, self.goals)
+        return cached
 
     def counter_move_gr1(self, agent: int, value: int, goal: int) -> tuple[int, bool]:
         """A target move from a losing state of a GR(1) game, keeping goal ``goal`` (a bit of the
@@ -260,6 +225,47 @@ class Solution:
             value = v2
             path.append((agent, value))
         return path
+
+
+def dual_fixpoint(game: BeliefGame, safe: np.ndarray, goals: list[np.ndarray]
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The dual of the GR(1) fixpoint, for the target's counter-strategy:
+
+        not W = mu Z'. OR_j nu Y'. not S | ((not g_j | EPre(Z')) & EPre(Y'))
+
+    (no goal: the single goal "true", which makes it the safety game's dual).  Returns ``rank``
+    (the mu-iteration at which a losing state entered Z'; 0 for states violating S,
+    ``UNREACHED`` for winning states) and ``ymask`` (bit j set iff the state is in the nu-set
+    Y'_j of its own iteration)."""
+    cpre = _CPre(game)
+    S = safe
+    goals = goals or [np.ones_like(S)]
+    rank = np.where(S, UNREACHED, 0).astype(np.int32)
+    ymask = np.zeros(S.shape, dtype=np.uint64)
+    Zp = ~S
+    i = 0
+    while True:
+        i += 1
+        ez = cpre.env_pre(Zp)
+        Znew = Zp.copy()
+        masks = []
+        for g in goals:
+            Y = np.ones_like(S)
+            while True:
+                Ynew = ~S | ((~g | ez) & cpre.env_pre(Y))
+                if np.array_equal(Ynew, Y):
+                    break
+                Y = Ynew
+            masks.append(Y)
+            Znew |= Y
+        new = Znew & ~Zp
+        if not new.any():
+            break
+        rank[new] = i
+        for j, Y in enumerate(masks):
+            ymask[new & Y] |= np.uint64(1) << np.uint64(j)
+        Zp = Znew
+    return rank, ymask
 
 
 def solve_safety(game: BeliefGame, safe: np.ndarray | None = None) -> Solution:

@@ -1,5 +1,9 @@
 """GR(1) fixpoint in dd.cudd on a parsed ``.slugsin`` spec (upstream slugs' semantics).
 
+References: R. Bloem, B. Jobstmann, N. Piterman, A. Pnueli, Y. Sa'ar, "Synthesis of Reactive(1)
+designs", Journal of Computer and System Sciences 78(3), 2012 (the fixpoint); R. Ehlers,
+V. Raman, "Slugs: Extensible GR(1) Synthesis", CAV 2016 (the format and its semantics).
+
     W = nu Z. AND_j mu Y. OR_i nu X. cox((G_j & Z') | Y' | (!A_i & X'))
     cox(T) = forall x'. (rho_e -> exists y'. rho_s & T)
 

@@ -124,7 +124,6 @@ def test_main_job_writes_everything(arena_spec, tmp_path):
 
 def test_simulate_with_the_hybrid_gain(arena_spec, tmp_path):
     from synth.cli.gains import gain_function
-
     from synth.model.gain import exact_gain
 
     r = synth("simulate", str(arena_spec), "--json", "--gain", "hybrid", "--no-pictures",

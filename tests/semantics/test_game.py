@@ -168,14 +168,33 @@ def test_arena_cache_round_trip(tmp_path, monkeypatch):
         calls.append(1)
         return block_arena(grid, 2, 1, 1)
 
-    a = cached_arena(grid, build, "block", 2, 1, 1)
-    b = cached_arena(grid, build, "block", 2, 1, 1)
-    assert len(calls) == 1 and b.name == a.name and b.block == 2
+    name = f"{grid.name}/2"
+    a = cached_arena(grid, build, "block", 2, 1, 1, name=name)
+    b = cached_arena(grid, build, "block", 2, 1, 1, name=name)
+    assert len(calls) == 1 and b.name == a.name == name and b.block == 2
     assert np.array_equal(a.vis, b.vis) and (a.agent_moves != b.agent_moves).nnz == 0
     assert all(np.array_equal(x, y) for x, y in zip(a.members, b.members, strict=True))
-    (next(tmp_path.glob("arena-*.npz"))).write_bytes(b"damaged")
-    cached_arena(grid, build, "block", 2, 1, 1)
-    assert len(calls) == 2  # a damaged entry is rebuilt
+    assert cached_arena(grid, build, "block", 2, 1, 1, name="other").name == "other"
+    entry = next(tmp_path.glob("arena-*.npz"))
+    good = entry.read_bytes()
+    for damaged in (b"damaged", good[: len(good) // 2], b""):  # not a zip, truncated, empty
+        entry.write_bytes(damaged)
+        before = len(calls)
+        cached_arena(grid, build, "block", 2, 1, 1, name=name)
+        assert len(calls) == before + 1  # a damaged entry is rebuilt
     monkeypatch.setenv("SYNTH_CACHE", "off")
-    cached_arena(grid, build, "block", 2, 1, 1)
-    assert len(calls) == 3
+    before = len(calls)
+    cached_arena(grid, build, "block", 2, 1, 1, name=name)
+    assert len(calls) == before + 1
+
+
+def test_arena_cache_key_holds_the_code_and_tcod_versions(monkeypatch):
+    import synth.model.cache as cache
+
+    grid = random_grid(9, 8, 8)
+    key = cache.arena_key(grid, "block", 2)
+    for attr in ("ARENA_VERSION", "VISIBILITY_VERSION", "TCOD_VERSION"):
+        old = getattr(cache, attr)
+        monkeypatch.setattr(cache, attr, old + 1 if isinstance(old, int) else old + "x")
+        assert cache.arena_key(grid, "block", 2) != key, attr
+        monkeypatch.setattr(cache, attr, old)

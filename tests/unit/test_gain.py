@@ -154,14 +154,29 @@ def test_bad_method_and_field_arguments():
 
 
 def test_reused_fov_structure_equals_visible_from():
-    from synth.model.gain import _PermissiveFov
+    from synth.model.visibility import FovKernel
 
     free = city_map(48, seed=8).free
-    fov = _PermissiveFov(free)
+    fov = FovKernel(free)
     cells = np.argwhere(free)
     for k in np.random.default_rng(3).permutation(len(cells))[:150]:
         cell = (int(cells[k][0]), int(cells[k][1]))
         assert np.array_equal(fov(*cell), visible_from(free, cell)), cell
+
+
+@pytest.mark.parametrize("shape", [(1, 6), (6, 1), (1, 1), (2, 5)])
+def test_every_gain_method_sees_what_visible_from_sees_on_thin_maps(shape):
+    """One visibility everywhere: on maps one cell high, tcod alone sees only the source cell,
+    so every road into it must pad (the gain once counted 1 where ``visible_from`` saw 6)."""
+    free = np.ones(shape, dtype=bool)
+    seen = np.zeros(shape, dtype=bool)
+    want = brute_gain(free, seen)
+    assert want.max() == free.size
+    counts = visibility_counts(free)
+    assert np.array_equal(counts, want)
+    for method in ("symmetric", "direct", "complement"):
+        got = exact_gain(free, seen, method=method, counts=counts)
+        assert np.array_equal(got, want), method
 
 
 def test_windowed_sum_with_neighbour_starts_equals_whole_map_sum():
@@ -179,6 +194,7 @@ def test_windowed_sum_with_neighbour_starts_equals_whole_map_sum():
 
 def test_process_pool_sums_equal_one_process(monkeypatch):
     import synth.model.gain as gain_mod
+    from synth.model.pool import is_started
 
     monkeypatch.setattr(gain_mod, "_PARALLEL_MIN_CELLS", 50)  # a small map takes the pool path
     free = rooms_map(40, seed=4).free
@@ -194,5 +210,5 @@ def test_process_pool_sums_equal_one_process(monkeypatch):
     assert np.array_equal(exact_gain(free, seen), one)
     with pytest.raises(ValueError, match="workers"):
         exact_gain(free, seen, workers=0)
-    assert gain_mod.warm_pool(2) == 2 and 2 in gain_mod._POOLS  # started, and kept for reuse
+    assert gain_mod.warm_pool(2) == 2 and is_started(2)  # started, and kept for reuse
     assert gain_mod.warm_pool(1) == 1
