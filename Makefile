@@ -40,7 +40,7 @@ slugs: system-deps
 	@if [ -f tools/slugs/Makefile ]; then $(MAKE) -s -C tools/slugs; else echo "[setup] tools/slugs not present yet"; fi
 
 test: setup
-	$(VENV)/bin/ruff check -q synth gain_model tests bench
+	$(VENV)/bin/ruff check -q synth gain_model tests bench tools/import_graph.py
 	$(PY) -m pytest
 
 synth: setup
@@ -69,7 +69,7 @@ gain-eval: venv
 	$(PY) -m gain_model.evaluate --starts 2 --threads 1 --out out/gain_eval --img-dir out/gain_eval $(if $(WEIGHTS),--weights $(WEIGHTS),)
 
 lint: venv
-	$(VENV)/bin/ruff check synth gain_model tests bench
+	$(VENV)/bin/ruff check synth gain_model tests bench tools/import_graph.py
 
 clean:
 	rm -rf out tools/slugs/build

@@ -11,7 +11,7 @@ S = p_k for the objectives with ``G``; docs/semantics-compile.md):
 
 For the slugs backends W comes as a BDD over the encoding's bits (slugs' own W, which is
 CPre(W_explicit) since ``G p_k`` sits in SYS_TRANS) and is decoded by
-:func:`synth.region.winning.decode_winning`, the one decoder.
+:func:`synth.slugs.decode.decode_winning`, the one decoder.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from synth.compile import compile_problem
 from synth.compile.problem import Problem
 from synth.errors import SolverError
 from synth.model.grid import atomic_write_bytes
-from synth.region.winning import decode_winning
+from synth.slugs.decode import decode_winning
 from synth.solve.explicit import Solution, solve_problem
 from synth.solve.slugs_backend import NATIVE_BINARY, SlugsError, solve_slugsin
 

@@ -1,5 +1,5 @@
 """Test oracle: W decoded from a BDD by cofactors, a road independent of
-:func:`synth.region.winning.decode_winning` (which walks all states through the node arrays)."""
+:func:`synth.slugs.decode.decode_winning` (which walks all states through the node arrays)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""The spec language: every construct parses to what it says; every error is one positioned line
-with the offending source line and a caret, and names what to do."""
+"""The spec language: every construct parses to what it says; an error is one positioned line
+with the offending source line and a caret (the flawed specs are in tests/flawed/specs)."""
 
 from __future__ import annotations
 
@@ -85,80 +85,19 @@ def test_problem_of_the_full_spec() -> None:
     assert want <= cells  # a belief covers whole regions, so it may cover more
 
 
-def _err(text: str, file: str = "e.surv") -> SynthError:
-    with pytest.raises(SynthError) as info:
-        p = parse_spec(text, file)
-        build_problem(p)
-    return info.value
-
-
 BASE = 'map "maps/tiny_room.txt"\nagent speed 1 start (0, 0)\ntarget speed 1 start (2, 3)\n'
 
 
-@pytest.mark.parametrize("text,line,col,msg", [
-    ("agnet speed 4\n", 1, 1, "unknown keyword 'agnet' (did you mean 'agent'?)"),
-    ("mapp \"m\"\n", 1, 1, "unknown keyword 'mapp' (did you mean 'map'?)"),
-    (BASE + "visibility permisive\n", 4, 12, "did you mean 'permissive'?"),
-    (BASE + "belief partition grd 2 x 2\n", 4, 18, "did you mean 'grid'?"),
-    (BASE + "always belief <= 0\n", 4, 18, "k must be >= 1, got 0"),
-    (BASE + "always eventually belief <= -2\n", 4, 29, "k must be >= 1, got -2"),
-    ('map "m"\nagent speed 0 start (0, 0)\n', 2, 13, "agent speed must be >= 1, got 0"),
-    ('map "m"\ntarget speed -1\n', 2, 14, "target speed must be >= 1"),
-    (BASE + "agent speed 2\n", 4, 7, "agent speed given twice (first on line 2)"),
-    (BASE + "region a = b\nregion b = (0, 0) + a\n", 5, 21,
-     "regions refer to each other in a cycle: a -> b -> a"),
-    (BASE + "region depot = anywhere\nalways eventually agent in dpot\n", 5, 28,
-     "unknown region 'dpot' (did you mean 'depot'?)"),
-    (BASE + "region rect = anywhere\n", 4, 8, "'rect' is a keyword"),
-    (BASE + "always belief < 1\n", 4, 15, "expected '<='"),
-    (BASE + "agent speed 1 start (0,0\n", 4, 25, "expected ')'"),
-    ('map "m"\nagent start anywhere\n', 2, 13, "the agent starts on one cell"),
-    (BASE, 1, 1, "missing a surveillance requirement"),
-    ('agent speed 1 start (0, 0)\n', 1, 1, "missing a map"),
-    (BASE + "abstraction block 0\n", 4, 19, "block size must be >= 1"),
-    (BASE + "belief partition grid 0 x 2\n", 4, 23, "partition rows must be >= 1"),
-    (BASE + "patrol window 0\n", 4, 15, "patrol window must be >= 1"),
-])
-def test_parse_errors(text: str, line: int, col: int, msg: str) -> None:
-    e = _err(text)
-    assert isinstance(e, SpecError)
-    assert (e.file, e.line, e.col) == ("e.surv", line, col), str(e)
-    assert msg in e.message
-    assert str(e).startswith(f"e.surv:{line}:{col}: ")
-    assert "\n" not in str(e)
+def test_an_error_carries_its_position_and_the_source_line() -> None:
+    """The flawed specs themselves are data files (tests/flawed/specs); here the error object."""
+    text = BASE + "visibility permisive\n"
+    with pytest.raises(SpecError) as info:
+        parse_spec(text, "e.surv")
+    e = info.value
+    assert (e.file, e.line, e.col) == ("e.surv", 4, 12)
+    assert str(e).startswith("e.surv:4:12: ") and "\n" not in str(e)
     src, caret = e.detail.splitlines()
-    assert src.strip() == text.splitlines()[line - 1].strip()
-    assert caret.index("^") == col - 1 + 2  # two spaces of indent
-
-
-REQ = "always belief <= 1\n"
-
-
-@pytest.mark.parametrize("text,line,col,msg", [
-    ('map "maps/nope.txt"\n' + BASE.split("\n", 1)[1] + REQ, 1, 5, "map file not found"),
-    (BASE.replace("start (0, 0)", "start (9, 0)") + REQ, 2, 21, "outside the map"),
-    (BASE.replace("start (2, 3)", "start (-1, 3)") + REQ, 3, 22, "outside the map"),
-    ('map "maps/tiny_ring.txt"\nagent speed 1 start (2, 2)\ntarget speed 1 start (0, 0)\n'
-     + REQ, 2, 21, "cell (2, 2) is an obstacle"),
-    ('map "maps/tiny_ring.txt"\nagent speed 1 start (0, 0)\ntarget speed 1 start '
-     "rect (1, 1) to (3, 3)\n" + REQ, 3, 22, "has no free cell"),
-    ('map "maps/tiny_ring.txt"\nabstraction block 2\nagent speed 1 start (0, 0)\n'
-     "target speed 1 start (4, 4)\nalways belief <= 2\nalways eventually agent in (0, 1)\n",
-     6, 28, "contains no whole block of size 2"),
-    (BASE + REQ + 'belief partition image "labels/nope.png"\n', 5, 24, "not found"),
-    (BASE + REQ + 'belief partition image "labels/rooms_64_quadrants.txt"\n', 5, 24,
-     "region image is 16 x 16, but the map is 3 x 4"),
-    ('map "maps/rooms_64.txt"\nagent speed 1 start (1, 1)\ntarget speed 1 start (1, 2)\n'
-     + REQ + "belief partition grid 9 x 9\n", 5, 18, "81 belief regions; at most 64"),
-    ('map "maps/tiny_room.txt"\nabstraction block 4\nagent speed 1 start (0, 0)\n'
-     "target speed 1 start (0, 1)\n" + REQ, 2, 19, "at least 2 are needed"),
-])
-def test_problem_errors(text: str, line: int, col: int, msg: str) -> None:
-    file = str(SPECS / "e.surv")
-    e = _err(text, file)
-    assert (e.line, e.col) == (line, col), str(e)
-    assert msg in e.message, str(e)
-    assert e.detail and "^" in e.detail
+    assert src.strip() == "visibility permisive" and caret.index("^") == 11 + 2
 
 
 def test_errors_in_the_map_file_point_into_the_map(tmp_path: Path) -> None:

@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from oracles.cofactors import decode_winning_by_cofactors
 
-from synth.region.winning import decode_winning
+from synth.slugs.decode import decode_winning
 from synth.slugs.intvar import IntVar
 
 A, T = IntVar("a", 0, 4), IntVar("t", 0, 5)

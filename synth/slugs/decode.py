@@ -1,4 +1,4 @@
-"""The winning region W imported from a slugs backend, decoded to the IR's states.
+"""The winning region W of a slugs backend, decoded from its BDD to the IR's states.
 
 A slugs solver returns W as a BDD over the encoding's unprimed bits (``t@...`` for the target
 knowledge, ``a@...`` for the agent's location, least significant bit first; see the encoding

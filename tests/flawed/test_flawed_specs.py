@@ -1,0 +1,46 @@
+"""Flawed specs, kept as data files: ``specs/NAME.surv`` and beside it ``NAME.expected``, one line
+``LINE:COL: part of the message``.
+
+The contract (DESIGN.md section 7): ``synth compile`` exits 2 and prints the one-line message
+``FILE:LINE:COL: message``, then the offending source line and a caret under the column; no
+traceback, and nothing is written.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from support import FLAWED
+
+from synth.cli import main
+
+CASES = sorted((FLAWED / "specs").glob("*.surv"))
+
+
+def expected(spec: Path) -> tuple[int, int, str]:
+    pos, msg = spec.with_suffix(".expected").read_text().strip().split(": ", 1)
+    line, col = (int(x) for x in pos.split(":"))
+    return line, col, msg
+
+
+def test_every_case_has_its_expected_message() -> None:
+    assert len(CASES) >= 30
+    assert sorted(p.stem for p in (FLAWED / "specs").glob("*.expected")) == [p.stem for p in CASES]
+
+
+@pytest.mark.parametrize("spec", CASES, ids=lambda p: p.stem)
+def test_a_flawed_spec_is_one_positioned_line_with_a_caret(spec: Path, tmp_path, capsys) -> None:
+    line, col, msg = expected(spec)
+    out = tmp_path / "out"
+    rc = main(["compile", str(spec), "-o", str(out)])
+    _, err = capsys.readouterr()
+    assert rc == 2, err
+    assert "Traceback" not in err
+    first, *detail = err.splitlines()
+    assert first.startswith(f"{spec}:{line}:{col}: "), first
+    assert msg in first, first
+    source, caret = detail
+    assert source.strip() == spec.read_text().splitlines()[line - 1].strip()
+    assert caret.index("^") == col - 1 + 2  # two spaces of indent
+    assert not out.exists()
