@@ -1,4 +1,4 @@
-"""Both lowerings describe the IR's game, state by state (synth.compile.verify).
+"""Both lowerings describe the IR's game, state by state (tests/oracles/lowering.py).
 
 For the direct ``.slugsin`` and for the ``.structuredslugs`` after our own translation, every
 section's BDD (built by the independent parser synth.slugs.slugsin / synth.solve.gr1_dd) is
