@@ -2,6 +2,7 @@
 
 #include "limits.hpp"
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 
@@ -21,9 +22,96 @@ static void onBddError(int code) {
 static long g_growTo = 0;
 static int g_minFree = 20;
 
+// Reordering policy.  BuDDy sifts automatically when a garbage collection leaves at least
+// `next` live nodes (`next` starts at the initial table size and becomes twice the live
+// nodes after each reordering, more when a reordering gained little), aborting the running
+// operation and redoing it afterwards.  On top of that: a cap on the time spent reordering.
+// Disarming (bdd_autoreorder NONE) is safe anywhere, also inside the garbage-collection hook;
+// arming again happens only at safe points between operations, never while BuDDy redoes an
+// aborted operation (a second abort there would return a wrong result).
+namespace {
+using Clock = std::chrono::steady_clock;
+bool g_reorder = false, g_armed = false, g_verbose = false;
+double g_share = 0.5, g_free = 1.0;
+Clock::time_point g_start, g_reorderStart;
+int g_liveBefore = 0;
+long g_next = 0;        // our own threshold (live nodes) on top of BuDDy's
+int g_lowStreak = 0;    // reorderings in a row that gained little
+double g_lowGain = 0.1;
+ReorderStats g_stats;
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+bool overCap() { return g_stats.seconds > g_free && g_stats.seconds > g_share * since(g_start); }
+
+void disarm() {
+    if (!g_armed) return;
+    bdd_autoreorder(BDD_REORDER_NONE);
+    g_armed = false;
+    g_stats.capped = true;
+    if (g_verbose) std::fprintf(stderr, "reorder: time cap reached (%.2f s of %.2f s), off\n",
+                                g_stats.seconds, since(g_start));
+}
+
+void onReorder(int pre) {
+    if (pre) {
+        g_reorderStart = Clock::now();
+        g_liveBefore = bdd_getnodenum();
+        return;
+    }
+    double dt = since(g_reorderStart);
+    g_stats.seconds += dt;
+    ++g_stats.count;
+    long after = bdd_getnodenum();
+    double gain = g_liveBefore > 0 ? 1.0 - static_cast<double>(after) / g_liveBefore : 0;
+    // A reordering that gained little says the current order is already good: wait much
+    // longer before the next one (8x the live nodes, 64x after two such in a row).
+    if (gain < g_lowGain) {
+        ++g_lowStreak;
+        g_next = after * (g_lowStreak >= 2 ? 64 : 8);
+    } else {
+        g_lowStreak = 0;
+        g_next = 0;
+    }
+    if (g_verbose)
+        std::fprintf(stderr, "reorder #%d: %d -> %ld nodes, %.3f s (total %.3f s at %.3f s), next at %ld\n",
+                     g_stats.count, g_liveBefore, after, dt, g_stats.seconds, since(g_start), g_next);
+    if (overCap()) disarm();
+}
+}  // namespace
+
+// Arming changes only BuDDy's reordering method; BuDDy itself blocks reordering while it
+// redoes an aborted operation (its reorder-disabled flag, which this code never touches),
+// so arming is safe at any point, the garbage-collection hook included.
+static void arm(long live) {
+    bool want = g_reorder && live >= g_next && !overCap();
+    if (want != g_armed) {
+        bdd_autoreorder(want ? BDD_REORDER_SIFT : BDD_REORDER_NONE);
+        g_armed = want;
+    }
+}
+
+// Cache ratio deferred while a minimum cache size is larger than table/ratio (set between
+// operations only: BuDDy's operations keep pointers into the caches).
+static int g_pendingRatio = 0, g_cacheNow = 0;
+
+void bddSafePoint() {
+    if (g_reorder && !g_armed) arm(bdd_getnodenum());
+    if (g_pendingRatio > 0 && bdd_getallocnum() / g_pendingRatio > g_cacheNow) {
+        bdd_setcacheratio(g_pendingRatio);
+        g_pendingRatio = 0;
+    }
+}
+
+const ReorderStats &bddReorderStats() { return g_stats; }
+
 static void onGc(int pre, bddGbcStat *st) {
     if (pre) return;
     checkMemoryLimit();
+    if (g_reorder) {
+        if (g_armed && overCap()) disarm();
+        else arm(st->nodes - st->freenodes);
+    }
     if (g_growTo > 0 && st->nodes >= g_growTo - g_growTo / 8) {
         bdd_setminfreenodes(g_minFree);  // large enough: back to the normal growth policy
         g_growTo = 0;
@@ -35,13 +123,20 @@ void bddStart(int numVars, const BddSettings &s) {
     if (s.maxNodes > 0 && nodes > s.maxNodes / 2) nodes = static_cast<int>(s.maxNodes / 2);
     if (nodes < 1000) nodes = 1000;
     int cache = nodes / (s.cacheRatio > 0 ? s.cacheRatio : 4);
+    bool deferRatio = s.cacheMin > cache && s.cacheRatio > 0;
+    if (s.cacheMin > cache) cache = s.cacheMin;
     if (cache < 1024) cache = 1024;
     bdd_init(nodes, cache);
     bdd_error_hook(onBddError);
     bdd_gbc_hook(onGc);
     bdd_resize_hook(nullptr);
     bdd_reorder_verbose(0);
-    if (s.cacheRatio > 0) bdd_setcacheratio(s.cacheRatio);
+    if (deferRatio) {
+        g_pendingRatio = s.cacheRatio;
+        g_cacheNow = cache;
+    } else if (s.cacheRatio > 0) {
+        bdd_setcacheratio(s.cacheRatio);
+    }
     bdd_setmaxincrease(s.maxIncrease);
     g_minFree = s.minFreeNodes;
     g_growTo = s.growTo;
@@ -53,11 +148,17 @@ void bddStart(int numVars, const BddSettings &s) {
     }
     bdd_setvarnum(numVars < 2 ? 2 : numVars);
     bdd_autoreorder(BDD_REORDER_NONE);
+    g_start = Clock::now();
+    g_share = s.reorderShare;
+    g_free = s.reorderFreeSeconds;
+    g_verbose = s.reorderVerbose;
+    bdd_reorder_hook(onReorder);
 }
 
 void bddEnablePairReordering(int numPairs) {
     for (int k = 0; k < numPairs; ++k) bdd_intaddvarblock(2 * k, 2 * k + 1, BDD_REORDER_FIXED);
-    bdd_autoreorder(BDD_REORDER_SIFT);
+    g_reorder = true;
+    bddSafePoint();
 }
 
 long bddAllocatedNodes() { return bdd_getallocnum(); }

@@ -92,18 +92,34 @@ BF makeCube(const std::vector<int> &vars);
 struct BddSettings {
     int initialNodes = 2 << 20;
     int cacheRatio = 4;       // nodes per cache entry (bdd_setcacheratio)
+    int cacheMin = 0;         // operator-cache entries at least (fixed until the table outgrows it)
     int maxIncrease = 1 << 22;
     int minFreeNodes = 20;     // percent free after a GC below which the table grows
     // Eager growth: until the table holds this many nodes, every garbage collection grows it
     // (BuDDy clears its operator caches at each GC, so fewer GCs keep the caches warm).
     long growTo = 8L << 20;
     long maxNodes = 0;         // 0: unlimited
-    bool reorder = false;      // dynamic reordering (sifting) with v/v' kept together
+    // Dynamic reordering (sifting with each v/v' pair kept together as one block).
+    bool reorder = true;
+    int reorderFirst = 1 << 14;  // live nodes at the first reordering (initial table size)
+    double reorderShare = 0.5;   // reordering may take at most this share of the run time...
+    double reorderFreeSeconds = 1.0;  // ...once it has used this many seconds
+    bool reorderVerbose = false;
+};
+
+struct ReorderStats {
+    int count = 0;
+    double seconds = 0;
+    bool capped = false;   // the time cap switched reordering off at some point
 };
 
 // Initialise BuDDy with `numVars` variables; installs quiet handlers.
 void bddStart(int numVars, const BddSettings &s);
-// Keep variables 2k and 2k+1 adjacent under reordering; enable sifting.
+// Keep variables 2k and 2k+1 adjacent under reordering; arm automatic sifting.
 void bddEnablePairReordering(int numPairs);
+// Called between BDD operations (no raw node numbers held): re-arms automatic reordering
+// once the time spent reordering is again below the cap.
+void bddSafePoint();
+const ReorderStats &bddReorderStats();
 // Nodes currently allocated in the node table (for the JSON summary).
 long bddAllocatedNodes();

@@ -37,6 +37,7 @@ struct Run {
     BF W;
     bool realizable = false;
     Phases phases;
+    bool reorder = false;
     std::chrono::steady_clock::time_point start;
 };
 

@@ -57,7 +57,10 @@ public:
     BF existsSysMove(const BF &T) const;
     // forall x'. rho_e -> E
     BF forallEnvMove(const BF &E) const;
-    BF cox(const BF &T) const { return forallEnvMove(existsSysMove(T)); }
+    BF cox(const BF &T) const {
+        bddSafePoint();
+        return forallEnvMove(existsSysMove(T));
+    }
 
     BF winningRegion();
     bool realizable(const BF &W) const;

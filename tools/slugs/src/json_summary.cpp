@@ -98,6 +98,11 @@ void printJsonSummary(const Run &run, std::FILE *out) {
     s += ", \"iterations\": {\"z\": " + std::to_string(g.stats.zRounds) +
          ", \"y\": " + std::to_string(g.stats.yIterations) +
          ", \"x\": " + std::to_string(g.stats.xIterations) + "}";
+    const ReorderStats &rs = bddReorderStats();
+    char rbuf[160];
+    std::snprintf(rbuf, sizeof rbuf, ", \"reorder\": {\"enabled\": %s, \"count\": %d, \"seconds\": %.6f, \"capped\": %s}",
+                  run.reorder ? "true" : "false", rs.count, rs.seconds, rs.capped ? "true" : "false");
+    s += rbuf;
     s += ", \"stopped_early\": " + std::string(g.stats.stoppedEarly ? "true" : "false");
     s += ", \"phase_seconds\": {";
     for (size_t i = 0; i < run.phases.seconds.size(); ++i) {

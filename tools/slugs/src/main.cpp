@@ -38,7 +38,9 @@ const char *kUsage =
     "Tuning (for benchmarks):\n"
     "  --noRecycling --frontier --jacobi --partitioned [--clusterNodes N]\n"
     "  --earlyTermination (W is then only an over-approximation when unrealizable)\n"
-    "  --reorder (dynamic sifting, v/v' kept adjacent) --nodes N --cacheRatio N --maxIncrease N\n"
+    "  --staticOrder / --noReorder (no dynamic reordering; default: sifting with each v/v'\n"
+    "  pair kept adjacent) --reorderFirst NODES --reorderShare FRACTION --reorderVerbose\n"
+    "  --nodes N --cacheRatio N --maxIncrease N\n"
     "  --minFreeNodes PERCENT --growTo NODES (eager table growth, 0: off)\n";
 
 [[noreturn]] void usageError(const std::string &msg) {
@@ -51,6 +53,13 @@ long parseNumber(const std::string &opt, const char *s) {
     double v = std::strtod(s, &e);
     if (!*s || *e || v < 0) usageError("option " + opt + " needs a non-negative number, got '" + s + "'");
     return static_cast<long>(v);
+}
+
+double parseFraction(const std::string &opt, const char *s) {
+    char *e = nullptr;
+    double v = std::strtod(s, &e);
+    if (!*s || *e || v < 0 || v > 1) usageError("option " + opt + " needs a number between 0 and 1, got '" + s + "'");
+    return v;
 }
 
 }  // namespace
@@ -95,10 +104,15 @@ int main(int argc, char **argv) {
         else if (a == "--clusterNodes") gopt.clusterNodes = static_cast<int>(parseNumber(a, value()));
         else if (a == "--earlyTermination") gopt.earlyTermination = true;
         else if (a == "--reorder") bs.reorder = true;
+        else if (a == "--noReorder" || a == "--staticOrder") bs.reorder = false;
+        else if (a == "--reorderFirst") bs.reorderFirst = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--reorderShare") bs.reorderShare = parseFraction(a, value());
+        else if (a == "--reorderVerbose") bs.reorderVerbose = true;
         else if (a == "--nodes") {
             bs.initialNodes = static_cast<int>(parseNumber(a, value()));
             nodesGiven = true;
         }
+        else if (a == "--cacheMin") bs.cacheMin = static_cast<int>(parseNumber(a, value()));
         else if (a == "--cacheRatio") bs.cacheRatio = static_cast<int>(parseNumber(a, value()));
         else if (a == "--growTo") bs.growTo = parseNumber(a, value());
         else if (a == "--minFreeNodes") bs.minFreeNodes = static_cast<int>(parseNumber(a, value()));
@@ -122,7 +136,11 @@ int main(int argc, char **argv) {
     try {
         Spec spec = parseSlugsin(opt.input);
         phases.lap("parse");
-        if (!nodesGiven) {
+        if (!nodesGiven && bs.reorder) {
+            // Reordering: BuDDy's first automatic reordering comes when a garbage collection
+            // leaves as many live nodes as the initial table holds.
+            bs.initialNodes = bs.reorderFirst;
+        } else if (!nodesGiven) {
             // Size the node table by the input: a big table costs about 0.05 s per million
             // nodes to set up, and small tables thrash the operator caches on big games.
             long want = 64L * static_cast<long>(spec.nodes.size());
@@ -133,7 +151,7 @@ int main(int argc, char **argv) {
         if (bs.reorder) bddEnablePairReordering(spec.vars.numPairs());
         GR1Game game(spec, gopt);
         phases.lap("build");
-        Run run{opt, spec, game, BF(), false, phases, start};
+        Run run{opt, spec, game, BF(), false, phases, bs.reorder, start};
         run.W = game.winningRegion();
         run.phases.lap("fixpoint");
         run.realizable = game.realizable(run.W);

@@ -220,6 +220,9 @@ BF Spec::build(const Formula &f) const {
 
 BF Spec::conjunction(Section s) const {
     BF r = BF::t();
-    for (const auto &f : formulas[s]) r &= build(f);
+    for (const auto &f : formulas[s]) {
+        bddSafePoint();
+        r &= build(f);
+    }
     return r;
 }
