@@ -19,6 +19,7 @@ from matplotlib.colors import ListedColormap  # noqa: E402
 
 from synth.model.game import BeliefGame  # noqa: E402
 from synth.model.grid import GridMap, atomic_write_bytes  # noqa: E402
+from synth.region.winning import WinningRegion, as_region  # noqa: E402
 
 OBSTACLE = (0.25, 0.25, 0.28)
 FREE = (1.0, 1.0, 1.0)
@@ -53,18 +54,19 @@ def render_map(grid: GridMap, path: str | Path, title: str | None = None) -> Pat
     return _save(fig, path)
 
 
-def winning_share(game: BeliefGame, winning: np.ndarray) -> np.ndarray:
+def winning_share(game: BeliefGame, winning: WinningRegion | np.ndarray) -> np.ndarray:
     """Per game-grid cell: the share of "target seen at c" values from which the agent wins."""
-    share = winning[:, : game.n].mean(axis=1)
+    share = as_region(winning).share_seen()
     out = np.full(game.arena.shape, np.nan)
     out[game.arena.coords[:, 0], game.arena.coords[:, 1]] = share
     return out
 
 
-def render_winning_region(game: BeliefGame, winning: np.ndarray, path: str | Path,
-                          title: str = "winning region") -> Path:
+def render_winning_region(game: BeliefGame, winning: WinningRegion | np.ndarray,
+                          path: str | Path, title: str = "winning region") -> Path:
     """Two panels: the share of "target seen at c" values winning from each agent location, and
     the agent locations that win with the target's initial knowledge."""
+    winning = as_region(winning)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))
     share = winning_share(game, winning)
     ax = axes[0]
@@ -77,7 +79,7 @@ def render_winning_region(game: BeliefGame, winning: np.ndarray, path: str | Pat
     _base(ax, game.arena.free_grid())
     v0 = int(game.init_values[0])
     grid = np.full(game.arena.shape, np.nan)
-    grid[game.arena.coords[:, 0], game.arena.coords[:, 1]] = winning[:, v0]
+    grid[game.arena.coords[:, 0], game.arena.coords[:, 1]] = winning.column(v0)
     ax.imshow(grid, cmap=ListedColormap(["#f4cccc", "#3d85c6"]), vmin=0, vmax=1,
               interpolation="nearest")
     a = game.init_agent

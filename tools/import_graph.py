@@ -32,7 +32,7 @@ ALLOWED: dict[str, set[str]] = {
     "synth.region": {"synth.model", "synth.slugs", "synth.solve"},
     "synth.check": {"synth.model", "synth.slugs", "synth.compile", "synth.solve", "synth.region"},
     "synth.plan": {"synth.model", "synth.region", "synth.solve"},
-    "synth.render": {"synth.model"},
+    "synth.render": {"synth.model", "synth.region"},
     "synth.cli": {"synth", "synth.model", "synth.slugs", "synth.compile", "synth.solve",
                   "synth.region", "synth.check", "synth.plan", "synth.render", "gain_model"},
     "synth.__main__": {"synth.cli"},

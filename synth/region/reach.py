@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synth.model.game import BeliefGame
+from synth.region.winning import WinningRegion, as_region
 
 
 @dataclass
@@ -83,12 +84,14 @@ def env_image(game: BeliefGame, agents: np.ndarray, values: np.ndarray) -> np.nd
     return np.flatnonzero(out)
 
 
-def maximal_reach_set(game: BeliefGame, winning: np.ndarray, agent: int, value: int,
-                      max_depth: int | None = None, mode: str = "paper") -> ReachSet:
-    """R*(l_a, b) over the winning region ``winning`` ((n, n_values) boolean matrix).
+def maximal_reach_set(game: BeliefGame, winning: WinningRegion | np.ndarray, agent: int,
+                      value: int, max_depth: int | None = None, mode: str = "paper") -> ReachSet:
+    """R*(l_a, b) over the winning region ``winning`` (a :class:`WinningRegion`, or W as an
+    (n, n_values) boolean matrix).
 
     ``mode``: ``"paper"`` (the reading above) or ``"path"`` (per-path knowledge, tighter).
     """
+    winning = as_region(winning)
     if mode == "path":
         return _path_reach_set(game, winning, agent, value, max_depth or 64)
     if mode != "paper":
@@ -102,7 +105,7 @@ def maximal_reach_set(game: BeliefGame, winning: np.ndarray, agent: int, value: 
     max_depth = max_depth or game.n + 1
     for _ in range(max_depth):
         S_next = env_image(game, R, S)
-        ok_for_all = winning[:, S_next].all(axis=1)
+        ok_for_all = winning.winning_for_all(S_next)
         parent: dict[int, int] = {}
         for loc in R.tolist():  # one pass over R^(j-1): the first parent found is kept
             succ = am.indices[am.indptr[loc] : am.indptr[loc + 1]]
@@ -120,7 +123,7 @@ def maximal_reach_set(game: BeliefGame, winning: np.ndarray, agent: int, value: 
     return ReachSet(layers, knowledge, parents)
 
 
-def _path_reach_set(game: BeliefGame, winning: np.ndarray, agent: int, value: int,
+def _path_reach_set(game: BeliefGame, winning: WinningRegion, agent: int, value: int,
                     max_depth: int) -> ReachSet:
     am = game.arena.agent_moves
     frontier: dict[int, np.ndarray] = {agent: np.array([value], dtype=np.int64)}
@@ -132,7 +135,7 @@ def _path_reach_set(game: BeliefGame, winning: np.ndarray, agent: int, value: in
         for loc, S in frontier.items():
             S_next = env_image(game, np.array([loc]), S)
             succ = am.indices[am.indptr[loc] : am.indptr[loc + 1]]
-            ok = succ[winning[np.ix_(succ, S_next)].all(axis=1)]
+            ok = succ[winning.winning_for_all(S_next, among=succ)]
             for nxt in ok.tolist():
                 old = best.get(nxt)
                 if old is None or len(S_next) < len(old[1]):
