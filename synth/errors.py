@@ -7,6 +7,8 @@ section 7); the CLI maps it to exit code 2 with no traceback.
 
 from __future__ import annotations
 
+import unicodedata
+
 
 class SynthError(Exception):
     """Bad input or usage, reported as one line ``FILE:LINE:COL: message``.
@@ -53,3 +55,13 @@ class GameError(SynthError):
 
 class SolverError(SynthError):
     """A solver backend failed or produced output that cannot be read."""
+
+
+def describe_char(ch: str) -> str:
+    """A character as a message shows it: ``'x'`` when it is printable ASCII, else its code point
+    and Unicode name (``U+00A0 NO-BREAK SPACE``), so invisible characters can be found."""
+    if " " < ch < "\x7f":
+        return repr(ch)
+    name = {"\t": "TAB", "\r": "CARRIAGE RETURN", "\ufeff": "BYTE ORDER MARK"}.get(
+        ch, unicodedata.name(ch, ""))
+    return f"U+{ord(ch):04X}" + (f" {name}" if name else "")

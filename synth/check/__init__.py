@@ -1,7 +1,10 @@
-"""Checking as its own stage: backend agreement, soundness of the abstraction, the check policy.
+"""Checking as its own stage: claims, each checked exhaustively, sampled or not at all.
 
+* :mod:`synth.check.claims` -- a claim's result (exhaustive, sampled, not checked) and the verdict;
 * :mod:`synth.check.agreement` -- every slugs backend's W against the explicit solver's;
-* :mod:`synth.check.soundness` -- the abstraction theorem, checked on the concrete game;
-* :mod:`synth.check.concrete_play` -- the same claim along concrete plays (large maps);
-* :mod:`synth.check.policy` -- which checks run, and the verdict they add up to.
+* :mod:`synth.check.objective` -- the objective's conjuncts and their labels on both sides;
+* :mod:`synth.check.rules` -- the abstraction's rules (paper section VI) on the fine map;
+* :mod:`synth.check.soundness` -- the abstraction theorem on the explicit concrete game;
+* :mod:`synth.check.concrete_play` -- the same claim sampled along concrete plays;
+* :mod:`synth.check.policy` -- which claims a problem has and which method checks each.
 """

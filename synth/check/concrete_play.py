@@ -1,22 +1,28 @@
-"""Soundness at scale: concrete plays on the fine map driven by the abstract strategy.
+"""The soundness claim sampled along concrete plays, where the concrete game is too large to solve.
 
-Solving the concrete game explicitly (:func:`synth.check.soundness.check_soundness`) is feasible
-only for small fine maps (it has (fine cells)^2 states).  For the case study's 128 x 128 arena we
-check the same claim along plays instead: a concrete target moves on the fine map (random or
-evasive, up to s * v_t cells per step), the concrete agent tracks its exact belief B (a set of fine
-cells), and copies the abstract strategy: the abstract agent picks a block A' with (A', w') in W,
-the concrete agent walks to a cell of A' within s * v_a steps.  Every step checks
+Solving the concrete game explicitly (:mod:`synth.check.soundness`) needs memory in proportion
+to its environment edges, about (fine cells)^2 times the target's moves.  Above that we sample the
+steps of the simulation argument of docs/semantics.md instead: a concrete target moves on the fine
+map (random or evasive, up to s * v_t cells per step), the concrete agent tracks its exact belief
+B (a set of fine cells) and copies the abstract strategy: the abstract agent picks a block A'
+with (A', w') in W_psi (for GR(1) objectives a move that makes progress towards the current goal
+when there is one), the concrete agent walks to a random cell of A' within s * v_a steps.  Every
+step checks
 
-* the simulation relation: B is contained in gamma_psi(w) (the abstract knowledge covers the
-  concrete one), and a concrete move into A' exists (the "for all" rule);
-* the concrete surveillance predicate p^psi_k(a, B): at most k blocks hold a possible, hidden
-  target cell, and its consequence |B minus V(a)| <= k * s^2.
+* the relation: B lies inside the cells of gamma_psi(w') and the observation has an abstract
+  counterpart ("exists" rule); a concrete move into A' exists ("for all" rule);
+* each conjunct's label: where the abstract label holds at (A', w'), the concrete one holds at
+  (a', B) (p^psi_k: at most k blocks hold a possible, hidden target cell; a goal: a' is a cell
+  of a goal block).
 
-Any failure is counted as a violation with the step where it happened.
+A failure is a violation, recorded with its play as a counter-play.  Plays start at the initial
+state when it is winning, else at random winning abstract states (then with the agent on a random
+cell of its block and the largest related belief).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,6 +35,10 @@ from synth.model.visibility import VisibilityModel, visible_from
 from synth.solve.explicit import Solution
 
 CROSS = ndimage.generate_binary_structure(2, 1)
+HOW = ("plays from the initial state (or random abstract winning states when it is not winning); "
+       "the target random on even plays, evasive (prefers hidden cells) on odd ones; the agent "
+       "copies a random winning abstract move (towards the current goal for GR(1) objectives) "
+       "to a random cell of the chosen block")
 
 
 @dataclass
@@ -37,6 +47,7 @@ class PlayReport:
     steps: int
     violations: int
     first_violations: list[str] = field(default_factory=list)
+    counter_play: dict | None = None
     max_hidden_blocks: int = 0
     max_hidden_cells: int = 0
 
@@ -46,7 +57,7 @@ class PlayReport:
 
     def to_json(self) -> dict:
         return {"plays": self.plays, "steps": self.steps, "violations": self.violations,
-                "sound": self.sound, "first_violations": self.first_violations,
+                "first_violations": self.first_violations,
                 "max_hidden_blocks": self.max_hidden_blocks,
                 "max_hidden_cells": self.max_hidden_cells}
 
@@ -55,9 +66,9 @@ def _ball(free: np.ndarray, seed: np.ndarray, radius: int) -> np.ndarray:
     return ndimage.binary_dilation(seed, CROSS, iterations=radius, mask=free) | seed
 
 
-class _Fine:
+class FineView:
     """The fine map as the plays see it: free cells, the block of every cell (-1 off free
-    cells), and fields of view computed once per cell."""
+    cells), and fields of view computed once per cell (shared by every claim's plays)."""
 
     def __init__(self, fine: GridMap, block: int, visibility: VisibilityModel | None) -> None:
         self.free = fine.free
@@ -79,122 +90,191 @@ class _Fine:
         out[cell] = True
         return out
 
+    def cells_of_blocks(self, blocks: np.ndarray) -> np.ndarray:
+        """The free cells of the blocks where ``blocks`` (a mask over blocks) is True."""
+        return blocks[np.maximum(self.block_of, 0)] & (self.block_of >= 0)
+
+
+@dataclass(frozen=True)
+class Label:
+    """A conjunct's label on both sides: the abstract matrix, and the concrete test
+    ``holds(fine_view, agent_cell, belief) -> bool``."""
+
+    name: str
+    abstract: np.ndarray
+    holds: Callable[[FineView, tuple[int, int], np.ndarray], bool]
+
+
+def surveillance_label(name: str, abstract: np.ndarray, k: int) -> Label:
+    """p_k abstractly, p^psi_k concretely."""
+
+    def holds(fv: FineView, a: tuple[int, int], B: np.ndarray) -> bool:
+        hidden = B & ~fv.V(a)
+        return len(np.unique(fv.block_of[hidden])) <= k
+
+    return Label(name, abstract, holds)
+
+
+def goal_label(name: str, abstract_mask: np.ndarray, n_values: int) -> Label:
+    """``agent in S`` abstractly (blocks inside S), the agent on a cell of such a block
+    concretely."""
+
+    def holds(fv: FineView, a: tuple[int, int], B: np.ndarray) -> bool:
+        return bool(abstract_mask[fv.block_of[a]])
+
+    return Label(name, np.repeat(abstract_mask[:, None], n_values, axis=1), holds)
+
 
 def _pick(rng: np.random.Generator, cells: np.ndarray) -> tuple[int, int]:
     return tuple(int(x) for x in cells[rng.integers(len(cells))])  # type: ignore[return-value]
 
 
-def _initial_state(fm: _Fine, game: BeliefGame, start_cells: np.ndarray, target_start,
-                   rng: np.random.Generator):
-    """A concrete start (agent cell a in the start block, target cell t in the start set), the
-    agent's exact belief B, and the related abstract state (A, w)."""
-    A = game.init_agent
-    members = game.arena.members[A]
-    a = divmod(int(members[rng.integers(len(members))]), fm.width)
-    t = _pick(rng, start_cells)
-    if len(start_cells) == 1:
-        return a, t, fm.singleton(t), A, int(game.init_values[0])
-    Va = fm.V(a)
-    B = fm.singleton(t) if Va[t] else target_start & fm.free & ~Va
-    T = int(fm.block_of[t])
-    w = T if game.arena.vis[A, T] else int(game.init_values[-1])
-    return a, t, B, A, w
+class _Play:
+    """One concrete play with its abstract companion."""
 
+    def __init__(self, fv: FineView, game: BeliefGame, solution: Solution,
+                 rng: np.random.Generator) -> None:
+        self.fv, self.game, self.solution, self.rng = fv, game, solution, rng
+        self.goal = 0
+        self.trace: list[dict] = []
 
-def _target_move(fm: _Fine, t: tuple[int, int], Va: np.ndarray, reach: int, evasive: bool,
-                 rng: np.random.Generator) -> tuple[int, int]:
-    """The concrete target's move: any cell within ``reach`` steps (an evasive target prefers
-    the cells hidden from the agent)."""
-    options = np.argwhere(_ball(fm.free, fm.singleton(t), reach))
-    if evasive:
-        hidden = options[~Va[options[:, 0], options[:, 1]]]
-        options = hidden if len(hidden) else options
-    return _pick(rng, options)
+    def start_initial(self, agent_cell: tuple[int, int], start_cells: np.ndarray,
+                      target_start: np.ndarray) -> None:
+        """The concrete initial state and its related abstract initial state."""
+        fv, game = self.fv, self.game
+        self.a, self.A = agent_cell, game.init_agent
+        self.t = _pick(self.rng, start_cells)
+        if len(start_cells) == 1:
+            self.B, self.w = fv.singleton(self.t), int(game.init_values[0])
+            return
+        Va = fv.V(self.a)
+        self.B = fv.singleton(self.t) if Va[self.t] else target_start & fv.free & ~Va
+        T = int(fv.block_of[self.t])
+        self.w = T if game.arena.vis[self.A, T] else int(game.init_values[-1])
 
+    def start_anywhere(self, winning: np.ndarray) -> None:
+        """A random winning abstract state and a related concrete one."""
+        fv, game = self.fv, self.game
+        states = np.argwhere(winning)
+        A, w = (int(x) for x in states[self.rng.integers(len(states))])
+        self.A, self.w = A, w
+        self.a = _pick(self.rng, np.argwhere(fv.block_of == A))
+        self.B = fv.cells_of_blocks(game.gamma(w))
+        self.t = _pick(self.rng, np.argwhere(self.B))
+        if w < game.n:
+            self.B = fv.singleton(self.t)
 
-def _abstract_observation(game: BeliefGame, A: int, w: int, T: int) -> tuple[int | None, str]:
-    """The abstract successor value matching the concrete observation of a target now in block
-    T: "seen at T" if vis_psi(A, T), else the belief successor; ``(None, why)`` if it is
-    missing (a broken simulation)."""
-    succ = game.env_successors(A, w)
-    if game.arena.vis[A, T]:
-        w2 = T
-    else:
-        beliefs = succ[succ >= game.n]
-        if len(beliefs) == 0:
-            return None, ("target hidden concretely-abstractly inconsistent (no abstract "
-                          "belief successor)")
-        w2 = int(beliefs[0])
-    if w2 not in set(succ.tolist()):
-        return None, "abstract successor missing"
-    return w2, ""
+    def record(self) -> None:
+        self.trace.append({"agent": list(self.a), "target": list(self.t),
+                           "abstract_agent_block": [int(x) for x in
+                                                    self.game.arena.coords[self.A]],
+                           "abstract_knowledge": self.game.describe_value(self.w)})
 
+    def _observe(self, T: int) -> tuple[int | None, str]:
+        """The abstract successor value matching the concrete observation of a target now in
+        block T ("seen at T" if vis_psi(A, T), else the belief successor)."""
+        game = self.game
+        succ = game.env_successors(self.A, self.w)
+        if game.arena.vis[self.A, T]:
+            w2 = T
+        else:
+            beliefs = succ[succ >= game.n]
+            if len(beliefs) == 0:
+                return None, "the target hides concretely, but the abstract game has no belief"
+            w2 = int(beliefs[0])
+        if w2 not in set(succ.tolist()):
+            return None, "the observation has no abstract counterpart"
+        return w2, ""
 
-def _agent_move(fm: _Fine, solution: Solution, a: tuple[int, int], A: int, w2: int, reach: int,
-                rng: np.random.Generator) -> tuple[tuple[int, int] | None, int, str]:
-    """The abstract strategy picks a block A' keeping (A', w') in W; the concrete agent walks to
-    a cell of A' within ``reach`` steps (the "for all" rule promises one)."""
-    moves = solution.safe_moves(A, w2)
-    if len(moves) == 0:
-        return None, A, "abstract state lost"
-    A2 = int(moves[rng.integers(len(moves))])
-    cand = np.argwhere(_ball(fm.free, fm.singleton(a), reach) & (fm.block_of == A2))
-    if len(cand) == 0:
-        return None, A2, "no concrete move into the chosen block"
-    return _pick(rng, cand), A2, ""
+    def _abstract_move(self, w2: int) -> int | None:
+        sol, A = self.solution, self.A
+        moves = sol.safe_moves(A, w2)
+        if sol.goal_ranks:
+            n_goals = len(sol.goal_ranks)
+            if sol.goal_ranks[self.goal][A, self.w] <= 1:
+                self.goal = (self.goal + 1) % n_goals
+            progress = sol.safe_moves(A, w2, goal=self.goal, value=self.w)
+            moves = progress if len(progress) else moves
+        if len(moves) == 0:
+            return None
+        return int(moves[self.rng.integers(len(moves))])
+
+    def step(self, target_reach: int, agent_reach: int, evasive: bool, labels: list[Label]
+             ) -> list[str]:
+        """One round; returns the failures (empty when every check passed)."""
+        fv = self.fv
+        Va = fv.V(self.a)
+        options = np.argwhere(_ball(fv.free, fv.singleton(self.t), target_reach))
+        if evasive:
+            hidden = options[~Va[options[:, 0], options[:, 1]]]
+            options = hidden if len(hidden) else options
+        self.t = _pick(self.rng, options)
+        self.B = (fv.singleton(self.t) if Va[self.t]
+                  else _ball(fv.free, self.B, target_reach) & ~Va)
+        w2, why = self._observe(int(fv.block_of[self.t]))
+        if w2 is None:
+            return [why]
+        failures = []
+        if not fv.cells_of_blocks(self.game.gamma(w2))[self.B].all():
+            failures.append("the concrete belief is not inside the abstract one")
+        A2 = self._abstract_move(w2)
+        if A2 is None:
+            return failures + ["the abstract state has no winning move (it left W_psi)"]
+        cand = np.argwhere(_ball(fv.free, fv.singleton(self.a), agent_reach)
+                           & (fv.block_of == A2))
+        if len(cand) == 0:
+            return failures + ["no concrete move into the chosen block (the 'for all' rule)"]
+        self.a, self.A, self.w = _pick(self.rng, cand), A2, w2
+        self.record()
+        for lab in labels:
+            if lab.abstract[self.A, self.w] and not lab.holds(fv, self.a, self.B):
+                failures.append(f"{lab.name} holds abstractly but not concretely")
+        return failures
 
 
 def concrete_plays(fine: GridMap, game: BeliefGame, solution: Solution, agent_speed: int,
-                   target_speed: int, k: int, visibility: VisibilityModel | None = None,
-                   plays: int = 4, steps: int = 40, seed: int = 0,
-                   target_start: np.ndarray | None = None, progress=None) -> PlayReport:
-    """Run ``plays`` concrete plays of ``steps`` steps from the game's initial state (odd plays
-    with an evasive target); every step checks the relation and p^psi_k (module docstring)."""
+                   target_speed: int, labels: list[Label],
+                   visibility: VisibilityModel | None = None, plays: int = 4, steps: int = 40,
+                   seed: int = 0, target_start: np.ndarray | None = None,
+                   agent_cell: tuple[int, int] | None = None, fine_view: FineView | None = None,
+                   progress=None) -> PlayReport:
+    """Run ``plays`` concrete plays of ``steps`` steps (module docstring) copying the abstract
+    strategy of ``solution`` and checking the relation and every label of ``labels``."""
     s = game.arena.block
-    fm = _Fine(fine, s, visibility)
+    fv = fine_view or FineView(fine, s, visibility)
     W = solution.winning
     rng = np.random.default_rng(seed)
     report = PlayReport(plays, 0, 0)
-
-    def violation(msg: str) -> None:
-        report.violations += 1
-        if len(report.first_violations) < 5:
-            report.first_violations.append(msg)
-
     if target_start is None:
-        target_start = np.isin(fm.block_of, game.target_start)
-    start_cells = np.argwhere(target_start & fm.free)
-    for play in range(plays):
-        a, t, B, A, w = _initial_state(fm, game, start_cells, target_start, rng)
-        if not W[A, w]:
-            violation(f"play {play}: initial abstract state not winning")
-            continue
-        evasive = play % 2 == 1
+        target_start = fv.cells_of_blocks(np.isin(np.arange(game.n), game.target_start))
+    start_cells = np.argwhere(target_start & fv.free)
+    if agent_cell is None:
+        agent_cell = divmod(int(game.arena.members[game.init_agent][0]), fv.width)
+    from_initial = solution.realizable
+    for i in range(plays):
+        play = _Play(fv, game, solution, rng)
+        if from_initial:
+            play.start_initial(agent_cell, start_cells, target_start)
+        else:
+            play.start_anywhere(W)
+        play.record()
         for step in range(steps):
             report.steps += 1
-            Va = fm.V(a)
-            t = _target_move(fm, t, Va, s * target_speed, evasive, rng)
-            B = fm.singleton(t) if Va[t] else _ball(fm.free, B, s * target_speed) & ~Va
-            w2, why = _abstract_observation(game, A, w, int(fm.block_of[t]))
-            if w2 is None:
-                violation(f"play {play} step {step}: {why}")
-                break
-            gamma = game.gamma(w2)
-            if B.any() and not gamma[fm.block_of[B]].all():
-                violation(f"play {play} step {step}: concrete belief not covered by the abstract")
-            a2, A2, why = _agent_move(fm, solution, a, A, w2, s * agent_speed, rng)
-            if a2 is None:
-                violation(f"play {play} step {step}: {why}")
-                break
-            a, A, w = a2, A2, w2
-            # the concrete surveillance predicate at the new state
-            hidden = B & ~fm.V(a)
-            hidden_blocks = len(np.unique(fm.block_of[hidden]))
-            report.max_hidden_blocks = max(report.max_hidden_blocks, hidden_blocks)
+            failures = play.step(s * target_speed, s * agent_speed, i % 2 == 1, labels)
+            hidden = play.B & ~fv.V(play.a)
+            report.max_hidden_blocks = max(report.max_hidden_blocks,
+                                           len(np.unique(fv.block_of[hidden])))
             report.max_hidden_cells = max(report.max_hidden_cells, int(hidden.sum()))
-            if hidden_blocks > k or hidden.sum() > k * s * s:
-                violation(f"play {play} step {step}: {hidden_blocks} blocks / "
-                          f"{int(hidden.sum())} cells hidden > k = {k}")
+            if failures:
+                report.violations += len(failures)
+                if len(report.first_violations) < 5:
+                    report.first_violations.append(
+                        f"play {i} step {step}: {'; '.join(failures)}")
+                if report.counter_play is None:
+                    report.counter_play = {"play": play.trace, "failures": failures,
+                                           "target_policy": "evasive" if i % 2 else "random",
+                                           "seed": seed, "play_index": i}
+                break
         if progress is not None:
-            progress(play + 1, plays)
+            progress(i + 1, plays)
     return report

@@ -1,57 +1,367 @@
-"""The check policy: which checks run on a problem, and what they add up to.
+"""The check policy: which claims a problem has, how each is checked, and the verdict.
 
-* backend agreement (:mod:`synth.check.agreement`), always;
-* with a spatial abstraction: the concrete game solved explicitly when the fine map is small
-  (:mod:`synth.check.soundness`, up to :data:`FULL_CHECK_LIMIT` fine free cells), and concrete
-  plays driven by the abstract strategy for realizable ``G p_k`` specs without agent goals
-  (:mod:`synth.check.concrete_play`).
+Claims (:mod:`synth.check.claims`):
+
+* ``backend agreement (B vs explicit)`` for the slugs backend B that ran (native when built):
+  exhaustive, every state compared (:mod:`synth.check.agreement`); not checked when no backend
+  is available;
+* with a spatial abstraction, the three rules of the abstraction on the fine map (agent moves
+  for all cells, target moves for some cell, visibility for all pairs; :mod:`synth.check.rules`),
+  exhaustive, and ``abstraction soundness: PHI`` for each conjunct PHI of the objective and, when
+  there are several, for the whole objective.  Methods, tried in order
+  (:data:`SOUNDNESS_METHODS`):
+
+  1. :func:`explicit_concrete_game`: the concrete game solved explicitly and every related pair
+     checked (:mod:`synth.check.soundness`): exhaustive, when the concrete game fits the memory
+     budget (:func:`memory_budget`; ``full="yes"`` forces it, ``"no"`` skips it);
+  2. :func:`vacuous`: the abstract winning region of PHI is empty, so the claim holds on every
+     (no) case: exhaustive;
+  3. :func:`sampled_plays`: concrete plays copying the abstract strategy
+     (:mod:`synth.check.concrete_play`): sampled.
+
+  A symbolic check of the concrete game is one more exhaustive method, placed before the plays.
+  The ``forbidden`` collision rule is outside the theorem: its claims are not checked.
 """
 
 from __future__ import annotations
 
+import os
 import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import partial
+
+import numpy as np
 
 from synth.check.agreement import solve_all
+from synth.check.claims import (
+    EXHAUSTIVE,
+    NOT_CHECKED,
+    SAMPLED,
+    ClaimResult,
+    Skip,
+    first_applicable,
+    verdict,
+    verdict_word,
+)
+from synth.check.objective import (
+    Conjunct,
+    abstract_label,
+    concrete_label,
+    conjuncts,
+    objective_name,
+    solve_objective,
+)
 from synth.compile.problem import Problem
+from synth.solve.explicit import Solution
 
-FULL_CHECK_LIMIT = 2500  # fine free cells up to which the concrete game is solved explicitly
+# measured peak of the explicit concrete check (build + solve): bytes per environment edge, and a
+# fixed part (docs/semantics.md, "What the check covers")
+BYTES_PER_EDGE = 16
+BASE_BYTES = 300 * 2**20
+MAX_BUDGET = 8 * 2**30
 
 
-def check_problem(problem: Problem, full: str = "auto", plays: int = 8, steps: int = 60,
-                  seed: int = 0, backend: str | None = None, solved: tuple | None = None,
-                  progress=None) -> dict:
-    """Backend agreement and abstraction soundness; ``solved`` reuses a :func:`solve_all`;
-    ``progress(i, n)`` is called along the concrete plays."""
-    from synth.check.concrete_play import concrete_plays
-    from synth.check.soundness import check_soundness
+def available_memory() -> int:
+    """MemAvailable of /proc/meminfo, else total physical memory."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
 
+
+def memory_budget(gib: float | None = None) -> int:
+    """Bytes the explicit concrete game may take: ``gib`` GiB when given, else half of the
+    available memory, at most :data:`MAX_BUDGET`."""
+    if gib is not None:
+        return int(gib * 2**30)
+    return min(MAX_BUDGET, available_memory() // 2)
+
+
+@dataclass
+class CheckOptions:
+    """``full``: ``auto`` (the explicit concrete game when it fits :func:`memory_budget`), ``yes``
+    (always) or ``no`` (never); ``plays`` x ``steps`` concrete plays from ``seed``;
+    ``memory_gib`` overrides the budget."""
+
+    full: str = "auto"
+    plays: int = 8
+    steps: int = 60
+    seed: int = 0
+    memory_gib: float | None = None
+
+
+@dataclass
+class _Context:
+    """What the methods of one check share: the problem, its abstract solution, and the
+    concrete game (built at most once)."""
+
+    problem: Problem
+    solution: Solution
+    options: CheckOptions
+    log: Callable[[str], None]
+    progress: Callable[[int, int], None] | None
+    _cache: dict = field(default_factory=dict)
+
+    @property
+    def speeds(self) -> tuple[int, int]:
+        from synth.compile.problem import effective_speeds
+
+        return effective_speeds(self.problem)
+
+    def concrete_arena(self):
+        if "arena" not in self._cache:
+            from synth.check.soundness import concrete_arena
+
+            p = self.problem
+            self.log(f"  building the fine arena ({p.grid.n_free:,} cells)")
+            va, vt = self.speeds
+            self._cache["arena"] = concrete_arena(p.grid, p.block, va, vt, p.visibility)
+        return self._cache["arena"]
+
+    def concrete(self):
+        if "concrete" not in self._cache:
+            from synth.check.soundness import concrete_counterpart
+
+            p = self.problem
+            size = self.size()
+            self.log(f"  building the concrete game ({size['states']:,} states, "
+                     f"{size['edges']:,} environment edges)")
+            agent = int(np.searchsorted(p.grid.free_cells(),
+                                        p.grid.index(*p.agent_start_cell)))
+            cells = np.flatnonzero(p.target_start_mask.ravel()[p.grid.free_cells()])
+            self._cache["concrete"] = concrete_counterpart(p.grid, p.game, self.concrete_arena(),
+                                                           agent, cells)
+        return self._cache["concrete"]
+
+    def size(self) -> dict:
+        if "size" not in self._cache:
+            from synth.check.soundness import concrete_size
+
+            self._cache["size"] = concrete_size(self.concrete_arena(), self.problem.game)
+        return self._cache["size"]
+
+    def estimate(self) -> dict:
+        """:func:`~synth.check.soundness.estimate_concrete_size` (no arena built)."""
+        if "size" in self._cache:
+            return self._cache["size"]
+        if "estimate" not in self._cache:
+            from synth.check.soundness import estimate_concrete_size
+
+            p = self.problem
+            self._cache["estimate"] = estimate_concrete_size(
+                p.grid, p.block, self.speeds[1], p.visibility, p.game)
+        return self._cache["estimate"]
+
+    def abstract_solution(self, parts: list[Conjunct]) -> Solution:
+        if len(parts) == len(conjuncts(self.problem)):
+            return self.solution
+        key = ("abstract", tuple(c.name for c in parts))
+        if key not in self._cache:
+            p = self.problem
+            self._cache[key] = solve_objective(p.game, [(c.kind, abstract_label(p, c))
+                                                         for c in parts])
+        return self._cache[key]
+
+    def fine_view(self):
+        if "view" not in self._cache:
+            from synth.check.concrete_play import FineView
+
+            p = self.problem
+            self._cache["view"] = FineView(p.grid, p.block, p.visibility)
+        return self._cache["view"]
+
+
+# the methods of a soundness claim -----------------------------------------------------------
+def vacuous(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResult | Skip:
+    """Exhaustive when the abstract winning region is empty: no related pair can fail."""
     t0 = time.perf_counter()
-    sol, backends = solved if solved is not None else solve_all(problem, backend)
-    agree = all(v.get("agrees_with_explicit", True) for v in backends.values())
-    out: dict = {"backends": backends, "backends_agree": agree}
-    violations = 0
-    conservatism = None
-    if problem.block is not None:
-        b = problem.block
-        va, vt = int(problem.spec.agent_speed.value), int(problem.spec.target_speed.value)
-        do_full = full == "yes" or (full == "auto" and problem.grid.n_free <= FULL_CHECK_LIMIT)
-        if do_full and problem.game.collision == "allowed":
-            rep = check_soundness(problem.grid, b, va, vt, problem.k,
-                                  agent_start=problem.game.init_agent,
-                                  target_start=problem.game.target_start,
-                                  regions=problem.game.regions, visibility=problem.visibility)
-            out["concrete_game"] = rep.to_json()
-            violations += rep.violations
-            conservatism = rep.conservatism
-        if sol.realizable and problem.objective == "G" and not problem.goals:
-            rep2 = concrete_plays(problem.grid, problem.game, sol, va, vt, problem.k,
-                                  problem.visibility, plays=plays, steps=steps, seed=seed,
-                                  target_start=problem.target_start_mask,
-                                  progress=progress)
-            out["concrete_plays"] = rep2.to_json()
-            violations += rep2.violations
-    else:
-        out["abstraction"] = "none (the game is played on the map itself)"
-    out.update(sound=violations == 0, violations=violations, conservatism=conservatism,
-               seconds=time.perf_counter() - t0)
+    if ctx.abstract_solution(parts).winning.any():
+        return Skip("")
+    return ClaimResult(claim, EXHAUSTIVE, held=True, method="empty abstract winning region",
+                       cases={"winning_pairs": 0}, seconds=time.perf_counter() - t0)
+
+
+def explicit_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
+                           ) -> ClaimResult | Skip:
+    """Solve the concrete game explicitly and check every related pair."""
+    from synth.check.soundness import counter_play, related_pairs, relation
+
+    opts = ctx.options
+    if opts.full == "no":
+        return Skip("the explicit concrete game was switched off (--full no)")
+    t0 = time.perf_counter()
+    budget = memory_budget(opts.memory_gib)
+    size = ctx.estimate()
+    need = BASE_BYTES + BYTES_PER_EDGE * size["edges"]
+    if opts.full == "auto" and need <= 1.25 * budget:  # close enough: count exactly
+        size = ctx.size()
+        need = BASE_BYTES + BYTES_PER_EDGE * size["edges"]
+    if opts.full == "auto" and need > budget:
+        edges = (f"about {size['edges']:,} environment edges, estimated from "
+                 f"{size['estimated_from']} cells" if "estimated_from" in size
+                 else f"{size['edges']:,} environment edges")
+        return Skip(f"the concrete game ({size['locations']:,} fine cells, {size['states']:,} "
+                    f"states, {edges}) needs about "
+                    f"{need / 2**30:.1f} GiB, over the explicit solver's budget of "
+                    f"{budget / 2**30:.1f} GiB (--memory GIB or --full yes to raise it)")
+    p = ctx.problem
+    conc = ctx.concrete()
+    ctx.log(f"  solving {objective_name(parts)} on the concrete game")
+    labels = [(c.kind, concrete_label(p, c, conc.game, conc.block_of)) for c in parts]
+    sol_c = solve_objective(conc.game, labels)
+    w_psi = ctx.abstract_solution(parts).winning
+    pc = related_pairs(w_psi, sol_c.winning, relation(p.game, conc), conc.block_of)
+    res = ClaimResult(
+        claim, EXHAUSTIVE, held=pc.violations == 0, method="explicit concrete game",
+        cases={"related_pairs": pc.related_pairs, "winning_pairs": pc.winning_pairs},
+        violations=pc.violations,
+        details={"conservatism": pc.conservatism, "concrete_states": conc.game.n_states,
+                 "concrete_winning": pc.concrete_winning, "certified": pc.certified,
+                 "abstract_winning": int(w_psi.sum())})
+    if pc.witness is not None:
+        res.counter_play = counter_play(p.game, conc, sol_c, pc.witness)
+    res.seconds = time.perf_counter() - t0
+    return res
+
+
+def sampled_plays(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResult | Skip:
+    """Concrete plays copying the abstract strategy, checking the relation and the labels."""
+    from synth.check.concrete_play import HOW, concrete_plays, goal_label, surveillance_label
+
+    opts = ctx.options
+    if opts.plays == 0:
+        return Skip("no concrete plays were asked for (--plays 0)")
+    t0 = time.perf_counter()
+    p = ctx.problem
+    labels = []
+    for c in parts:
+        if c.k is not None:
+            labels.append(surveillance_label(c.name, p.game.p(c.k), c.k))
+        else:
+            labels.append(goal_label(c.name, p.goals[c.goal].mask, p.game.n_values))
+    va, vt = ctx.speeds
+    ctx.log(f"  {opts.plays} concrete plays of {opts.steps} steps for {objective_name(parts)}")
+    rep = concrete_plays(p.grid, p.game, ctx.abstract_solution(parts), va, vt, labels,
+                         p.visibility, plays=opts.plays, steps=opts.steps, seed=opts.seed,
+                         target_start=p.target_start_mask, agent_cell=p.agent_start_cell,
+                         fine_view=ctx.fine_view(), progress=ctx.progress)
+    return ClaimResult(
+        claim, SAMPLED, held=rep.sound, method="concrete plays",
+        cases={"plays": rep.plays, "steps": rep.steps}, how=f"{HOW}; seed {opts.seed}",
+        violations=rep.violations, counter_play=rep.counter_play,
+        details={"first_violations": rep.first_violations,
+                 "max_hidden_blocks": rep.max_hidden_blocks,
+                 "max_hidden_cells": rep.max_hidden_cells},
+        seconds=time.perf_counter() - t0)
+
+
+SOUNDNESS_METHODS = (explicit_concrete_game, vacuous, sampled_plays)
+
+
+# the claims ---------------------------------------------------------------------------------
+def agreement_claims(backends: dict) -> list[ClaimResult]:
+    """One exhaustive claim per slugs backend that ran; one unchecked claim when none did."""
+    out = []
+    for b, r in backends.items():
+        if b == "explicit":
+            continue
+        res = ClaimResult(f"backend agreement ({b} vs explicit)", EXHAUSTIVE,
+                          held=bool(r["agrees_with_explicit"]),
+                          method="winning regions compared state by state",
+                          cases={"states": r["compared_states"]},
+                          violations=r.get("disagreeing_states", 0), seconds=r["seconds"])
+        if "first_disagreement" in r:
+            res.counter_play = {"state": r["first_disagreement"]}
+        out.append(res)
+    if not out:
+        out.append(ClaimResult("backend agreement", NOT_CHECKED,
+                               reason="no slugs backend ran: the native solver is not built "
+                                      "(make -C tools/slugs) and no --backend was given"))
     return out
+
+
+def soundness_claims(ctx: _Context) -> list[ClaimResult]:
+    """The abstraction's rules on the fine map (:mod:`synth.check.rules`), then the soundness
+    claim of each conjunct and of the whole objective."""
+    from synth.check.rules import rule_claims
+
+    p = ctx.problem
+    parts = conjuncts(p)
+    objectives = [[c] for c in parts]
+    if len(parts) > 1:
+        objectives.append(parts)
+    ctx.log("  the abstraction's rules on the fine map")
+    out = rule_claims(p.arena, p.grid, ctx.concrete_arena())
+    for obj in objectives:
+        name = obj[0].name if len(obj) == 1 else f"the whole objective {objective_name(obj)}"
+        claim = f"abstraction soundness: {name}"
+        if p.game.collision != "allowed":
+            out.append(ClaimResult(claim, NOT_CHECKED, reason=(
+                "the theorem covers the 'allowed' collision rule only: under 'forbidden' a "
+                "concrete collision need not be an abstract one (docs/semantics.md)")))
+            continue
+        methods = [partial(m, ctx, claim, obj) for m in SOUNDNESS_METHODS]
+        out.append(first_applicable(claim, methods))
+    return out
+
+
+def check_problem(problem: Problem, options: CheckOptions | None = None,
+                  backend: str | None = None, slugs_path: str | None = None,
+                  solved: tuple | None = None, log: Callable[[str], None] | None = None,
+                  progress: Callable[[int, int], None] | None = None) -> dict:
+    """Every claim of ``problem`` checked (module docstring); ``solved`` reuses a
+    :func:`solve_all`; ``log`` receives stage messages, ``progress(i, n)`` the plays."""
+    options = options or CheckOptions()
+    t0 = time.perf_counter()
+    sol, backends = solved if solved is not None else solve_all(problem, backend, slugs_path)
+    claims = agreement_claims(backends)
+    ctx = _Context(problem, sol, options, log or (lambda msg: None), progress)
+    if problem.block is not None:
+        claims += soundness_claims(ctx)
+        abstraction = f"{problem.block} x {problem.block} blocks"
+    else:
+        abstraction = "none (the game is played on the map itself)"
+    sound = verdict(claims)
+    measured = [c.details["conservatism"] for c in claims if "conservatism" in c.details]
+    conservatism = measured[-1] if measured else None  # the whole objective's, when measured
+    counts = {s: sum(c.status == s for c in claims) for s in (EXHAUSTIVE, SAMPLED, NOT_CHECKED)}
+    return {
+        "sound": sound, "verdict": verdict_word(sound),
+        "claims": [c.to_json() for c in claims],
+        "violations": sum(c.violations for c in claims),
+        "conservatism": conservatism,
+        "seconds": time.perf_counter() - t0,
+        "claims_exhaustive": counts[EXHAUSTIVE], "claims_sampled": counts[SAMPLED],
+        "claims_not_checked": counts[NOT_CHECKED],
+        "abstraction": abstraction,
+        "backends": backends,
+        "backends_agree": all(v.get("agrees_with_explicit", True) for v in backends.values()),
+        "realizable": bool(sol.realizable),
+    }
+
+
+def describe(out: dict) -> list[str]:
+    """The check's result as text lines: the verdict, then one line per claim."""
+    sound = out["sound"]
+    n = len(out["claims"])
+    if sound is True:
+        head = ("SOUND: the claim was checked exhaustively and held" if n == 1 else
+                f"SOUND: all {n} claims checked exhaustively and held")
+    elif sound is False:
+        head = f"UNSOUND: {out['violations']} violations"
+    else:
+        head = (f"UNCHECKED: {out['claims_exhaustive']} of {n} claims exhaustive, "
+                f"{out['claims_sampled']} sampled, {out['claims_not_checked']} not checked; "
+                "no violation found, but this is not a proof")
+    lines = [head]
+    for c in out["claims"]:
+        lines.append("  " + ClaimResult.from_json(c).summary())
+    if out["conservatism"] is not None:
+        lines.append(f"  conservatism: {out['conservatism']:.3f} of the concrete winning states "
+                     "are not certified by the abstraction")
+    return lines

@@ -16,7 +16,7 @@ import argparse
 import sys
 
 from synth.cli import check, compile, job, reach, simulate, solve
-from synth.cli.common import EXIT_USAGE
+from synth.cli.common import EXIT_USAGE, ArgumentParser
 from synth.errors import SynthError
 
 SUBCOMMANDS = (compile, solve, reach, check, simulate, job)
@@ -25,7 +25,7 @@ SUBCOMMANDS = (compile, solve, reach, check, simulate, job)
 def build_parser() -> argparse.ArgumentParser:
     from synth import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="synth", description="Surveillance-evasion strategy synthesis (Bharadwaj et al., "
                                   "CDC 2019): specs, slugs compilation, solving.")
     parser.add_argument("--version", action="version", version=f"synth {__version__}")

@@ -1,50 +1,66 @@
-"""``synth check SPEC [--json]``: soundness of the abstraction and agreement of the backends."""
+"""``synth check SPEC [--json]``: the claims of a spec checked, each exhaustively, sampled or not
+at all (:mod:`synth.check.policy`).
+
+``sound`` is true only when every claim was checked exhaustively and held, false on a violation
+(exit 1, with a counter-play), null when some claim was only sampled or not checked (exit 0:
+nothing failed, but nothing more is claimed).
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
 
-from synth.cli.common import EXIT_CHECK_FAILED, EXIT_OK, add_spec_args, load, progress
+from synth.cli.common import (
+    EXIT_CHECK_FAILED,
+    EXIT_OK,
+    add_spec_args,
+    bounded_float,
+    bounded_int,
+    emit_json,
+    load,
+    progress,
+    say,
+)
 
 NAME = "check"
-HELP = "soundness of the abstraction and agreement of the backends"
+HELP = "check the claims of a spec: backend agreement, abstraction soundness per conjunct"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from synth.check.policy import FULL_CHECK_LIMIT
-
     add_spec_args(p)
-    p.add_argument("--plays", type=int, default=8, help="concrete plays (large maps)")
-    p.add_argument("--steps", type=int, default=60, help="steps per concrete play")
     p.add_argument("--full", choices=("auto", "yes", "no"), default="auto",
-                   help=f"solve the concrete game explicitly (auto: up to {FULL_CHECK_LIMIT} "
-                        "fine free cells)")
+                   help="solve the concrete game explicitly: auto (when it fits the memory "
+                        "budget), yes (always), no (never)")
+    p.add_argument("--memory", metavar="GIB", type=bounded_float("--memory", 0.01, 4096),
+                   default=None, help="memory budget of the explicit concrete game in GiB "
+                                      "(default: half the available memory, at most 8)")
+    p.add_argument("--plays", type=bounded_int("--plays", 0, 100_000), default=8,
+                   help="concrete plays where the concrete game is too large (0: none)")
+    p.add_argument("--steps", type=bounded_int("--steps", 1, 1_000_000), default=60,
+                   help="steps per concrete play")
+    p.add_argument("--seed", type=bounded_int("--seed", 0, 2**63 - 1), default=0,
+                   help="seed of the concrete plays")
     p.add_argument("--backend", choices=("native", "slugs"), default=None,
                    help="compare this backend with the explicit solver (default: native if "
                         "built)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--slugs", metavar="PATH", help="solver binary for --backend")
 
 
 def run(args: argparse.Namespace) -> int:
-    from synth.check.policy import check_problem
+    from synth.check.policy import CheckOptions, check_problem, describe
+    from synth.cli.common import check_solver_binary
 
+    check_solver_binary(args.backend, args.slugs)
     problem = load(args)
-    out = check_problem(problem, args.full, args.plays, args.steps, args.seed, args.backend,
+    opts = CheckOptions(full=args.full, plays=args.plays, steps=args.steps, seed=args.seed,
+                        memory_gib=args.memory)
+    out = check_problem(problem, opts, args.backend, args.slugs, log=say,
                         progress=progress("concrete plays"))
-    ok = out["sound"] and out["backends_agree"]
     if args.json:
-        print(json.dumps(out))
+        emit_json(out)
     else:
-        print(f"{args.spec}: {'OK' if ok else 'FAILED'}: abstraction "
-              f"{'sound' if out['sound'] else 'UNSOUND'} ({out['violations']} violations), "
-              f"backends {'agree' if out['backends_agree'] else 'DISAGREE'} "
-              f"({', '.join(out['backends'])}); {out['seconds']:.1f} s")
-        if out["conservatism"] is not None:
-            print(f"  conservatism: {out['conservatism']:.3f} of the concrete winning states "
-                  "are not certified by the abstraction")
-        if "concrete_plays" in out:
-            cp = out["concrete_plays"]
-            print(f"  concrete plays: {cp['plays']} plays, {cp['steps']} steps, "
-                  f"{cp['violations']} violations")
-    return EXIT_OK if ok else EXIT_CHECK_FAILED
+        lines = describe(out)
+        print(f"{args.spec}: {lines[0]}; {out['seconds']:.1f} s")
+        for line in lines[1:]:
+            print(line)
+    return EXIT_CHECK_FAILED if out["sound"] is False else EXIT_OK

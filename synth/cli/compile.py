@@ -7,7 +7,7 @@ import argparse
 import time
 from pathlib import Path
 
-from synth.cli.common import EXIT_OK, default_out, emit_json
+from synth.cli.common import EXIT_OK, default_out, emit_json, output_folder
 
 NAME = "compile"
 HELP = "compile a spec to .structuredslugs, .slugsin and an encoding manifest"
@@ -28,10 +28,11 @@ def run(args: argparse.Namespace) -> int:
     from synth.compile import compile_problem, load_problem
 
     t0 = time.perf_counter()
-    problem = load_problem(args.spec)
-    compiled = compile_problem(problem)
     out_dir = Path(args.out) if args.out else default_out(args.spec)
-    paths = compiled.write(out_dir)
+    with output_folder(out_dir, "-o" if args.out else "the output folder") as out:
+        problem = load_problem(args.spec)
+        compiled = compile_problem(problem)
+        paths = {k: out.final(p) for k, p in compiled.write(out.path).items()}
     total = time.perf_counter() - t0
     sizes = {k: p.stat().st_size for k, p in paths.items()}
     game = problem.game

@@ -11,7 +11,16 @@ import json
 import time
 from pathlib import Path
 
-from synth.cli.common import EXIT_CHECK_FAILED, EXIT_OK, load, progress, say, write_json
+from synth.cli.common import (
+    EXIT_CHECK_FAILED,
+    EXIT_OK,
+    STEPS,
+    load,
+    output_folder,
+    progress,
+    say,
+    write_json,
+)
 
 NAME = "main"
 HELP = "the main job: a spec end to end, results under out/NAME/"
@@ -22,13 +31,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                                                     "study)")
     p.add_argument("--map", metavar="FILE", help="use this map instead of the spec's")
     p.add_argument("--out", metavar="DIR", help="results folder (default out/NAME)")
-    p.add_argument("--steps", type=int, default=None)
+    p.add_argument("--steps", type=STEPS, default=None, help="simulation steps (default: "
+                                                                  "the spec's)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON line")
 
 
 def run(args: argparse.Namespace) -> int:
+    t_start = time.perf_counter()
+    ns = argparse.Namespace(spec=args.spec, map=args.map)
+    say(f"[1/6] building the game of {args.spec}" + (f" on {args.map}" if args.map else ""))
+    problem = load(ns)
+    name = problem.name if not args.map else f"{problem.name}_{Path(args.map).stem}"
+    dest = Path(args.out) if args.out else Path("out") / name
+    with output_folder(dest, "--out" if args.out else "the output folder") as out:
+        return _job(args, problem, out, t_start)
+
+
+def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
+    """The stages, writing into ``out.path`` (moved to its destination at the end)."""
     from synth.check.agreement import solve_all
-    from synth.check.policy import check_problem
+    from synth.check.policy import CheckOptions, check_problem
     from synth.cli.reach import reach_json
     from synth.cli.report import report_markdown
     from synth.cli.simulate import render_simulation, simulate_problem
@@ -37,14 +59,9 @@ def run(args: argparse.Namespace) -> int:
     from synth.region.reach import maximal_reach_set
     from synth.render import render_map, render_reach, render_winning_region
 
-    t_start = time.perf_counter()
-    ns = argparse.Namespace(spec=args.spec, map=args.map)
-    say(f"[1/6] building the game of {args.spec}" + (f" on {args.map}" if args.map else ""))
-    problem = load(ns)
-    name = problem.name if not args.map else f"{problem.name}_{Path(args.map).stem}"
-    out_dir = Path(args.out) if args.out else Path("out") / name
+    out_dir = out.path
     game = problem.game
-    summary: dict = {"spec": args.spec, "map": str(problem.grid.source), "out": str(out_dir),
+    summary: dict = {"spec": args.spec, "map": str(problem.grid.source), "out": str(out.dest),
                      "locations": game.n, "values": game.n_values, "states": game.n_states,
                      "objective": problem.objective, "k": problem.k, "block": problem.block,
                      "build_seconds": sum(problem.seconds.values())}
@@ -54,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     compiled = compile_problem(problem)
     files = compiled.write(out_dir)
     summary["compile"] = {"seconds": time.perf_counter() - t0,
-                          "files": {k: str(v) for k, v in files.items()},
+                          "files": {k: str(out.final(v)) for k, v in files.items()},
                           "bytes": {k: v.stat().st_size for k, v in files.items()}}
 
     say("[3/6] solving (explicit oracle and native solver, compared state by state)")
@@ -76,11 +93,11 @@ def run(args: argparse.Namespace) -> int:
     summary["reach"] = {"size": len(R.cells), "depth": R.depth}
 
     say("[5/6] checking the abstraction against the concrete game")
-    chk = check_problem(problem, "auto", plays=6, steps=60, solved=(sol, backends),
-                        progress=progress("concrete plays"))
+    chk = check_problem(problem, CheckOptions(plays=6, steps=60), solved=(sol, backends),
+                        log=say, progress=progress("concrete plays"))
     write_json(out_dir / "check.json", chk)
-    summary["check"] = {k: chk[k] for k in ("sound", "violations", "conservatism",
-                                            "backends_agree", "seconds")}
+    summary["check"] = {k: chk[k] for k in ("sound", "verdict", "violations", "conservatism",
+                                            "backends_agree", "seconds", "claims")}
 
     runs = {}
     if sol.realizable:
@@ -93,12 +110,13 @@ def run(args: argparse.Namespace) -> int:
                 gain=str(d.get("gain", "auto")), baseline=baseline, seed=int(d.get("seed", 0)))
             m = res.to_json()
             m["gain"] = gain_used or "none (baseline)"
-            m["files"] = {k: str(v) for k, v in
+            m["files"] = {k: str(out.final(v)) for k, v in
                           render_simulation(problem, res, out_dir, label).items()}
             write_json(out_dir / f"{label}.json", m)
             runs[label] = m
     else:
-        say("[6/6] unrealizable from the initial state: no simulation")
+        say("[6/6] unrealizable: from the initial state the target can defeat the objective "
+            "(report.md); no simulation")
     summary["simulation"] = runs
     summary["seconds"] = time.perf_counter() - t_start
     write_json(out_dir / "summary.json", summary)
@@ -107,6 +125,6 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         print(report_markdown(summary))
-    failed = (not chk["sound"]) or (not chk["backends_agree"]) or any(
+    failed = (chk["sound"] is False) or (not chk["backends_agree"]) or any(
         r["guard_violations"] for r in runs.values())
     return EXIT_CHECK_FAILED if failed else EXIT_OK

@@ -7,7 +7,16 @@ import json
 import time
 from pathlib import Path
 
-from synth.cli.common import EXIT_OK, add_spec_args, load, location_of_cell, parse_cell, write_json
+from synth.cli.common import (
+    EXIT_OK,
+    add_spec_args,
+    check_output,
+    load,
+    location_of_cell,
+    output_folder,
+    parse_cell,
+    write_json,
+)
 
 NAME = "reach"
 HELP = "the maximal reach set R* and its witness paths from a state"
@@ -29,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
     from synth.solve.backends import winning_region
 
     t0 = time.perf_counter()
+    if args.out:
+        check_output(Path(args.out), "-o")
     problem = load(args)
     game = problem.game
     W = winning_region(problem, args.backend).winning
@@ -49,9 +60,9 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         from synth.render import render_reach
 
-        d = Path(args.out)
-        write_json(d / "reach.json", out)
-        render_reach(game, R, agent, value, d / "reach.png")
+        with output_folder(Path(args.out), "-o") as folder:
+            write_json(folder.path / "reach.json", out)
+            render_reach(game, R, agent, value, folder.path / "reach.png")
     if args.json:
         print(json.dumps(out))
     else:

@@ -1,6 +1,23 @@
-"""``report.md`` of the main job: one table of the stages and their results."""
+"""``report.md`` of the main job: one table of the stages, then every checked claim and how it was
+checked (exhaustive, sampled or not checked), so the report claims only what ran."""
 
 from __future__ import annotations
+
+from synth.check.claims import ClaimResult
+
+
+def check_cell(c: dict) -> str:
+    """The check's row: the verdict and what it rests on."""
+    claims = c.get("claims", [])
+    n = len(claims)
+    if c["sound"] is True:
+        return f"sound: all {n} claims checked exhaustively and held"
+    if c["sound"] is False:
+        return f"**UNSOUND**: {c['violations']} violations (counter-plays in check.json)"
+    sampled = sum(x["status"] == "sampled" for x in claims)
+    unchecked = sum(x["status"] == "not checked" for x in claims)
+    return (f"unchecked: {n - sampled - unchecked} of {n} claims exhaustive, {sampled} sampled, "
+            f"{unchecked} not checked; no violation found, not a proof")
 
 
 def report_markdown(s: dict) -> str:
@@ -8,12 +25,19 @@ def report_markdown(s: dict) -> str:
     lines = [f"# {s['spec']}", "",
              f"map {s['map']}, {s['locations']} locations, {s['states']:,} states, "
              f"objective {s['objective']} p_{s['k']}"
-             + (f", {s['block']}x{s['block']} blocks" if s["block"] else ""), "",
-             "| stage | result | seconds |", "|---|---|---|",
-             f"| build IR | {s['values']} knowledge values | {s['build_seconds']:.2f} |",
-             "| compile | " + ", ".join(f"{k} {v / 1e6:.2f} MB"
-                                        for k, v in s["compile"]["bytes"].items())
-             + f" | {s['compile']['seconds']:.2f} |"]
+             + (f", {s['block']}x{s['block']} blocks" if s["block"] else ""), ""]
+    if not s.get("realizable", True):
+        lines += [f"**Unrealizable**: from the initial state the target can keep the objective "
+                  f"{s['objective']} p_{s['k']} from holding, whatever the agent does (the "
+                  f"winning region holds {s['winning_states']:,} of {s['states']:,} states, "
+                  "not every initial one), so no patrol was simulated. A larger k, a faster "
+                  "agent, a finer abstraction (smaller block) or another start can change "
+                  "that.", ""]
+    lines += ["| stage | result | seconds |", "|---|---|---|",
+              f"| build IR | {s['values']} knowledge values | {s['build_seconds']:.2f} |",
+              "| compile | " + ", ".join(f"{k} {v / 1e6:.2f} MB"
+                                         for k, v in s["compile"]["bytes"].items())
+              + f" | {s['compile']['seconds']:.2f} |"]
     for b, r in s["solve"].items():
         agree = "" if b == "explicit" else (", agrees with explicit" if
                                             r["agrees_with_explicit"] else ", DISAGREES")
@@ -22,13 +46,15 @@ def report_markdown(s: dict) -> str:
     lines.append(f"| R* from the start | {s['reach']['size']} locations, depth "
                  f"{s['reach']['depth']} | |")
     c = s["check"]
-    cons = "" if c["conservatism"] is None else f", conservatism {c['conservatism']:.3f}"
-    lines.append(f"| abstraction check | {'sound' if c['sound'] else 'UNSOUND'} "
-                 f"({c['violations']} violations{cons}) | {c['seconds']:.2f} |")
+    cons = "" if c["conservatism"] is None else f"; conservatism {c['conservatism']:.3f}"
+    lines.append(f"| check | {check_cell(c)}{cons} | {c['seconds']:.2f} |")
     for label, r in s["simulation"].items():
         lines.append(f"| simulate {label} ({r['gain']}) | {r['steps']} steps, receding gain sum "
                      f"{r['receding_gain_sum']:.2f}, guard violations {r['guard_violations']}, "
                      f"decision median {r['decision_seconds_median']:.3f} s | |")
+    if c.get("claims"):
+        lines += ["", "## What was checked", ""]
+        lines += [f"* {ClaimResult.from_json(x).summary()}" for x in c["claims"]]
     pictures = ["map.png", "winning_region.png", "reach.png"]
     pictures += [f"{label}.gif" for label in s["simulation"]]
     lines += ["", f"total {s['seconds']:.1f} s; pictures: {', '.join(pictures)}"]

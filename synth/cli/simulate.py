@@ -7,7 +7,18 @@ import argparse
 import json
 from pathlib import Path
 
-from synth.cli.common import EXIT_CHECK_FAILED, EXIT_OK, add_spec_args, load, progress, write_json
+from synth.cli.common import (
+    EXIT_CHECK_FAILED,
+    EXIT_OK,
+    SEED,
+    STEPS,
+    add_spec_args,
+    check_output,
+    load,
+    output_folder,
+    progress,
+    write_json,
+)
 from synth.errors import SynthError
 
 NAME = "simulate"
@@ -16,13 +27,13 @@ HELP = "patrol under the surveillance guard (or the baseline), with pictures"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_spec_args(p)
-    p.add_argument("--steps", type=int, default=None, help="time steps (default: spec's, 60)")
+    p.add_argument("--steps", type=STEPS, default=None, help="time steps (default: spec's, 60)")
     p.add_argument("--target", default=None,
                    help="random | evasive | keyboard | scripted:FILE (default: spec's)")
     p.add_argument("--gain", choices=("exact", "cnn", "hybrid", "auto"), default=None)
     p.add_argument("--baseline", choices=("still",), default=None,
                    help="surveillance only: a winning strategy that keeps still when it can")
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--seed", type=SEED, default=None)
     p.add_argument("--mode", choices=("paper", "path"), default="paper", help="R* reading")
     p.add_argument("--out", metavar="DIR", help="pictures and simulate.json (default out/NAME)")
     p.add_argument("--no-pictures", action="store_true", help="skip PNG/GIF output")
@@ -68,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
     from synth.solve.explicit import solve_problem
 
     problem = load(args)
+    check_output(Path(args.out) if args.out else Path("out") / problem.name,
+                 "--out" if args.out else "the output folder")
     defaults = problem.planner
     steps = args.steps or int(defaults.get("steps", 60))
     target = args.target or str(defaults.get("target", "random"))
@@ -80,12 +93,13 @@ def run(args: argparse.Namespace) -> int:
     out = res.to_json()
     out.update(spec=args.spec, target=target, gain=gain_used or "none (baseline)",
                baseline=args.baseline, seed=seed, K=problem.patrol_window)
-    d = Path(args.out) if args.out else Path("out") / problem.name
+    dest = Path(args.out) if args.out else Path("out") / problem.name
     name = "baseline" if args.baseline else "run"
-    if not args.no_pictures:
-        files = render_simulation(problem, res, d, name)
-        out["files"] = {k: str(v) for k, v in files.items()}
-    write_json(d / f"{name}.json", out)
+    with output_folder(dest, "--out" if args.out else "the output folder") as folder:
+        if not args.no_pictures:
+            files = render_simulation(problem, res, folder.path, name)
+            out["files"] = {k: str(folder.final(v)) for k, v in files.items()}
+        write_json(folder.path / f"{name}.json", out)
     if args.json:
         print(json.dumps(out))
     else:

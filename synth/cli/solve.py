@@ -7,7 +7,7 @@ import json
 import time
 from pathlib import Path
 
-from synth.cli.common import EXIT_OK, emit_json
+from synth.cli.common import EXIT_OK, check_solver_binary, emit_json, output_folder
 
 NAME = "solve"
 HELP = "solve a spec (explicit IR solver, native slugs-compatible solver, upstream)"
@@ -53,25 +53,36 @@ def solve_summary(problem, backend: str, slugs_path: str | None = None,
 
 
 def run(args: argparse.Namespace) -> int:
+    from contextlib import nullcontext
+
     from synth.compile import load_problem
+    from synth.errors import SolverError
     from synth.model.grid import atomic_write_bytes
     from synth.solve.backends import default_backend
 
     t0 = time.perf_counter()
-    backend = args.backend or default_backend()
-    problem = load_problem(args.spec)
-    build_seconds = time.perf_counter() - t0
-    out = solve_summary(problem, backend, args.slugs, args.out)
-    out["build_seconds"] = build_seconds
-    out["total_seconds"] = time.perf_counter() - t0
-    if args.out:
-        p = Path(args.out) / f"{problem.name}.solve.json"
-        atomic_write_bytes(p, (json.dumps(out, indent=1) + "\n").encode())
+    backend = args.backend or ("native" if args.slugs else default_backend())
+    check_solver_binary(backend, args.slugs)
+    with output_folder(args.out, "-o") if args.out else nullcontext() as out:
+        problem = load_problem(args.spec)
+        build_seconds = time.perf_counter() - t0
+        try:
+            out_dir = out.path if out is not None else None
+            result = solve_summary(problem, backend, args.slugs, out_dir)
+        except SolverError as exc:
+            if out is not None and exc.file and exc.file.startswith(str(out.path)):
+                exc.file = args.spec  # the compiled files are not kept: name the spec
+            raise
+        result["build_seconds"] = build_seconds
+        result["total_seconds"] = time.perf_counter() - t0
+        if out is not None:
+            p = out.path / f"{problem.name}.solve.json"
+            atomic_write_bytes(p, (json.dumps(result, indent=1) + "\n").encode())
     if args.json:
-        emit_json(out)
+        emit_json(result)
     else:
-        verdict = "realizable" if out["realizable"] else "unrealizable"
-        print(f"{args.spec}: {verdict} ({backend}); {out['winning_states']} of "
-              f"{out['states']} states winning; solved in {out['seconds']:.2f} s "
-              f"(total {out['total_seconds']:.2f} s)")
+        verdict = "realizable" if result["realizable"] else "unrealizable"
+        print(f"{args.spec}: {verdict} ({backend}); {result['winning_states']} of "
+              f"{result['states']} states winning; solved in {result['seconds']:.2f} s "
+              f"(total {result['total_seconds']:.2f} s)")
     return EXIT_OK

@@ -34,7 +34,7 @@ from synth.compile.spec import (
     Spec,
     load_spec,
 )
-from synth.errors import SpecError
+from synth.errors import MapError, SpecError
 from synth.model.abstraction import block_arena
 from synth.model.arena import Arena, grid_arena
 from synth.model.cache import cached_arena
@@ -217,24 +217,26 @@ class _Resolver:
 def _load_labels(path: Path, spec: Spec, pos: Pos) -> np.ndarray:
     if not path.exists():
         raise spec.error(f"region image not found: {path}", pos)
+    if path.is_dir():
+        raise spec.error(f"region image is a folder: {path}", pos)
     if path.suffix.lower() == ".png":
-        from PIL import Image, UnidentifiedImageError
+        from synth.model.grid import read_png_array
 
         try:
-            with Image.open(path) as img:
-                arr = np.asarray(img.convert("RGBA") if img.mode not in ("L", "I", "P")
-                                 else img)
-        except (UnidentifiedImageError, OSError, ValueError) as exc:
-            raise spec.error(f"unreadable region image {path}: {exc}", pos) from None
+            arr = read_png_array(path, grey=False)
+        except MapError as exc:
+            raise spec.error(f"region image {path}: {exc.message}", pos) from None
         if arr.ndim == 3:
             flat = arr.reshape(-1, arr.shape[2])
             _, labels = np.unique(flat, axis=0, return_inverse=True)
             return labels.reshape(arr.shape[:2]).astype(np.int64)
         return arr.astype(np.int64)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise spec.error(f"cannot read region image {path}: {exc}", pos) from None
+        from synth.model.grid import read_text_map
+
+        text = read_text_map(path)
+    except MapError as exc:
+        raise spec.error(f"region image {path}: {exc.message}", pos) from None
     rows = [ln.rstrip() for ln in text.splitlines() if ln.strip() and not ln.startswith(";")]
     if not rows or len({len(r) for r in rows}) != 1:
         raise spec.error(f"region image {path}: rows must be non-empty and of equal length",
@@ -275,23 +277,59 @@ def _regions(spec: Spec, grid: GridMap, arena: Arena, res: _Resolver) -> np.ndar
 
 
 # the builder -----------------------------------------------------------------------------------
+def effective_speed(speed: int, free_cells: int, block: int | None) -> int:
+    """The speed the arena is built with: a player never needs more than ``free_cells - 1``
+    elementary steps to reach a cell of its component, so a speed above
+    ceil(free_cells / block) (in blocks; ``block`` None for the map itself) gives the same moves
+    as that bound (docs/spec-language.md, "agent and target")."""
+    cap = max(1, -(-free_cells // (block or 1)))
+    return min(int(speed), cap)
+
+
+def effective_speeds(problem: Problem) -> tuple[int, int]:
+    """The agent's and the target's :func:`effective_speed` in ``problem``."""
+    n, b = problem.grid.n_free, problem.block
+    return (effective_speed(int(problem.spec.agent_speed.value), n, b),  # type: ignore[arg-type]
+            effective_speed(int(problem.spec.target_speed.value), n, b))  # type: ignore
+
+
+def _load_grid(spec: Spec) -> GridMap:
+    """The spec's map.  A map given on the command line (``--map``, no position in the spec)
+    is reported as the map file's own error, not at the spec's ``map`` line."""
+    pos = spec.map_path.pos
+    map_path = spec.base_dir / str(spec.map_path.value)
+    if pos is None:
+        if not map_path.exists():
+            raise MapError("map file not found (given with --map)", file=str(map_path))
+        if map_path.is_dir():
+            raise MapError("the map path is a folder (given with --map)", file=str(map_path))
+        return load_map(map_path)
+    if not map_path.exists():
+        raise spec.error(f"map file not found: {map_path}", pos)
+    if map_path.is_dir():
+        raise spec.error(f"map path is a folder: {map_path}", pos)
+    return load_map(map_path)
+
+
 def build_problem(spec: Spec) -> Problem:
     """Load the map, build the arena and the belief game, resolve starts and goals."""
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()
-    map_path = spec.base_dir / str(spec.map_path.value)
-    if not map_path.exists():
-        raise spec.error(f"map file not found: {map_path}", spec.map_path.pos)
-    if map_path.is_dir():
-        raise spec.error(f"map path is a folder: {map_path}", spec.map_path.pos)
-    grid = load_map(map_path)
+    grid = _load_grid(spec)
     seconds["map"] = time.perf_counter() - t0
 
     vis_model, radius = spec.visibility.value if spec.visibility else ("permissive", None)
     visibility = VisibilityModel(vis_model, radius)  # type: ignore[arg-type]
     block = None if spec.block is None or spec.block.value is None \
         else int(spec.block.value)  # type: ignore[arg-type]
-    va, vt = int(spec.agent_speed.value), int(spec.target_speed.value)  # type: ignore
+    if block is not None:
+        gh, gw = -(-grid.height // block), -(-grid.width // block)
+        if gh * gw < 2:
+            raise spec.error(f"block size {block} leaves a single block on the "
+                             f"{grid.height} x {grid.width} map; at least 2 locations are "
+                             "needed", spec.block.pos)  # type: ignore[union-attr]
+    va = effective_speed(int(spec.agent_speed.value), grid.n_free, block)  # type: ignore
+    vt = effective_speed(int(spec.target_speed.value), grid.n_free, block)  # type: ignore
     t0 = time.perf_counter()
     if block is None:
         arena = cached_arena(grid, lambda: grid_arena(grid, va, vt, visibility),
@@ -303,6 +341,9 @@ def build_problem(spec: Spec) -> Problem:
     seconds["arena"] = time.perf_counter() - t0
     if arena.n < 2:
         pos = spec.block.pos if spec.block is not None else spec.map_path.pos
+        if pos is None:
+            raise MapError(f"the game on this map has {arena.n} location; at least 2 are "
+                           "needed", file=str(grid.source))
         raise spec.error(f"the game has {arena.n} location; at least 2 are needed", pos)
 
     res = _Resolver(spec, grid, arena, block)
@@ -349,4 +390,5 @@ def load_problem(path: str | Path) -> Problem:
     return build_problem(load_spec(path))
 
 
-__all__ = ["AgentGoal", "Problem", "SpecError", "build_problem", "load_problem"]
+__all__ = ["AgentGoal", "Problem", "SpecError", "build_problem", "effective_speed",
+           "effective_speeds", "load_problem"]

@@ -35,10 +35,15 @@ from pathlib import Path
 from lark import Lark, Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from synth.errors import SpecError
+from synth.errors import SpecError, describe_char
 
 DEFAULT_PATROL_WINDOW = 5
 DEFAULT_PLANNER = {"steps": 60, "gain": "auto", "target": "random", "seed": 0}
+
+# the largest value each number of the language may take (docs/spec-language.md, "Numbers")
+LIMITS = {"block size": 4096, "speed": 1_000_000, "k": 1_000_000_000, "partition": 4096,
+          "patrol window": 10_000, "planner steps": 1_000_000, "planner seed": 2**63 - 1,
+          "visibility range": 1_000_000}
 
 
 # positions and error reporting ----------------------------------------------------------------
@@ -200,8 +205,13 @@ class Spec:
 
     @property
     def planner_defaults(self) -> dict[str, object]:
+        """The planner items over :data:`DEFAULT_PLANNER`; a scripted target's file is resolved
+        from the spec's folder, like every path of a spec."""
         out = dict(DEFAULT_PLANNER)
         out.update({k: v.value for k, v in self.planner.items()})
+        target = str(out["target"])
+        if target.startswith("scripted:"):
+            out["target"] = "scripted:" + str(self.base_dir / target.split(":", 1)[1])
         return out
 
     @property
@@ -302,6 +312,12 @@ def _syntax_error(src: SourceText, exc: UnexpectedInput) -> SpecError:
     elif isinstance(exc, UnexpectedCharacters):
         expected = set(exc.allowed or ())
         found = ""
+        ch = exc.char
+        if ch and not (" " < ch < "\x7f"):
+            what = "a byte-order mark (U+FEFF) inside the file" if ch == "\ufeff" else \
+                f"character {describe_char(ch)}"
+            return src.error(f"unexpected {what}; only ASCII outside quoted paths and "
+                             "comments", pos)
     else:
         expected, found = set(), ""
     text_line = src.text.splitlines()[line - 1] if line <= len(src.text.splitlines()) else ""
@@ -382,6 +398,7 @@ _PLAYER_ITEMS = ("speed", "start")
 
 def parse_spec(text: str, file: str | None = None) -> Spec:
     """Parse and check a spec (checks that need the map are in :mod:`synth.compile.problem`)."""
+    text = text.removeprefix("\ufeff")
     src = SourceText(text, file)
     if not text.endswith("\n"):
         text = text + "\n"
@@ -404,14 +421,24 @@ def parse_spec(text: str, file: str | None = None) -> Spec:
 
 
 def load_spec(path: str | Path) -> Spec:
-    """Read and parse a spec file."""
+    """Read and parse a spec file (UTF-8; a leading byte-order mark is accepted)."""
     path = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        data = Path(path).read_bytes()
     except FileNotFoundError:
         raise SpecError("spec file not found", file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"cannot read spec: {exc}", file=path) from None
+    except IsADirectoryError:
+        raise SpecError("the spec path is a folder, not a spec file", file=path) from None
+    except OSError as exc:
+        raise SpecError(f"cannot read spec: {exc.strerror or exc}", file=path) from None
+    if b"\x00" in data[:4096]:
+        raise SpecError("binary data, not a spec file", file=path)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise SpecError("not UTF-8 text", file=path, line=line, col=col) from None
     return parse_spec(text, file=path)
 
 
@@ -435,9 +462,13 @@ class _Collector:
         self.fields[key] = value
         self.first[key] = pos
 
-    def at_least(self, v: Value, lo: int, what: str) -> None:
+    def at_least(self, v: Value, lo: int, what: str, limit: str | None = None) -> None:
+        """``lo <= v``, and ``v <= LIMITS[limit]`` (default: ``what``) when there is a limit."""
         if int(v.value) < lo:  # type: ignore[arg-type]
             raise self.src.error(f"{what} must be >= {lo}, got {v.value}", v.pos)
+        hi = LIMITS.get(limit or what)
+        if hi is not None and int(v.value) > hi:  # type: ignore[arg-type]
+            raise self.src.error(f"{what} must be <= {hi:,}, got {_short(v.value)}", v.pos)
 
     def check_refs(self, cs: CellSet) -> None:
         for term in cs.terms:
@@ -467,7 +498,7 @@ class _Collector:
             ipos = _pos(item)
             if item.data == "speed":
                 v = Value(int(item.children[0]), _pos(item.children[0]))
-                self.at_least(v, 1, f"{who} speed")
+                self.at_least(v, 1, f"{who} speed", "speed")
                 self.once(f"{who}_speed", f"{who} speed", v, ipos)
             else:
                 cs = item.children[0]
@@ -488,6 +519,10 @@ class _Collector:
         radius = float(ch[1]) if len(ch) > 1 else None
         if radius is not None and radius < 0:
             raise self.src.error(f"visibility range must be >= 0, got {ch[1]}", _pos(ch[1]))
+        hi = LIMITS["visibility range"]
+        if radius is not None and radius > hi:
+            raise self.src.error(f"visibility range must be <= {hi:,}, got {_short(ch[1])}",
+                                 _pos(ch[1]))
         self.once("visibility", "visibility", Value((model, radius), pos), pos)
 
     def partition_stmt(self, ch: list, pos: Pos) -> None:
@@ -496,8 +531,8 @@ class _Collector:
             val: tuple = ("one",)
         elif p.data == "partition_grid":
             r, c = (Value(int(x), _pos(x)) for x in p.children)
-            self.at_least(r, 1, "partition rows")
-            self.at_least(c, 1, "partition columns")
+            self.at_least(r, 1, "partition rows", "partition")
+            self.at_least(c, 1, "partition columns", "partition")
             val = ("grid", int(r.value), int(c.value))  # type: ignore[arg-type]
         else:
             tok = p.children[0]
@@ -558,6 +593,12 @@ class _Collector:
         self.check_refs(cs)
         self.regions[name] = cs
         self.region_pos[name] = _pos(name_tok)
+
+
+def _short(value: object) -> str:
+    """A number for a message, shortened when it has more than 20 digits."""
+    text = str(value)
+    return text if len(text) <= 20 else f"{text[:8]}...{text[-4:]} ({len(text)} digits)"
 
 
 def _check_region_cycles(src: SourceText, regions: dict[str, CellSet]) -> None:

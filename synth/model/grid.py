@@ -10,6 +10,9 @@ File formats
 * PNG occupancy images: grey value ``>= threshold`` is free, anything darker is an obstacle.  The
   default threshold 254 follows the paper's authors (white 255 = free; DESIGN / reference maps
   README).  Colour images are converted to luminance first.
+
+Files are checked by content: a ``.png`` must hold PNG data and a text map must not hold image or
+binary data; a leading UTF-8 byte-order mark is accepted; at most :data:`MAX_MAP_CELLS` cells.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from synth.errors import MapError
+from synth.errors import MapError, describe_char
 
 FREE_CHAR = "."
 OBSTACLE_CHAR = "#"
@@ -98,6 +101,7 @@ def parse_ascii(text: str, source: str | None = None, name: str | None = None) -
 
     Blank lines before and after the grid are ignored; a blank line between two rows is an error.
     """
+    text = text.removeprefix("\ufeff")
     rows: list[list[bool]] = []
     width = 0
     first_line = 0
@@ -120,7 +124,7 @@ def parse_ascii(text: str, source: str | None = None, name: str | None = None) -
                 row.append(False)
             else:
                 raise MapError(
-                    f"unknown map character {ch!r} (use '.' free, '#' obstacle)",
+                    f"unknown map character {describe_char(ch)} (use '.' free, '#' obstacle)",
                     file=source, line=lineno, col=colno,
                 )
         if not rows:
@@ -139,30 +143,109 @@ def parse_ascii(text: str, source: str | None = None, name: str | None = None) -
     return GridMap(grid, name=name or (Path(source).stem if source else "map"), source=source)
 
 
-def load_ascii(path: str | os.PathLike) -> GridMap:
+MAX_MAP_CELLS = 4096 * 4096  # the largest map (or label image) accepted, in cells
+
+# what a file's first bytes say it is (images are recognised by content, not by name)
+SIGNATURES = ((b"\x89PNG\r\n\x1a\n", "PNG"), (b"\xff\xd8\xff", "JPEG"), (b"GIF87a", "GIF"),
+              (b"GIF89a", "GIF"), (b"BM", "BMP"), (b"II*\x00", "TIFF"), (b"MM\x00*", "TIFF"),
+              (b"RIFF", "RIFF (WebP?)"), (b"%PDF", "PDF"), (b"PK\x03\x04", "ZIP"),
+              (b"\x1f\x8b", "gzip"))
+
+
+def sniff(path: str | os.PathLike) -> str | None:
+    """The file format its first bytes announce (``"PNG"``, ``"JPEG"``, ...), or None."""
+    with open(path, "rb") as fh:
+        head = fh.read(16)
+    for magic, name in SIGNATURES:
+        if head.startswith(magic):
+            return name
+    return None
+
+
+def read_text_map(path: str | os.PathLike) -> str:
+    """The text of an ASCII map or label file: UTF-8, a leading byte-order mark accepted;
+    binary content (an image named like a text file) is a :class:`MapError` naming it."""
     path = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        kind = sniff(path)
+        if kind is not None:
+            raise MapError(f"this file holds {kind} data, not a text map (an image map must be "
+                           "a .png file)", file=path)
+        data = Path(path).read_bytes()
     except FileNotFoundError:
         raise MapError("map file not found", file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MapError(f"cannot read map: {exc}", file=path) from None
-    return parse_ascii(text, source=path)
+    except IsADirectoryError:
+        raise MapError("the map path is a folder", file=path) from None
+    except OSError as exc:
+        raise MapError(f"cannot read map: {exc.strerror or exc}", file=path) from None
+    if len(data) > 2 * MAX_MAP_CELLS:
+        raise MapError(f"the file has {len(data):,} bytes, more than a map of at most "
+                       f"{MAX_MAP_CELLS:,} cells", file=path)
+    if b"\x00" in data[:4096]:
+        raise MapError("binary data, not a text map ('.' free, '#' obstacle)", file=path)
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise MapError("not UTF-8 text (use '.' free, '#' obstacle)", file=path, line=line,
+                       col=col) from None
+
+
+def load_ascii(path: str | os.PathLike) -> GridMap:
+    path = str(path)
+    grid = parse_ascii(read_text_map(path), source=path)
+    if grid.free.size > MAX_MAP_CELLS:
+        raise MapError(f"the map has {grid.free.size:,} cells; at most {MAX_MAP_CELLS:,} are "
+                       "supported", file=path)
+    return grid
 
 
 # PNG ----------------------------------------------------------------------------------------
-def load_png(path: str | os.PathLike, threshold: int = PNG_FREE_THRESHOLD) -> GridMap:
-    """Load an occupancy image: luminance >= ``threshold`` is free."""
+def read_png_array(path: str | os.PathLike, grey: bool = True) -> np.ndarray:
+    """The pixels of a PNG file (luminance with ``grey``, else as stored: L/I/P, or RGBA).
+
+    The content must be PNG whatever the name says (a JPEG named ``.png`` would turn its
+    compression noise into obstacles), and at most :data:`MAX_MAP_CELLS` pixels; both are
+    checked before any pixel is decoded.  Failures are :class:`MapError`."""
+    import warnings
+
     from PIL import Image, UnidentifiedImageError
 
     path = str(path)
     try:
-        with Image.open(path) as img:
-            grey = np.asarray(img.convert("L"), dtype=np.uint8)
+        kind = sniff(path)
     except FileNotFoundError:
         raise MapError("map image not found", file=path) from None
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise MapError(f"unreadable map image: {exc}", file=path) from None
+    except IsADirectoryError:
+        raise MapError("the map path is a folder", file=path) from None
+    except OSError as exc:
+        raise MapError(f"cannot read map image: {exc.strerror or exc}", file=path) from None
+    if kind != "PNG":
+        what = f"{kind} data" if kind else "no PNG data"
+        raise MapError(f"named .png but holds {what} (maps are PNG or ASCII text)", file=path)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as img:
+                w, h = img.size
+                if w * h > MAX_MAP_CELLS:
+                    raise MapError(f"the image is {w} x {h} pixels; at most {MAX_MAP_CELLS:,} "
+                                   "cells are supported", file=path)
+                if grey:
+                    return np.asarray(img.convert("L"), dtype=np.uint8)
+                return np.asarray(img.convert("RGBA") if img.mode not in ("L", "I", "P")
+                                  else img)
+    except Image.DecompressionBombError as exc:
+        raise MapError(f"the image is too large to decode ({exc})", file=path) from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
+        raise MapError(f"unreadable PNG image: {exc}", file=path) from None
+
+
+def load_png(path: str | os.PathLike, threshold: int = PNG_FREE_THRESHOLD) -> GridMap:
+    """Load an occupancy image: luminance >= ``threshold`` is free."""
+    path = str(path)
+    grey = read_png_array(path)
     free = grey >= threshold
     if not free.any():
         raise MapError(f"the map image has no free cell (threshold {threshold})", file=path)
@@ -170,7 +253,7 @@ def load_png(path: str | os.PathLike, threshold: int = PNG_FREE_THRESHOLD) -> Gr
 
 
 def load_map(path: str | os.PathLike) -> GridMap:
-    """Load a map by extension: ``.png`` images, anything else as ASCII."""
+    """Load a map by extension: ``.png`` images, anything else as ASCII (contents checked)."""
     if str(path).lower().endswith(".png"):
         return load_png(path)
     return load_ascii(path)

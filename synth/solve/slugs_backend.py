@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import tempfile
 import time
@@ -85,15 +86,51 @@ class SlugsResult:
         }
 
 
+def _binary_path(text: str | os.PathLike) -> Path:
+    """A solver path as given: a bare name that is not a file here is looked up on ``PATH``;
+    anything else is a path, made absolute (so ``./slugs`` stays a path, not a command name)."""
+    text = os.path.expanduser(str(text))
+    if os.sep not in text and not os.path.exists(text):
+        found = shutil.which(text)
+        if found:
+            return Path(found)
+    return Path(os.path.abspath(text))
+
+
+def check_binary(path: Path, origin: str) -> Path:
+    """``path`` if it is an executable file; else :class:`SlugsError` naming ``origin`` (where
+    the path came from: ``--slugs``, ``SLUGS=``, the native build)."""
+    hint = " (build it with `make -C tools/slugs`)" if path == NATIVE_BINARY else ""
+    if not path.exists():
+        raise SlugsError(f"{origin}: no such solver binary: {path}{hint}")
+    if path.is_dir():
+        raise SlugsError(f"{origin}: {path} is a folder, not a solver binary")
+    if not os.access(path, os.X_OK):
+        raise SlugsError(f"{origin}: {path} is not executable (chmod +x it)")
+    return path
+
+
+def resolve_binary(backend: str, slugs_path: str | os.PathLike | None = None) -> Path:
+    """The checked solver binary of ``backend``: ``native`` uses ``slugs_path`` (the ``--slugs``
+    option) or ``tools/slugs/build/slugs``; ``slugs`` (upstream) uses ``slugs_path`` or the
+    environment variable ``SLUGS``."""
+    if slugs_path:
+        return check_binary(_binary_path(slugs_path), f"--slugs {slugs_path}")
+    if backend == "native":
+        return check_binary(NATIVE_BINARY, "the native solver")
+    env = os.environ.get("SLUGS")
+    if not env:
+        raise SlugsError("no upstream slugs binary: give --slugs PATH or set "
+                         "SLUGS=/path/to/slugs")
+    return check_binary(_binary_path(env), f"SLUGS={env}")
+
+
 def native_binary(slugs_path: str | os.PathLike | None = None) -> Path:
-    return Path(slugs_path) if slugs_path else NATIVE_BINARY
+    return resolve_binary("native", slugs_path)
 
 
 def upstream_binary(slugs_path: str | os.PathLike | None = None) -> Path:
-    p = slugs_path or os.environ.get("SLUGS")
-    if not p:
-        raise SlugsError("no upstream slugs binary: pass slugs_path or set SLUGS=/path/to/slugs")
-    return Path(p)
+    return resolve_binary("slugs", slugs_path)
 
 
 def parse_verdict(stderr: str) -> bool:
@@ -104,21 +141,23 @@ def parse_verdict(stderr: str) -> bool:
     if RESULT_UNREALIZABLE in lines:
         return False
     errors = [ln for ln in lines if ln.startswith("Error")]
-    msg = errors[0] if errors else (stderr.strip().splitlines() or ["no RESULT line"])[-1]
+    if not errors:
+        last = (stderr.strip().splitlines() or ["nothing on stderr"])[-1]
+        raise SlugsError(f"the solver printed no verdict (is it a slugs binary?): {last}")
+    msg = errors[0]
     if "limit" in msg and "exceeded" in msg:
         raise SlugsLimitError(msg)
     raise SlugsError(msg)
 
 
 def _run(cmd: list[str], timeout: float | None) -> tuple[subprocess.CompletedProcess, float]:
-    if not Path(cmd[0]).exists():
-        hint = " (build it with `make -C tools/slugs`)" if Path(cmd[0]) == NATIVE_BINARY else ""
-        raise SlugsError(f"solver binary not found: {cmd[0]}{hint}")
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired as e:
         raise SlugsLimitError(f"{cmd[0]} timed out after {timeout} s") from e
+    except OSError as e:
+        raise SlugsError(f"cannot run {cmd[0]}: {e.strerror or e}") from None
     return proc, time.perf_counter() - t0
 
 
@@ -145,7 +184,7 @@ def solve_slugsin(
     spec = read_slugsin(path)
     sem = ["--sysInitRoboticsSemantics"] if robotics else []
     if backend == "native":
-        binary = native_binary(slugs_path)
+        binary = resolve_binary("native", slugs_path)
         with tempfile.TemporaryDirectory(prefix="slugs-") as tmp:
             wfile = Path(tmp) / "winning.dddmp"
             cmd = [str(binary), "--json", "--winning-region", str(wfile), *sem, *extra_args,
@@ -156,6 +195,10 @@ def solve_slugsin(
             for line in proc.stdout.splitlines():
                 if line.startswith("{"):
                     summary = json.loads(line)
+            if not wfile.exists():
+                raise SlugsError(f"{binary} wrote no winning region: --backend native needs "
+                                 "the project's solver (an upstream binary goes with "
+                                 "--backend slugs)")
             bdd = cudd.BDD()
             bdd.declare(*spec.variables)  # exactly the header's names (checked below)
             bdd, w, names = load_dddmp(wfile, bdd)
@@ -163,14 +206,15 @@ def solve_slugsin(
             raise SlugsError(f"winning-region header names differ from the spec's: {names[:5]}...")
         secs = float(summary.get("seconds", secs))
     elif backend == "slugs":
-        binary = upstream_binary(slugs_path)
+        binary = resolve_binary("slugs", slugs_path)
         proc, secs = _run([str(binary), *sem, *extra_args, str(path)], timeout)
         realizable = parse_verdict(proc.stderr)
         summary = {}
         game = gr1_dd.build_game(spec)
         bdd, w = game.bdd, gr1_dd.winning_region(game)
         if gr1_dd.realizable(game, w, robotics) != realizable:
-            raise SlugsError(f"recovered W disagrees with {binary}'s verdict on {path}")
+            raise SlugsError(f"the winning region recovered from the spec disagrees with "
+                             f"{binary}'s verdict")
     else:
         raise ValueError(f"unknown backend {backend!r} (native or slugs)")
     n = len(spec.variables)

@@ -85,7 +85,7 @@ def test_check_abstraction_full_and_plays(tmp_path):
     r = synth("check", str(spec), "--json", "--plays", "2", "--steps", "10")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    assert out["sound"] and "concrete_game" in out
+    assert out["sound"] is True and all(c["status"] == "exhaustive" for c in out["claims"])
     assert 0.0 <= out["conservatism"] <= 1.0
 
 

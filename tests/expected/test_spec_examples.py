@@ -50,4 +50,9 @@ def test_constructs_reach_the_game() -> None:
     # corner = block (15, 0) + two cells of block (0, 15): only the whole block is a goal
     assert city.goals[1].mask.sum() == 1
     rooms = load_problem(SPECS / "rooms_quadrants.surv")
-    assert rooms.game.n_regions == 4 and rooms.planner["target"] == "scripted:moves.txt"
+    # the scripted target's file is resolved from the spec's folder, and it exists
+    moves = SPECS / "rooms_quadrants_moves.txt"
+    assert rooms.game.n_regions == 4 and rooms.planner["target"] == f"scripted:{moves}"
+    from synth.plan.targets import ScriptedTarget
+
+    assert len(ScriptedTarget(str(moves)).cells) > 10

@@ -54,7 +54,10 @@ def test_missing_and_unreadable_files(tmp_path):
         load_map(tmp_path / "nope.txt")
     bad = tmp_path / "bad.png"
     bad.write_bytes(b"not a png")
-    with pytest.raises(MapError, match="unreadable map image"):
+    with pytest.raises(MapError, match="holds no PNG data"):
+        load_map(bad)
+    bad.write_bytes(b"\x89PNG\r\n\x1a\n" + b"broken")
+    with pytest.raises(MapError, match="unreadable PNG image"):
         load_map(bad)
 
 

@@ -51,7 +51,9 @@ def test_every_construct_parses() -> None:
     assert s.partition.value == ("grid", 2, 1)
     assert s.objective == "G+GF" and s.k == 2 and s.k_live == 1
     assert s.collision.value == "forbidden" and s.patrol_k == 4
-    assert s.planner_defaults == {"steps": 12, "gain": "exact", "target": "scripted:moves.txt",
+    # a scripted target's file is resolved from the spec's folder, like the map
+    moves = Path("x.surv").resolve().parent / "moves.txt"
+    assert s.planner_defaults == {"steps": 12, "gain": "exact", "target": f"scripted:{moves}",
                                   "seed": 5}
     assert list(s.regions) == ["depot"] and s.regions["depot"].terms[0].block
     assert s.goals[0].cells.text == "depot + (2, 2)"
