@@ -1,15 +1,24 @@
-"""Benchmark of the native slugs-compatible solver on the shared corpus (and extra specs).
+"""Benchmark of the native slugs-compatible solver: defaults against the static order and upstream.
 
-    .venv/bin/python bench/bench_slugs.py            # corpus without basicEvasion (seconds)
-    .venv/bin/python bench/bench_slugs.py --all      # + basicEvasion (about a minute or more)
-    .venv/bin/python bench/bench_slugs.py --surveillance 16,32,64   # + compiled rooms NxN games
-    .venv/bin/python bench/bench_slugs.py --case-study              # + specs/case_study.surv
+    .venv/bin/python bench/bench_slugs.py                 # corpus without basicEvasion
+    .venv/bin/python bench/bench_slugs.py --all --benchmarks --families small \\
+        --surveillance 16,32,64 --case-study             # the tables of docs/native-solver.md
+    .venv/bin/python bench/bench_slugs.py --no-corpus --families large --static-timeout 0
     .venv/bin/python bench/bench_slugs.py --spec out/x/x.slugsin --options "--partitioned"
     SLUGS=/path/to/upstream/slugs .venv/bin/python bench/bench_slugs.py --upstream
 
-Prints one row per spec: verdict, |W| check against expected.json, wall-clock seconds and
-peak memory (from the solver's --json summary).  With --upstream the upstream binary's time
-is measured in the same run.  A benchmark, not a test: nothing here asserts times.
+Sources: the shared corpus (``../shared/corpus/slugs-examples``, expected.json: verdicts,
+winning counts, upstream seconds), the six shared benchmark specs (``--benchmarks``,
+``../shared/corpus/slugs-benchmarks``: upstream verdict and seconds), the generated families
+of ``bench/families`` (``--families small|large`` or ``--families moving_obstacle:16x4,32x8``),
+compiled surveillance games and the case study.
+
+One row per spec: verdict, check against the expected verdict and counts, wall seconds of the
+solver process with the defaults and with ``--staticOrder`` (same machine, one after the
+other; ``>T`` when it ran past the time limit), the number of reorderings, upstream seconds
+(recorded, or measured with ``--upstream``) and the ratio default / upstream.  A last table
+gives per-family medians and the goal counts.  A benchmark, not a test: nothing here asserts
+times.
 """
 
 from __future__ import annotations
@@ -18,6 +27,7 @@ import argparse
 import json
 import os
 import shlex
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -25,125 +35,219 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CORPUS = ROOT.parent / "shared" / "corpus" / "slugs-examples"
+SHARED = ROOT.parent / "shared" / "corpus"
+CORPUS = SHARED / "slugs-examples"
+BENCHMARKS = SHARED / "slugs-benchmarks"
 NATIVE = ROOT / "tools" / "slugs" / "build" / "slugs"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from families import GENERATORS, PRESETS  # noqa: E402
+from families import surveillance as surveillance_family  # noqa: E402
 
 
-def corpus_specs(include_big: bool) -> list[tuple[Path, dict | None]]:
-    expected = json.loads((CORPUS / "expected.json").read_text())
+class Item:
+    """One spec to run: where it is, its family, what is expected of it."""
+
+    def __init__(self, path: Path, family: str, expected: dict | None = None,
+                 upstream: float | None = None) -> None:
+        self.path, self.family, self.expected, self.upstream = path, family, expected, upstream
+
+    @property
+    def name(self) -> str:
+        return self.path.name.replace(".compiled.slugsin", "").replace(".slugsin", "")
+
+
+def corpus_items(include_big: bool) -> list[Item]:
     out = []
-    for e in expected:
+    for e in json.loads((CORPUS / "expected.json").read_text()):
         f = e["file"]
         if f.endswith(".structuredslugs"):
             f = f[: -len(".structuredslugs")] + ".compiled.slugsin"
         if "basicEvasion" in f and not include_big:
             continue
-        out.append((CORPUS / f, e))
+        out.append(Item(CORPUS / f, "corpus", e, e.get("upstream_seconds_default")))
     return out
 
 
-def surveillance_specs(sizes: list[int], tmp: Path) -> list[tuple[Path, None]]:
-    """Compile rooms NxN surveillance games (as bench/bench_compile.py: agent speed 2, target
-    speed 1 anywhere, one belief region, always belief <= 2) to .slugsin files in ``tmp``."""
-    sys.path.insert(0, str(ROOT))
-    from synth.compile import compile_problem, parse_spec
-    from synth.compile.problem import build_problem
-    from synth.model.generators import generate
-    from synth.model.grid import save_ascii
+def benchmark_items() -> list[Item]:
+    expected = json.loads((BENCHMARKS / "expected.json").read_text())
+    return [Item(BENCHMARKS / f, "benchmarks (" + e["family"] + ")",
+                 {"realizable_default": e["realizable_default"]}, e.get("upstream_seconds"))
+            for f, e in sorted(expected.items())]
 
+
+def parse_families(arg: str) -> dict[str, list[tuple]]:
+    """``small``, ``large``, or ``family:AxB,CxD;family2:...`` (parameters joined by x)."""
+    if arg in PRESETS:
+        return PRESETS[arg]
+    out: dict[str, list[tuple]] = {}
+    for part in arg.split(";"):
+        fam, _, sizes = part.partition(":")
+        out[fam] = [tuple(int(v) for v in s.split("x")) for s in sizes.split(",") if s]
+    return out
+
+
+def family_items(families: dict[str, list[tuple]], tmp: Path) -> list[Item]:
     out = []
-    for n in sizes:
-        grid = generate("rooms", n, seed=0)
-        r, c = (int(v[0]) for v in grid.free.nonzero())
-        d = tmp / f"rooms{n}"
-        d.mkdir()
-        save_ascii(grid, d / "m.txt")
-        text = (f'map "m.txt"\nagent speed 2 start ({r}, {c})\n'
-                "target speed 1 start anywhere\nbelief partition one\nalways belief <= 2\n")
-        problem = build_problem(parse_spec(text, str(d / "b.surv")))
-        f = d / f"surveillance_rooms_{n}x{n}.slugsin"
-        f.write_text(compile_problem(problem, structured=False).slugsin)
-        out.append((f, None))
+    for fam, members in families.items():
+        for params in members:
+            if fam == "surveillance":
+                path = surveillance_family.generate(params[0], tmp / f"surv{params[0]}")
+            else:
+                gen = GENERATORS[fam]
+                path = tmp / (gen.name(*params) + ".slugsin")
+                path.write_text(gen.generate(*params))
+            out.append(Item(path, fam))
     return out
 
 
-def case_study_spec(tmp: Path) -> list[tuple[Path, None]]:
-    """specs/case_study.surv (the paper's case study) compiled to .slugsin."""
-    sys.path.insert(0, str(ROOT))
-    from synth.compile import compile_problem, load_problem
-
-    f = tmp / "case_study.slugsin"
-    f.write_text(compile_problem(load_problem(ROOT / "specs" / "case_study.surv"),
-                                 structured=False).slugsin)
-    return [(f, None)]
+def case_study_item(tmp: Path) -> Item:
+    """specs/case_study.surv compiled by ``synth compile``."""
+    synth = Path(sys.executable).parent / "synth"
+    subprocess.run([str(synth), "compile", str(ROOT / "specs" / "case_study.surv"), "-o",
+                    str(tmp / "cs")], check=True, capture_output=True, cwd=ROOT)
+    return Item(tmp / "cs" / "case_study.slugsin", "case study")
 
 
-def run_native(spec: Path, options: list[str]) -> dict:
-    p = subprocess.run([str(NATIVE), "--json", *options, str(spec)], capture_output=True,
-                       text=True)
+def run_native(spec: Path, options: list[str], timeout: float) -> dict:
+    """Run the solver with --json; adds ``wall`` (process wall seconds)."""
+    cmd = [str(NATIVE), "--json", *options, str(spec)]
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"timeout": timeout}
+    wall = time.perf_counter() - t0
     if p.returncode != 0:
         return {"error": p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"}
-    return json.loads(p.stdout.strip().splitlines()[-1])
+    r = json.loads(p.stdout.strip().splitlines()[-1])
+    r["wall"] = wall
+    return r
 
 
-def run_upstream(binary: str, spec: Path) -> float:
+def run_upstream(binary: str, spec: Path, timeout: float) -> float | None:
     t0 = time.perf_counter()
-    subprocess.run([binary, str(spec)], capture_output=True, text=True)
+    try:
+        subprocess.run([binary, str(spec)], capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None
     return time.perf_counter() - t0
+
+
+def check(item: Item, r: dict) -> str:
+    e = item.expected
+    if e is None or "realizable" not in r:
+        return "-"
+    good = r["realizable"] == e["realizable_default"]
+    for key in ("winning_all_encodings", "winning_valid_range"):
+        if key in e:
+            good = good and r[key] == e[key]
+    return "ok" if good else "MISMATCH"
+
+
+def same(a: dict, b: dict) -> str:
+    if "realizable" not in a or "realizable" not in b:
+        return "-"
+    keys = ("realizable", "winning_all_encodings", "winning_valid_range")
+    return "same" if all(a[k] == b[k] for k in keys) else "DIFF"
+
+
+def seconds(r: dict) -> str:
+    if "timeout" in r:
+        return f">{r['timeout']:g}"
+    if "error" in r:
+        return "error"
+    return f"{r['wall']:.3f}"
+
+
+def above_one(native: float, upstream: float) -> bool:
+    """Slower than upstream, counting a difference under 0.2 s as equal below 0.5 s."""
+    if upstream < 0.5 and native - upstream < 0.2:
+        return False
+    return native > upstream
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--all", action="store_true", help="include basicEvasion (slow)")
-    ap.add_argument("--spec", nargs="*", default=[], help="extra .slugsin files")
-    ap.add_argument("--options", default="", help="extra options for the native solver")
-    ap.add_argument("--upstream", action="store_true", help="also time $SLUGS")
+    ap.add_argument("--all", action="store_true", help="include basicEvasion in the corpus")
     ap.add_argument("--no-corpus", action="store_true")
+    ap.add_argument("--benchmarks", action="store_true", help="the six shared benchmark specs")
+    ap.add_argument("--families", default="", help="small, large or family:AxB,...;...")
     ap.add_argument("--surveillance", default="", help="rooms map sizes, e.g. 16,32,64")
     ap.add_argument("--case-study", action="store_true", help="+ specs/case_study.surv")
+    ap.add_argument("--spec", nargs="*", default=[], help="extra .slugsin files")
+    ap.add_argument("--options", default="", help="extra options for the default column")
+    ap.add_argument("--timeout", type=float, default=300, help="seconds per default run")
+    ap.add_argument("--static-timeout", type=float, default=60,
+                    help="seconds per --staticOrder run (0: skip that column)")
+    ap.add_argument("--upstream", action="store_true", help="also time $SLUGS")
     args = ap.parse_args()
     if not NATIVE.exists():
         subprocess.run(["make", "-s", "-C", str(ROOT / "tools" / "slugs")], check=True)
     upstream = os.environ.get("SLUGS") if args.upstream else None
-    specs = [] if args.no_corpus or not CORPUS.exists() else corpus_specs(args.all)
-    specs += [(Path(s), None) for s in args.spec]
     tmpdir = tempfile.TemporaryDirectory(prefix="bench-slugs-")
+    tmp = Path(tmpdir.name)
+    items = [] if args.no_corpus or not CORPUS.exists() else corpus_items(args.all)
+    if args.benchmarks and BENCHMARKS.exists():
+        items += benchmark_items()
+    if args.families:
+        items += family_items(parse_families(args.families), tmp)
     if args.surveillance:
-        sizes = [int(x) for x in args.surveillance.split(",")]
-        specs += surveillance_specs(sizes, Path(tmpdir.name))
+        sizes = [(int(x),) for x in args.surveillance.split(",")]
+        items += family_items({"surveillance": sizes}, tmp)
     if args.case_study:
-        specs += case_study_spec(Path(tmpdir.name))
+        items.append(case_study_item(tmp))
+    items += [Item(Path(s), "extra") for s in args.spec]
     options = shlex.split(args.options)
-    head = (f"{'spec':<62} {'verdict':<8} {'|W| check':<10} {'wall s':>9} {'cpu s':>9} "
-            f"{'peak MB':>8} {'|W|':>12}")
-    if upstream:
-        head += f" {'upstream s':>10}"
+
+    head = ("| spec | family | verdict | check | default s | static s | same | reorders | "
+            "upstream s | ratio |")
     print(head)
-    print("-" * len(head))
-    total = cpu = 0.0
-    for spec, exp in specs:
-        r = run_native(spec, options)
-        name = spec.name.replace(".compiled.slugsin", "").replace(".slugsin", "")
-        if "error" in r:
-            print(f"{name:<62} ERROR {r['error']}")
-            continue
-        check = "-"
-        if exp is not None:
-            good = (r["realizable"] == exp["realizable_default"]
-                    and r["winning_all_encodings"] == exp["winning_all_encodings"]
-                    and r["winning_valid_range"] == exp["winning_valid_range"])
-            check = "ok" if good else "MISMATCH"
-        verdict = "real" if r["realizable"] else "unreal"
-        row = (f"{name[:62]:<62} {verdict:<8} {check:<10} {r['seconds']:>9.3f} "
-               f"{r['cpu_seconds']:>9.3f} {r['peak_memory_mb']:>8.1f} "
-               f"{r['winning_valid_range']:>12}")
+    print("|" + "---|" * 10)
+    rows = []
+    for it in items:
+        r = run_native(it.path, options, args.timeout)
+        s = (run_native(it.path, ["--staticOrder"], args.static_timeout)
+             if args.static_timeout > 0 else {})
+        up = it.upstream
         if upstream:
-            row += f" {run_upstream(upstream, spec):>10.3f}"
-        total += r["seconds"]
-        cpu += r["cpu_seconds"]
-        print(row, flush=True)
-    print(f"total native: wall {total:.2f} s, cpu {cpu:.2f} s "
-          f"(options: {args.options or 'defaults'})")
+            up = run_upstream(upstream, it.path, args.timeout)
+        verdict = ("real" if r["realizable"] else "unreal") if "realizable" in r else "-"
+        ratio = (r["wall"] / up) if ("wall" in r and up) else None
+        rows.append((it, r, s, up, ratio))
+        reorders = r.get("reorder", {}).get("count", "-") if "realizable" in r else "-"
+        print(f"| {it.name} | {it.family} | {verdict} | {check(it, r)} | {seconds(r)} | "
+              f"{seconds(s) if s else '-'} | {same(r, s) if s else '-'} | {reorders} | "
+              f"{'-' if up is None else f'{up:.3f}'} | "
+              f"{'-' if ratio is None else f'{ratio:.2f}'} |", flush=True)
+
+    print()
+    print("| family | specs | median default s | median static s | median ratio | "
+          "ratio > 1 | failed (default) |")
+    print("|---|---|---|---|---|---|---|")
+
+    def wall(r: dict, limit: float) -> float:
+        return r["wall"] if "wall" in r else limit  # a time-out counts as its limit
+
+    groups: dict[str, list] = {}
+    for row in rows:
+        groups.setdefault(row[0].family, []).append(row)
+    if any(r[0].family == "corpus" for r in rows) and any(
+            r[0].family.startswith("benchmarks") for r in rows):
+        groups["corpus + benchmarks (the goal)"] = [
+            r for r in rows if r[0].family == "corpus" or r[0].family.startswith("benchmarks")]
+    for fam, rs in groups.items():
+        d = statistics.median(wall(r[1], args.timeout) for r in rs)
+        st = (f"{statistics.median(wall(r[2], args.static_timeout) for r in rs):.3f}"
+              if args.static_timeout > 0 else "-")
+        ratios = [r[4] for r in rs if r[4] is not None]
+        med_ratio = f"{statistics.median(ratios):.2f}" if ratios else "-"
+        above = sum(1 for r in rs if r[4] is not None and above_one(r[1]["wall"], r[3]))
+        failed = sum(1 for r in rs if "wall" not in r[1])
+        print(f"| {fam} | {len(rs)} | {d:.3f} | {st} | {med_ratio} | "
+              f"{above if ratios else '-'} | {failed} |")
+    print(f"\noptions of the default column: {args.options or '(none)'}; "
+          f"time limits {args.timeout:g} s (default), {args.static_timeout:g} s (static)")
     tmpdir.cleanup()
     return 0
 

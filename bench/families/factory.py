@@ -52,7 +52,7 @@ def generate(length: int, tasks: int, period: int, errors: int) -> str:
         """Some arm stands at position i performing task j."""
         return k.or_(*(k.and_(k.eq_const((a.next() if primed else a).bits(), i),
                               k.eq_const((o.next() if primed else o).bits(), j + 1))
-                       for a, o in zip(arms, ops)))
+                       for a, o in zip(arms, ops, strict=True)))
 
     s.add("ENV_INIT", lambda k: k.and_(*(x for row in d for x in row),
                                        *([k.eq_const(belt.bits(), 0)] if belt else []),
@@ -86,7 +86,7 @@ def generate(length: int, tasks: int, period: int, errors: int) -> str:
             s.add("ENV_TRANS", task)
 
     s.add("SYS_TRANS", lambda k: k.not_(k.eq(arms[0].next().bits(), arms[1].next().bits())))
-    for a, o in zip(arms, ops):
+    for a, o in zip(arms, ops, strict=True):
         s.add("SYS_TRANS", lambda k, a=a: k.within_one(a.next().bits(), a.bits()))
         s.add("SYS_TRANS", lambda k, o=o: k.le_const(o.next().bits(), tasks))
     last = length - 1

@@ -108,7 +108,7 @@ class Circuit:
     def eq(self, a: list[str], b: list[str]) -> str:
         w = max(len(a), len(b))
         a, b = a + ["0"] * (w - len(a)), b + ["0"] * (w - len(b))
-        return self.and_(*(self.iff(x, y) for x, y in zip(a, b)))
+        return self.and_(*(self.iff(x, y) for x, y in zip(a, b, strict=True)))
 
     def eq_const(self, a: list[str], value: int) -> str:
         if value < 0 or value >= 1 << len(a):
@@ -120,7 +120,7 @@ class Circuit:
         w = max(len(a), len(b))
         a, b = a + ["0"] * (w - len(a)), b + ["0"] * (w - len(b))
         out, carry = [], "0"
-        for x, y in zip(a, b):
+        for x, y in zip(a, b, strict=True):
             s = self.xor(x, y)
             out.append(self.xor(s, carry))
             carry = self.or_(self.and_(x, y), self.and_(s, carry))
@@ -131,7 +131,7 @@ class Circuit:
         w = max(len(a), len(b))
         a, b = a + ["0"] * (w - len(a)), b + ["0"] * (w - len(b))
         res = "1"  # equal so far (from the least significant end): a <= b
-        for x, y in zip(a, b):
+        for x, y in zip(a, b, strict=True):
             # a[0..k] <= b[0..k] iff (x < y) or (x == y and a[0..k-1] <= b[0..k-1])
             res = self.or_(self.and_(self.not_(x), y), self.and_(self.iff(x, y), res))
         return res

@@ -25,10 +25,9 @@ static int g_minFree = 20;
 // Reordering policy.  BuDDy sifts automatically when a garbage collection leaves at least
 // `next` live nodes (`next` starts at the initial table size and becomes twice the live
 // nodes after each reordering, more when a reordering gained little), aborting the running
-// operation and redoing it afterwards.  On top of that: a cap on the time spent reordering.
-// Disarming (bdd_autoreorder NONE) is safe anywhere, also inside the garbage-collection hook;
-// arming again happens only at safe points between operations, never while BuDDy redoes an
-// aborted operation (a second abort there would return a wrong result).
+// operation and redoing it afterwards.  On top of that, our own threshold `g_next` (see
+// onReorder): the garbage-collection hook arms BuDDy's sifting only when the live nodes
+// reach it.
 namespace {
 using Clock = std::chrono::steady_clock;
 bool g_reorder = false, g_armed = false, g_verbose = false;
@@ -38,20 +37,12 @@ int g_liveBefore = 0;
 long g_next = 0;        // our own threshold (live nodes) on top of BuDDy's
 int g_lowStreak = 0;    // reorderings in a row that gained little
 double g_lowGain = 0.1;
+int g_method = BDD_REORDER_SIFT;
 ReorderStats g_stats;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 bool overCap() { return g_stats.seconds > g_free && g_stats.seconds > g_share * since(g_start); }
-
-void disarm() {
-    if (!g_armed) return;
-    bdd_autoreorder(BDD_REORDER_NONE);
-    g_armed = false;
-    g_stats.capped = true;
-    if (g_verbose) std::fprintf(stderr, "reorder: time cap reached (%.2f s of %.2f s), off\n",
-                                g_stats.seconds, since(g_start));
-}
 
 void onReorder(int pre) {
     if (pre) {
@@ -64,19 +55,30 @@ void onReorder(int pre) {
     ++g_stats.count;
     long after = bdd_getnodenum();
     double gain = g_liveBefore > 0 ? 1.0 - static_cast<double>(after) / g_liveBefore : 0;
-    // A reordering that gained little says the current order is already good: wait much
-    // longer before the next one (8x the live nodes, 64x after two such in a row).
+    // Next threshold, in live nodes (BuDDy's own rule, at least 2x, also holds):
+    //  * a reordering that gained little says the order is already good: wait for 8x the
+    //    live nodes (64x after two such in a row);
+    //  * time cap: while reordering has taken more than its share of the run, wait for 4x
+    //    (a reordering costs about linear time in the live nodes, so with geometric
+    //    thresholds the total stays proportional to the last one).  The cap slows
+    //    reordering down rather than switching it off: with the order frozen, the BDDs of a
+    //    badly ordered spec blow up, and the one late reordering on the blown-up BDDs costs
+    //    more than all the early ones would have.
+    long factor = 0;
     if (gain < g_lowGain) {
         ++g_lowStreak;
-        g_next = after * (g_lowStreak >= 2 ? 64 : 8);
+        factor = g_lowStreak >= 2 ? 64 : 8;
     } else {
         g_lowStreak = 0;
-        g_next = 0;
     }
+    if (overCap()) {
+        g_stats.capped = true;
+        if (factor < 4) factor = 4;
+    }
+    g_next = after * factor;
     if (g_verbose)
         std::fprintf(stderr, "reorder #%d: %d -> %ld nodes, %.3f s (total %.3f s at %.3f s), next at %ld\n",
                      g_stats.count, g_liveBefore, after, dt, g_stats.seconds, since(g_start), g_next);
-    if (overCap()) disarm();
 }
 }  // namespace
 
@@ -84,9 +86,9 @@ void onReorder(int pre) {
 // redoes an aborted operation (its reorder-disabled flag, which this code never touches),
 // so arming is safe at any point, the garbage-collection hook included.
 static void arm(long live) {
-    bool want = g_reorder && live >= g_next && !overCap();
+    bool want = g_reorder && live >= g_next;
     if (want != g_armed) {
-        bdd_autoreorder(want ? BDD_REORDER_SIFT : BDD_REORDER_NONE);
+        bdd_autoreorder(want ? g_method : BDD_REORDER_NONE);
         g_armed = want;
     }
 }
@@ -108,10 +110,7 @@ const ReorderStats &bddReorderStats() { return g_stats; }
 static void onGc(int pre, bddGbcStat *st) {
     if (pre) return;
     checkMemoryLimit();
-    if (g_reorder) {
-        if (g_armed && overCap()) disarm();
-        else arm(st->nodes - st->freenodes);
-    }
+    if (g_reorder) arm(st->nodes - st->freenodes);
     if (g_growTo > 0 && st->nodes >= g_growTo - g_growTo / 8) {
         bdd_setminfreenodes(g_minFree);  // large enough: back to the normal growth policy
         g_growTo = 0;
@@ -152,6 +151,7 @@ void bddStart(int numVars, const BddSettings &s) {
     g_share = s.reorderShare;
     g_free = s.reorderFreeSeconds;
     g_verbose = s.reorderVerbose;
+    g_method = s.reorderMethod;
     bdd_reorder_hook(onReorder);
 }
 

@@ -70,7 +70,7 @@ int main(int argc, char **argv) {
     BddSettings bs;
     Limits lim;
     std::vector<std::string> positional;
-    bool nodesGiven = false;
+    bool nodesGiven = false, cacheGiven = false, firstGiven = false;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         auto value = [&]() -> const char * {
@@ -105,14 +105,28 @@ int main(int argc, char **argv) {
         else if (a == "--earlyTermination") gopt.earlyTermination = true;
         else if (a == "--reorder") bs.reorder = true;
         else if (a == "--noReorder" || a == "--staticOrder") bs.reorder = false;
-        else if (a == "--reorderFirst") bs.reorderFirst = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--reorderFirst") {
+            bs.reorderFirst = static_cast<int>(parseNumber(a, value()));
+            firstGiven = true;
+        }
         else if (a == "--reorderShare") bs.reorderShare = parseFraction(a, value());
         else if (a == "--reorderVerbose") bs.reorderVerbose = true;
+        else if (a == "--reorderMethod") {
+            std::string m = value();
+            if (m == "sift") bs.reorderMethod = BDD_REORDER_SIFT;
+            else if (m == "siftite") bs.reorderMethod = BDD_REORDER_SIFTITE;
+            else if (m == "win2ite") bs.reorderMethod = BDD_REORDER_WIN2ITE;
+            else if (m == "win3ite") bs.reorderMethod = BDD_REORDER_WIN3ITE;
+            else usageError("option --reorderMethod needs sift, siftite, win2ite or win3ite");
+        }
         else if (a == "--nodes") {
             bs.initialNodes = static_cast<int>(parseNumber(a, value()));
             nodesGiven = true;
         }
-        else if (a == "--cacheMin") bs.cacheMin = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--cacheMin") {
+            bs.cacheMin = static_cast<int>(parseNumber(a, value()));
+            cacheGiven = true;
+        }
         else if (a == "--cacheRatio") bs.cacheRatio = static_cast<int>(parseNumber(a, value()));
         else if (a == "--growTo") bs.growTo = parseNumber(a, value());
         else if (a == "--minFreeNodes") bs.minFreeNodes = static_cast<int>(parseNumber(a, value()));
@@ -136,14 +150,23 @@ int main(int argc, char **argv) {
     try {
         Spec spec = parseSlugsin(opt.input);
         phases.lap("parse");
+        long formulaNodes = static_cast<long>(spec.nodes.size());
+        if (!cacheGiven) {
+            // Operator caches: BuDDy's follow the node table (one entry per cacheRatio
+            // nodes); a minimum sized by the input keeps them warm while the table is small.
+            bs.cacheMin = static_cast<int>(std::max(1L << 14, std::min(32 * formulaNodes, 1L << 18)));
+        }
         if (!nodesGiven && bs.reorder) {
-            // Reordering: BuDDy's first automatic reordering comes when a garbage collection
-            // leaves as many live nodes as the initial table holds.
-            bs.initialNodes = bs.reorderFirst;
+            // BuDDy's first automatic reordering comes when a garbage collection leaves as
+            // many live nodes as the initial table holds: at 16 K nodes, or twice the
+            // input's formula nodes for big inputs (BDDs that stay within a small multiple of
+            // the spec's own size need no reordering, and sifting them is not free).
+            bs.initialNodes = firstGiven ? bs.reorderFirst
+                                         : static_cast<int>(std::max(static_cast<long>(bs.reorderFirst), 2 * formulaNodes));
         } else if (!nodesGiven) {
             // Size the node table by the input: a big table costs about 0.05 s per million
             // nodes to set up, and small tables thrash the operator caches on big games.
-            long want = 64L * static_cast<long>(spec.nodes.size());
+            long want = 64L * formulaNodes;
             bs.initialNodes = static_cast<int>(std::max(1L << 16, std::min(want, static_cast<long>(bs.initialNodes))));
         }
         bddStart(2 * spec.vars.numPairs() + 64, bs);

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <sys/stat.h>
 
 namespace {
 
@@ -84,30 +85,63 @@ private:
         return std::atol(t.c_str());
     }
 
+    // Prefix formula, parsed without recursion (an explicit stack of open operators), so
+    // that no nesting depth can overflow the call stack.
     int parse() {
-        const std::string t = next();
-        if (t == "!") {
-            int a = parse();
-            return add({'!', a, -1, -1});
-        }
-        if (t == "&" || t == "|" || t == "^") {
-            int a = parse();
-            int b = parse();
-            return add({t[0], a, b, -1});
-        }
-        if (t == "0" || t == "1") return add({t[0], -1, -1, -1});
-        if (t == "$") {
-            long n = number("$");
-            if (n == 0) fail(line_, "memoization buffer '$ 0' is empty");
-            buffers_.emplace_back();
-            for (long i = 0; i < n; ++i) {
-                int e = parse();
-                buffers_.back().push_back(e);
+        struct Open {
+            char op;    // '!' '&' '|' '^' or '$'
+            long need;  // operands (elements for '$') still to come
+            int first;  // first operand of a binary operator
+        };
+        std::vector<Open> open;
+        for (;;) {
+            const std::string &t = next();
+            int value;
+            if (t == "!") {
+                open.push_back({'!', 1, -1});
+                continue;
             }
-            int last = buffers_.back().back();
-            buffers_.pop_back();
-            return last;
+            if (t == "&" || t == "|" || t == "^") {
+                open.push_back({t[0], 2, -1});
+                continue;
+            }
+            if (t == "$") {
+                long n = number("$");
+                if (n == 0) fail(line_, "memoization buffer '$ 0' is empty");
+                buffers_.emplace_back();
+                open.push_back({'$', n, -1});
+                continue;
+            }
+            value = leaf(t);
+            // Close every operator that this operand completes.
+            for (;;) {
+                if (open.empty()) return value;
+                Open &o = open.back();
+                if (o.op == '$') {
+                    buffers_.back().push_back(value);
+                    if (--o.need > 0) break;
+                    buffers_.pop_back();
+                    open.pop_back();
+                    continue;  // the buffer's value is its last element
+                }
+                if (o.op == '!') {
+                    value = add({'!', value, -1, -1});
+                    open.pop_back();
+                    continue;
+                }
+                if (o.need == 2) {
+                    o.first = value;
+                    o.need = 1;
+                    break;
+                }
+                value = add({o.op, o.first, value, -1});
+                open.pop_back();
+            }
         }
+    }
+
+    int leaf(const std::string &t) {
+        if (t == "0" || t == "1") return add({t[0], -1, -1, -1});
         if (t == "?") {
             long i = number("?");
             if (buffers_.empty()) fail(line_, "buffer reference '? " + std::to_string(i) + "' outside a '$' buffer");
@@ -152,22 +186,52 @@ void parseLimitComment(const std::string &line, Spec &spec) {
 
 }  // namespace
 
+// `name@0.lo.hi` (bit 0 of a structured integer variable): lo must not exceed hi.
+void checkIntegerDeclaration(const std::string &name, int line) {
+    size_t at = name.find("@0.");
+    if (at == std::string::npos) return;
+    std::string rest = name.substr(at + 3);
+    size_t dot = rest.find('.');
+    if (dot == std::string::npos) return;
+    std::string lo = rest.substr(0, dot), hi = rest.substr(dot + 1);
+    auto integer = [](const std::string &x) {
+        size_t k = (!x.empty() && x[0] == '-') ? 1 : 0;
+        return x.size() > k && x.size() < 18 && isNumber(x.substr(k));
+    };
+    if (!integer(lo) || !integer(hi)) return;
+    if (std::atoll(lo.c_str()) > std::atoll(hi.c_str()))
+        fail(line, "integer variable '" + name + "' has minimum " + lo + " above its maximum " + hi);
+}
+
 Spec parseSlugsin(const std::string &path) {
-    std::ifstream in(path);
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0) throw ParseError("Error: cannot open input file '" + path + "'.");
+    if (S_ISDIR(st.st_mode)) throw ParseError("Error: input '" + path + "' is a directory, not a .slugsin file.");
+    std::ifstream in(path, std::ios::binary);
     if (!in) throw ParseError("Error: cannot open input file '" + path + "'.");
     Spec spec;
     Section sec = S_NONE;
     std::string raw;
     int line = 0;
+    bool seen[S_COUNT] = {};
+    bool anyContent = false;
+    bool lastComment = false, lastNewline = true;
     while (std::getline(in, raw)) {
         ++line;
+        lastNewline = !in.eof();
         if (!raw.empty() && raw.back() == '\r') raw.pop_back();
         size_t s = raw.find_first_not_of(" \t");
-        if (s == std::string::npos) continue;
+        if (s == std::string::npos) {
+            lastComment = false;
+            continue;
+        }
         if (raw[s] == '#') {
+            lastComment = true;
             parseLimitComment(raw, spec);
             continue;
         }
+        lastComment = false;
+        anyContent = true;
         std::vector<std::string> toks = tokenize(raw);
         if (toks[0][0] == '[') {
             int found = -1;
@@ -176,6 +240,7 @@ Spec parseSlugsin(const std::string &path) {
             if (found < 0) fail(line, "unknown section '" + toks[0] + "'");
             if (toks.size() > 1) fail(line, "stray token '" + toks[1] + "' after the section name");
             sec = static_cast<Section>(found);
+            seen[found] = true;
             continue;
         }
         if (sec == S_NONE) fail(line, "text '" + toks[0] + "' outside of any section");
@@ -183,6 +248,7 @@ Spec parseSlugsin(const std::string &path) {
             if (toks.size() > 1) fail(line, "stray token '" + toks[1] + "' after the variable name");
             const std::string &name = toks[0];
             if (!validName(name)) fail(line, "invalid variable name '" + name + "'");
+            checkIntegerDeclaration(name, line);
             auto it = spec.vars.byName.find(name);
             if (it != spec.vars.byName.end())
                 fail(line, "duplicate variable '" + name + "' (first declared in line " +
@@ -195,6 +261,19 @@ Spec parseSlugsin(const std::string &path) {
         FormulaParser fp(spec, toks, line, sec);
         int root = fp.parseLine();
         spec.formulas[sec].push_back({first, root, line});
+    }
+    if (in.bad()) throw ParseError("Error: cannot read input file '" + path + "'.");
+    if (!anyContent)
+        throw ParseError("Error: input file '" + path + "' is empty (no sections, no variables).");
+    // A file that stops inside a comment line, without its final newline, while sections
+    // are missing was most likely cut short: refuse it rather than solve a partial spec.
+    if (lastComment && !lastNewline) {
+        std::string missing;
+        for (int i = 0; i < S_COUNT; ++i)
+            if (!seen[i]) missing += (missing.empty() ? "" : " ") + std::string(kSectionNames[i]);
+        if (!missing.empty())
+            fail(line, "the file ends inside a comment without a final newline and has no " + missing +
+                           " section (cut short?)");
     }
     return spec;
 }
