@@ -18,8 +18,9 @@ Only free cells see or are seen; ``visible_from`` returns False on obstacles.
 This module is the project's only door to tcod: :func:`permissive_fov` (one field of view),
 :class:`FovKernel` (many fields of view on one map, the map structure built once) and
 :func:`grown_fov` (a field of view on a window grown until nothing visible touches its border)
-all give the same sets (tested).  :data:`VISIBILITY_VERSION` and tcod's version key every cache
-of visibility results.
+all give the same sets (tested), every tcod call inside an obstacle border (:func:`fov_padding`:
+libtcod's permissive FOV corrupts memory on small cluttered maps without it).
+:data:`VISIBILITY_VERSION` and tcod's version key every cache of visibility results.
 
 Visible sets of every free cell are stored as packed bitsets (:class:`VisibilityTable`): row i is
 the set V(l_i) over the map's free cells in index order, packed with ``np.packbits`` (bit order
@@ -67,35 +68,47 @@ def _range_mask(shape: tuple[int, int], cell: tuple[int, int], radius: float | N
     return rr * rr + cc * cc <= radius * radius + 1e-9
 
 
-def permissive_fov(free: np.ndarray, r: int, c: int, radius: int = 0) -> np.ndarray:
-    """tcod's ``FOV_PERMISSIVE_8`` from (r, c), walls not lit.
+def fov_padding(h: int, w: int) -> int:
+    """The obstacle border every tcod call gets: the least p >= 1 with
+    (h + 2p)(w + 2p) >= 2 (h + 1)(w + 1).
 
-    tcod sees only the source cell on a map one cell high or wide; such maps are padded with an
-    obstacle border first (which changes nothing elsewhere: tested on random maps).
-    """
-    if min(free.shape) > 1:
-        return tcod.map.compute_fov(free, (int(r), int(c)), radius=radius, light_walls=False,
-                                    algorithm=tcod.constants.FOV_PERMISSIVE_8)
-    padded = np.pad(free, 1, constant_values=False)
-    out = tcod.map.compute_fov(padded, (int(r) + 1, int(c) + 1), radius=radius,
+    libtcod's permissive FOV keeps its view bumps in a pool of width x height entries per
+    quadrant, and a quadrant adds at most two bumps per square it visits (its part of the map and
+    the first ring of obstacles around it).  On small, cluttered maps (a 2 x 2 map with one free
+    cell, say) that overflows the pool and corrupts memory; with this border the pool is at least
+    twice the squares a quadrant can visit.  A border of obstacles changes no visibility inside
+    the map (visibility between two cells depends only on their bounding box), and tcod sees only
+    the source cell on a map one cell high or wide, which the border also repairs (tested)."""
+    p = 1
+    while (h + 2 * p) * (w + 2 * p) < 2 * (h + 1) * (w + 1):
+        p += 1
+    return p
+
+
+def permissive_fov(free: np.ndarray, r: int, c: int, radius: int = 0) -> np.ndarray:
+    """tcod's ``FOV_PERMISSIVE_8`` from (r, c), walls not lit, on ``free`` inside the border of
+    :func:`fov_padding`."""
+    p = fov_padding(*free.shape)
+    padded = np.pad(free, p, constant_values=False)
+    out = tcod.map.compute_fov(padded, (int(r) + p, int(c) + p), radius=radius,
                                light_walls=False, algorithm=tcod.constants.FOV_PERMISSIVE_8)
-    return out[1:-1, 1:-1]
+    return out[p:-p, p:-p]
 
 
 class FovKernel:
     """:func:`permissive_fov` (unlimited range) for many viewpoints on one map.
 
-    The libtcod map structure is built once and reused: the same libtcod call on the same cells
-    as ``tcod.map.compute_fov`` (tcod's own implementation, minus the per-call allocation and
-    copy); libtcod clears the ``fov`` flags at the start of every computation.  Maps one cell
-    high or wide are padded as in :func:`permissive_fov`.
+    The libtcod map structure is built once (inside the border of :func:`fov_padding`) and
+    reused: the same libtcod call on the same cells as ``tcod.map.compute_fov`` (tcod's own
+    implementation, minus the per-call allocation and copy); libtcod clears the ``fov`` flags at
+    the start of every computation.
     """
 
     def __init__(self, free: np.ndarray) -> None:
         from tcod._libtcod import ffi, lib
 
-        self._pad = 1 if min(free.shape) == 1 else 0
-        grid = np.pad(free, 1, constant_values=False) if self._pad else free
+        self._pad = fov_padding(*free.shape)
+        grid = np.pad(free, self._pad, constant_values=False)
         h, w = grid.shape
         self._buf = np.empty(grid.shape, dtype=[("transparent", bool), ("walkable", bool),
                                                 ("fov", bool)])
@@ -105,8 +118,8 @@ class FovKernel:
             w, h, w * h, ffi.from_buffer("struct TCOD_MapCell*", self._buf)))
         self._compute = lib.TCOD_map_compute_fov
         self._algo = tcod.constants.FOV_PERMISSIVE_8
-        fov = self._buf["fov"]
-        self.fov = fov[1:-1, 1:-1] if self._pad else fov
+        p = self._pad
+        self.fov = self._buf["fov"][p:-p, p:-p]
 
     def __call__(self, r: int, c: int) -> np.ndarray:
         """V((r, c)) as a view that the next call overwrites (False on obstacles)."""

@@ -1,4 +1,5 @@
-"""Visibility: symmetry, the exact reference, range behaviour, bitset tables."""
+"""Visibility: symmetry, the exact references (centre-to-centre los, and permissive against its
+definition in tests/oracles/visibility.py), range behaviour, bitset tables."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from synth.model.grid import parse_ascii
 from synth.model.visibility import (
     VisibilityModel,
     asymmetric_pairs,
+    permissive_fov,
     segment_clear,
     visibility_table,
     visible_from,
@@ -115,3 +117,75 @@ def test_padding_changes_nothing_on_ordinary_maps(seed, h, w):
         via_pad = tcod.map.compute_fov(padded, (int(r) + 1, int(c) + 1), light_walls=False,
                                        algorithm=tcod.constants.FOV_PERMISSIVE_8)[1:-1, 1:-1]
         assert np.array_equal(plain & g.free, via_pad & g.free)
+
+
+# permissive visibility against its definition -------------------------------------------------
+def _maps(first: int, count: int):
+    """Random small maps (2 to 6 cells a side, 10 to 45 % obstacles), deterministic."""
+    for seed in range(first, first + count):
+        rng = np.random.default_rng(seed)
+        h, w = (int(x) for x in rng.integers(2, 7, 2))
+        yield random_grid(seed, h, w, float(rng.uniform(0.1, 0.45)))
+
+
+@pytest.mark.parametrize("first", range(0, 240, 30))
+def test_permissive_equals_its_definition(first):
+    """tcod's FOV_PERMISSIVE_8 (each direction, before symmetrisation) equals the exact reference
+    of tests/oracles/visibility.py ("some segment from the open square of a to the open square
+    of t meets no open obstacle square") on 240 random small maps, and so does the table."""
+    from oracles.visibility import visibility_matrix
+
+    for g in _maps(first, 30):
+        ref = visibility_matrix(g.free)
+        cells = np.argwhere(g.free)
+        raw = np.array([permissive_fov(g.free, int(r), int(c))[g.free] for r, c in cells])
+        assert np.array_equal(raw, ref), g.to_ascii()
+        assert np.array_equal(visibility_table(g.free).matrix(), ref)
+
+
+@pytest.mark.parametrize("rows,a,t,visible", [
+    ([".#", "#."], (0, 0), (1, 1), True),          # a one-point gap between obstacle corners
+    ([".#..", "#...", "...."], (0, 0), (1, 2), True),  # through the gap, then sideways
+    ([".#..", "#...", "...."], (0, 0), (2, 0), False),  # only along an edge: cells are open
+    (["..#", "##."], (0, 0), (1, 2), True),         # the one-point gap at (1, 2)
+    (["...", ".#.", "..."], (0, 0), (2, 2), False),  # the pillar's corner is the only way
+    (["...", ".#.", "..."], (0, 0), (2, 1), True),   # past the pillar's corner
+    (["....", ".##.", "...."], (0, 0), (2, 3), False),
+    (["#.#", "###", "#.#"], (0, 1), (2, 1), False),
+])
+def test_the_reading_on_hand_made_maps(rows, a, t, visible):
+    """Obstacles and cells are open squares: segments may pass a lattice point between two
+    obstacles or run along an obstacle's edge, but must start and end inside the cells."""
+    from oracles.visibility import sees
+
+    g = parse_ascii("\n".join(rows) + "\n")
+    assert sees(g.free, a, t) is visible
+    assert bool(visible_from(g.free, a)[t]) is visible
+    assert bool(visible_from(g.free, t)[a]) is visible
+
+
+def test_small_maps_do_not_corrupt_memory():
+    """libtcod's permissive FOV overflows its bump pool on small cluttered maps (a 2 x 2 map
+    with one free cell among them); every call now has the border of fov_padding.  Run in a
+    fresh interpreter with glibc's heap checks, which abort on corruption."""
+    import os
+    import subprocess
+    import sys
+
+    from synth.model.visibility import fov_padding
+
+    assert all((h + 2 * fov_padding(h, w)) * (w + 2 * fov_padding(h, w))
+               >= 2 * (h + 1) * (w + 1) for h in range(1, 40) for w in range(1, 40))
+    code = ("import itertools, numpy as np\n"
+            "from synth.model.visibility import FovKernel, permissive_fov\n"
+            "for h, w in [(2, 2), (2, 3), (3, 2), (3, 3)]:\n"
+            "    for bits in itertools.product([0, 1], repeat=h * w):\n"
+            "        free = np.array(bits, dtype=bool).reshape(h, w)\n"
+            "        k = FovKernel(free)\n"
+            "        for r, c in np.argwhere(free):\n"
+            "            for _ in range(10):\n"
+            "                permissive_fov(free, r, c); k(int(r), int(c))\n"
+            "print('ok')\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env={**os.environ, "MALLOC_CHECK_": "3"}, timeout=120)
+    assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr[-500:]
