@@ -4,6 +4,7 @@ pictures."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -29,36 +30,69 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_spec_args(p)
     p.add_argument("--steps", type=STEPS, default=None, help="time steps (default: spec's, 60)")
     p.add_argument("--target", default=None,
-                   help="random | evasive | keyboard | scripted:FILE (default: spec's)")
+                   help="random | evasive | flee | keyboard | scripted:FILE (default: spec's)")
+    p.add_argument("--planner", choices=PLANNERS, default="receding",
+                   help="receding: re-plans under the W shield after every observation "
+                        "(docs/planner.md); paper: R* and its witness paths (paper V-B)")
     p.add_argument("--gain", choices=("exact", "cnn", "hybrid", "auto"), default=None)
     p.add_argument("--baseline", choices=("still",), default=None,
                    help="surveillance only: a winning strategy that keeps still when it can")
     p.add_argument("--seed", type=SEED, default=None)
-    p.add_argument("--mode", choices=("paper", "path"), default="paper", help="R* reading")
+    p.add_argument("--mode", choices=("paper", "path"), default="paper",
+                   help="R* reading of the paper planner")
     p.add_argument("--out", metavar="DIR", help="pictures and simulate.json (default out/NAME)")
     p.add_argument("--no-pictures", action="store_true", help="skip PNG/GIF output")
 
 
-def simulate_problem(problem, sol, *, steps: int, target: str, gain: str | None,
-                     baseline: bool, seed: int, mode: str = "paper"):
-    """One simulation: the patrol planner with the gain ``gain`` (or the baseline) against the
-    target policy ``target``; returns ``(result, name of the gain used)``."""
+PLANNERS = ("receding", "paper")
+
+
+def make_controller(problem, sol, *, planner: str, gain: str | None, baseline: bool,
+                    mode: str = "paper", views=None):
+    """The agent of a run: the receding planner, the paper's, or the baseline, with the gain
+    ``gain`` (``views``: a :class:`~synth.plan.views.ViewTable` to share); returns
+    ``(controller, name of the gain used)``."""
     from synth.cli.gains import gain_function
+    from synth.plan.episode import PaperController, RecedingController, StillController
     from synth.plan.planner import PatrolPlanner
+    from synth.plan.receding import RecedingPlanner
+
+    if baseline:
+        return StillController(sol), None
+    fn, gain_used = gain_function(gain or "auto", problem.grid.free.size)
+    if planner == "paper":
+        patrol = PatrolPlanner(problem.game, sol.winning, problem.grid, fn,
+                               K=problem.patrol_window, reach_mode=mode)
+        return PaperController(patrol, sol), gain_used
+    # the exact gain is asked on packed visible sets (the same numbers, many windows at once)
+    receding = RecedingPlanner(problem.game, sol.winning, problem.grid,
+                               None if gain_used.startswith("exact") else fn,
+                               K=problem.patrol_window, visibility=problem.visibility,
+                               views=views)
+    return RecedingController(receding, sol), gain_used
+
+
+def simulate_problem(problem, sol, *, steps: int, target: str, gain: str | None,
+                     baseline: bool, seed: int, mode: str = "paper", planner: str = "receding"):
+    """One simulation: a planner (``receding`` or ``paper``) with the gain ``gain``, or the
+    baseline, against the target policy ``target``; returns ``(result, name of the gain used)``."""
+    from synth.plan.planner import vantage_cells
     from synth.plan.simulate import simulate
     from synth.plan.targets import make_target_policy
+    from synth.plan.views import ViewTable
 
     if not sol.realizable:
         raise SynthError("the spec is unrealizable from its initial state: nothing to simulate",
                          file=problem.spec.file)
-    policy = make_target_policy(target)
-    planner, gain_used = None, None
-    if not baseline:
-        fn, gain_used = gain_function(gain or "auto", problem.grid.free.size)
-        planner = PatrolPlanner(problem.game, sol.winning, problem.grid, fn,
-                                K=problem.patrol_window, reach_mode=mode)
-    res = simulate(problem.game, sol, problem.grid, steps, policy, planner=planner,
-                   K=problem.patrol_window, seed=seed, progress=progress("simulating"))
+    views = ViewTable(problem.grid, vantage_cells(problem.game, problem.grid),
+                      problem.visibility)
+    views.fill(progress=progress("visible sets"))
+    policy = make_target_policy(target, sol, views)
+    controller, gain_used = make_controller(problem, sol, planner=planner, gain=gain,
+                                            baseline=baseline, mode=mode, views=views)
+    res = simulate(problem.game, sol, problem.grid, steps, policy, controller,
+                   K=problem.patrol_window, seed=seed, progress=progress("simulating"),
+                   visibility=problem.visibility, views=views)
     return res, gain_used
 
 
@@ -70,8 +104,12 @@ def render_simulation(problem, res, out_dir: Path, name: str) -> dict:
     cells = res.cells
 
     def seen_fn(hist):
-        return window_seen(problem.grid.free, [tuple(cells[x]) for x in hist], None)
+        return window_seen(problem.grid.free, [tuple(cells[x]) for x in hist], None,
+                           problem.visibility)
 
+    if res.controller == "receding":  # one decision per step: draw the move it made
+        res = dataclasses.replace(res, decisions=[
+            (s, dataclasses.replace(d, path=d.path[:1])) for s, d in res.decisions])
     return render_run(problem.grid, res, out_dir, problem.patrol_window, seen_fn, name=name)
 
 
@@ -89,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
     sol = solve_problem(problem)
     res, gain_used = simulate_problem(problem, sol, steps=steps, target=target, gain=gain,
                                       baseline=args.baseline is not None, seed=seed,
-                                      mode=args.mode)
+                                      mode=args.mode, planner=args.planner)
     out = res.to_json()
     out.update(spec=args.spec, target=target, gain=gain_used or "none (baseline)",
                baseline=args.baseline, seed=seed, K=problem.patrol_window)
@@ -103,7 +141,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"{steps} steps, target {target}, gain {out['gain']}: receding gain sum "
+        print(f"{steps} steps, {out['planner']} planner, target {target}, gain {out['gain']}: "
+              f"receding gain sum "
               f"{out['receding_gain_sum']:.3f} ({100 * out['receding_gain_mean']:.2f} % per "
               f"step), {out['decisions']} decisions (median {out['decision_seconds_median']:.3f}"
               f" s), guard violations {out['guard_violations']}")

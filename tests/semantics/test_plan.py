@@ -1,4 +1,5 @@
-"""The planner in simulation: W is never left, and liveness goals keep being visited."""
+"""The paper's planner in simulation: W is never left, it beats standing still, and liveness
+goals keep being visited."""
 
 from __future__ import annotations
 
@@ -8,9 +9,11 @@ from synth.model.arena import grid_arena
 from synth.model.gain import exact_gain
 from synth.model.game import build_game
 from synth.model.grid import parse_ascii
+from synth.plan.episode import PaperController, StillController
 from synth.plan.planner import PatrolPlanner
 from synth.plan.simulate import simulate
-from synth.plan.targets import evasive_target, random_target
+from synth.plan.targets import EvasiveTarget, flee_target, random_target
+from synth.plan.views import ViewTable
 from synth.solve.explicit import solve
 
 MAP = parse_ascii(
@@ -31,12 +34,15 @@ def test_patrol_stays_in_w_and_beats_standing_still():
     game = build_game(arena, k=1, agent_start=0, target_start=1)
     sol = solve(game, "G")
     assert sol.realizable
-    planner = PatrolPlanner(game, sol.winning, MAP, gain, K=3)
-    for policy in (random_target, evasive_target):
-        res = simulate(game, sol, MAP, 40, policy, planner=planner, K=3, seed=1)
-        assert res.guard_violations == 0
+    views = ViewTable(MAP, arena.coords)
+    for policy in (random_target, flee_target, EvasiveTarget(sol, views)):
+        planner = PatrolPlanner(game, sol.winning, MAP, gain, K=3)
+        res = simulate(game, sol, MAP, 40, policy, PaperController(planner, sol), K=3, seed=1)
+        still = simulate(game, sol, MAP, 40, policy, StillController(sol), K=3, seed=1)
+        assert res.guard_violations == 0 and still.guard_violations == 0
         assert all(sol.winning[a, v] for a, v in zip(res.agent, res.values, strict=True))
         assert len(res.decisions) > 0
+        assert res.receding.sum() > still.receding.sum()
 
 
 def test_liveness_goals_keep_being_visited():
@@ -53,7 +59,8 @@ def test_liveness_goals_keep_being_visited():
     sol = solve(game, "G", agent_goals=goals)
     assert sol.realizable
     planner = PatrolPlanner(game, sol.winning, MAP, gain, K=3)
-    res = simulate(game, sol, MAP, 120, random_target, planner=planner, K=3, seed=2)
+    res = simulate(game, sol, MAP, 120, random_target, PaperController(planner, sol), K=3,
+                   seed=2)
     assert res.guard_violations == 0
     assert all(sol.winning[a, v] for a, v in zip(res.agent, res.values, strict=True))
     for m in goals:

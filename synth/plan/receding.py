@@ -1,0 +1,151 @@
+"""The receding-horizon patrol planner under the W shield (paper Problem 2, section IV-B, solved
+by re-planning after every observation).
+
+Paper Problem 2 asks, at every time step, for the next vantage point l_i maximising g^K(l_i) such
+that the run can still satisfy the surveillance objective whatever the target does.  The paper
+answers it with R* (section V-B): a whole path that stays in W *without reacting* to the target,
+walked to its end.  Here the constraint is read step by step: after the observation v' of the
+target's move, any l' in Shield(l, v') = {l' in succ_a(l) : (l', v') in W} keeps the run winning
+(:mod:`synth.plan.shield`), so the planner chooses among those and decides again after the next
+observation.
+
+The choice looks H steps ahead.  A candidate is a path m_1 ... m_H with m_1 in Shield(l, v') and
+m_(j+1) in succ_a(m_j); its value is the receding gain it collects,
+
+    J(m) = sum_{j=1..H} gamma^(j-1) F_(j-1)(m_j) g^K(m_j; Omega_j),
+
+where Omega_j is the window of the K vantage points before m_j (the agent's own history followed by
+m_1 ... m_(j-1)), g^K the gain of paper eq. 1 (exact, or the CNN of V-C, passed in), F_0 = 1 on the
+shield and F_j the forecast that m_(j+1) is still safe after j unseen target moves; steps after
+the first with F_j(m) < theta are not considered.  The search is a beam search: at every depth
+each of the B best partial paths is extended by its B best next moves (by their own term of J),
+and of all extensions the B best are kept, at most one per (first move, last location).  The
+agent takes m_1 of the best path.  Ties prefer staying, then the lower location index.
+
+Only m_1 is executed, and it is checked against the shield of the value actually observed, so the
+look-ahead may be wrong about the target without any risk: the planner never leaves W.  With
+liveness goals (GF p_k, GF agent in R) the planner may patrol freely for ``patrol_steps`` rounds
+after each visit of the current goal and then takes only progress moves of the GR(1) strategy
+(rank decreasing towards the goal) until the goal holds again: every goal is still visited
+infinitely often, because progress moves reach it in finitely many rounds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from synth.model.game import BeliefGame
+from synth.model.grid import GridMap
+from synth.model.visibility import VisibilityModel
+from synth.plan.planner import Decision, vantage_cells
+from synth.plan.shield import Shield
+from synth.plan.views import FunctionGain, GainFunction, ViewTable, WindowGain
+from synth.region.winning import WinningRegion
+
+
+@dataclass(frozen=True)
+class RecedingSettings:
+    """H (horizon), B (beam width), gamma (discount) and theta (forecast threshold)."""
+
+    horizon: int = 6
+    beam: int = 16
+    discount: float = 0.9
+    threshold: float = 0.3
+
+    def __post_init__(self) -> None:
+        if self.horizon < 1 or self.beam < 1:
+            raise ValueError("horizon and beam must be >= 1")
+        if not 0.0 < self.discount <= 1.0 or not 0.0 <= self.threshold <= 1.0:
+            raise ValueError("discount in (0, 1], threshold in [0, 1]")
+
+
+@dataclass
+class _Branch:
+    score: float
+    path: list[int]
+
+
+class RecedingPlanner:
+    """The receding-horizon planner: :meth:`plan` after every observation.
+
+    ``gain``: ``None`` for the exact g^K (on packed visible sets, :class:`ViewTable`), or a gain
+    function ``gain(free, seen, candidates) -> grid`` (exact, CNN, hybrid).
+    """
+
+    def __init__(self, game: BeliefGame, winning: WinningRegion | np.ndarray,
+                 vantage_map: GridMap, gain: GainFunction | None = None, K: int = 5,
+                 settings: RecedingSettings | None = None,
+                 visibility: VisibilityModel | None = None,
+                 views: ViewTable | None = None) -> None:
+        self.game = game
+        self.shield = Shield(game, winning)
+        self.vantage_map = vantage_map
+        self.K = K
+        self.settings = settings or RecedingSettings()
+        self.cells = vantage_cells(game, vantage_map)
+        self.views = views or ViewTable(vantage_map, self.cells, visibility)
+        self.gain: WindowGain = self.views if gain is None else FunctionGain(gain, self.views)
+
+    def plan(self, agent: int, value_next: int, history: Sequence[int],
+             first_moves: np.ndarray | None = None) -> Decision:
+        """The decision after observing ``value_next`` from ``agent``; ``history`` lists the
+        agent's past locations (the last is ``agent``).  ``first_moves``: the moves allowed now
+        (default the whole shield; the GR(1) progress moves when a goal is pursued)."""
+        t0 = time.perf_counter()
+        s = self.settings
+        first = self.shield.moves(agent, value_next) if first_moves is None else first_moves
+        first = np.asarray(first, dtype=np.int64)
+        if len(first) == 0:
+            raise ValueError(f"no safe move from location {agent} for value {value_next}")
+        forecast = self.shield.forecast(value_next, s.horizon - 1) if s.horizon > 1 else []
+        past = list(history)
+        branches = [_Branch(0.0, [])]
+        for depth in range(s.horizon):
+            grown: list[_Branch] = []
+            for br in branches:
+                if depth == 0:
+                    cand, weight = first, np.ones(len(first))
+                else:
+                    succ = self.game.agent_successors(br.path[-1])
+                    f = forecast[depth - 1][succ]
+                    keep = f >= max(s.threshold, 1e-12)
+                    cand, weight = succ[keep], f[keep]
+                if len(cand) == 0:
+                    continue
+                window = (past + br.path)[-self.K :]
+                term = weight * np.asarray(self.gain(window, cand), dtype=float)
+                here = br.path[-1] if br.path else agent
+                for i in _best(term, cand, here, s.beam):
+                    grown.append(_Branch(br.score + s.discount**depth * term[i],
+                                         br.path + [int(cand[i])]))
+            if not grown:
+                break
+            branches = _select(grown, agent, s.beam)
+        best = branches[0]
+        return Decision(goal=best.path[-1], path=best.path, reach_set=first,
+                        gain=float(best.score), seconds=time.perf_counter() - t0)
+
+
+def _best(term: np.ndarray, cand: np.ndarray, here: int, k: int) -> np.ndarray:
+    """Indices of the k largest terms; ties prefer staying at ``here``, then lower indices."""
+    order = np.lexsort((cand, cand != here, -term))
+    return order[:k]
+
+
+def _select(branches: list[_Branch], agent: int, k: int) -> list[_Branch]:
+    """The k best branches, one per (first move, last location)."""
+    branches.sort(key=lambda b: (-b.score, b.path[0] != agent, b.path[0], b.path))
+    out, seen = [], set()
+    for b in branches:
+        key = (b.path[0], b.path[-1])
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append(b)
+        if len(out) == k:
+            break
+    return out

@@ -1,0 +1,115 @@
+"""What the agent sees: the visible sets V(l) of the game's locations on the vantage map, and the
+gain g^K of paper eq. 1 (section IV-A) for a window of past vantage points.
+
+For the window of the last K vantage points ``l_{i-K}, ..., l_{i-1}``
+
+    Omega = V(l_{i-K}) u ... u V(l_{i-1}),        g^K(l; Omega) = |V(l) minus Omega|
+
+(:mod:`synth.model.gain` fixes the reading of the window, and the receding gain of paper VII-A
+is this gain over the number of free cells, step by step).  A planner that looks several steps
+ahead needs g^K under many different windows, one per branch of its search, so the visible sets
+are kept packed, eight cells to a byte: Omega is the bitwise OR of K rows and g^K at a set of
+candidates one AND-NOT and a population count per candidate.  :class:`ViewTable` is that exact
+gain (equal to :func:`synth.model.gain.exact_gain` on the same window, tested);
+:class:`FunctionGain` puts any gain function of the planner's interface (``gain(free, seen,
+candidates) -> grid``: the exact gain, the CNN of paper V-C, the hybrid) behind the same query.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+import numpy as np
+
+from synth.model.grid import GridMap
+from synth.model.visibility import VisibilityModel, visible_from
+
+GainFunction = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+class WindowGain(Protocol):
+    """g^K at candidate locations for the window of vantage points ``window`` (locations)."""
+
+    def __call__(self, window: Sequence[int], candidates: np.ndarray) -> np.ndarray: ...
+
+
+class ViewTable:
+    """V(l) on the vantage map for the vantage cell of every location l, packed, computed on
+    first use.  ``cells[l]`` is the (row, col) of location l on the vantage map."""
+
+    def __init__(self, vantage_map: GridMap, cells: np.ndarray,
+                 model: VisibilityModel | None = None) -> None:
+        self.free = vantage_map.free
+        self.cells = np.asarray(cells, dtype=np.int64)
+        self.model = model or VisibilityModel()
+        self.n_free = int(self.free.sum())
+        n = len(self.cells)
+        self._bytes = -(-self.free.size // 8)
+        self._packed = np.zeros((n, self._bytes), dtype=np.uint8)
+        self._known = np.zeros(n, dtype=bool)
+
+    def packed(self, locations: np.ndarray | Sequence[int]) -> np.ndarray:
+        """The packed V(l) of ``locations``, one row each."""
+        locs = np.asarray(locations, dtype=np.int64)
+        for loc in np.unique(locs[~self._known[locs]]).tolist():
+            r, c = self.cells[loc]
+            seen = visible_from(self.free, (int(r), int(c)), self.model)
+            self._packed[loc] = np.packbits(seen.ravel())
+            self._known[loc] = True
+        return self._packed[locs]
+
+    def fill(self, budget_bytes: int = 64 << 20,
+             progress: Callable[[int, int], None] | None = None) -> bool:
+        """Compute every V(l) now when the table fits in ``budget_bytes`` (else they stay lazy);
+        returns whether it did."""
+        if self._packed.nbytes > budget_bytes:
+            return False
+        todo = np.flatnonzero(~self._known)
+        for i, chunk in enumerate(np.array_split(todo, max(1, len(todo) // 64)), start=1):
+            self.packed(chunk)
+            if progress is not None:
+                progress(i, max(1, len(todo) // 64))
+        return True
+
+    def omega(self, window: Sequence[int]) -> np.ndarray:
+        """Omega of the window, packed (all zero for an empty window)."""
+        if len(window) == 0:
+            return np.zeros(self._bytes, dtype=np.uint8)
+        return np.bitwise_or.reduce(self.packed(list(window)), axis=0)
+
+    def seen(self, window: Sequence[int]) -> np.ndarray:
+        """Omega of the window as a boolean grid of the vantage map's shape."""
+        bits = np.unpackbits(self.omega(window), count=self.free.size)
+        return bits.reshape(self.free.shape).astype(bool)
+
+    def visible(self, location: int) -> np.ndarray:
+        """V(l) as a boolean grid."""
+        bits = np.unpackbits(self.packed([location])[0], count=self.free.size)
+        return bits.reshape(self.free.shape).astype(bool)
+
+    def gain_given(self, omega: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+        """|V(l) minus Omega| for every candidate l, Omega packed (int64)."""
+        rows = self.packed(candidates)
+        return np.bitwise_count(rows & ~omega).sum(axis=1, dtype=np.int64)
+
+    def __call__(self, window: Sequence[int], candidates: np.ndarray) -> np.ndarray:
+        return self.gain_given(self.omega(window), candidates)
+
+
+class FunctionGain:
+    """A gain function ``gain(free, seen, candidates) -> grid`` (the planner's interface, paper
+    section V) asked as a :class:`WindowGain`: Omega comes from the view table, the gain
+    function rates the candidates' vantage cells."""
+
+    def __init__(self, gain: GainFunction, views: ViewTable) -> None:
+        self.gain = gain
+        self.views = views
+
+    def __call__(self, window: Sequence[int], candidates: np.ndarray) -> np.ndarray:
+        cand = np.asarray(candidates, dtype=np.int64)
+        cells = self.views.cells[cand]
+        mask = np.zeros(self.views.free.shape, dtype=bool)
+        mask[cells[:, 0], cells[:, 1]] = True
+        grid = np.asarray(self.gain(self.views.free, self.views.seen(window), mask), dtype=float)
+        return grid[cells[:, 0], cells[:, 1]]

@@ -1,0 +1,206 @@
+"""The receding-horizon planner: its gain is eq. 1 exactly, its search finds the best path, its
+forecast is the random walk's, and the live receding gain is paper VII-A's metric."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from support import random_grid
+
+from synth.model.abstraction import block_arena
+from synth.model.arena import grid_arena
+from synth.model.gain import exact_gain, receding_gain, window_seen
+from synth.model.game import build_game
+from synth.model.grid import GridMap
+from synth.plan.episode import Episode, RecedingController, StillController
+from synth.plan.planner import vantage_cells
+from synth.plan.receding import RecedingPlanner, RecedingSettings
+from synth.plan.shield import Shield, target_moves
+from synth.plan.targets import random_target
+from synth.plan.views import FunctionGain, ViewTable
+from synth.solve.explicit import solve
+
+
+def small_game(seed: int, h: int = 5, w: int = 6, va: int = 2):
+    grid = random_grid(seed, h, w)
+    arena = grid_arena(grid, va, 1)
+    rng = np.random.default_rng(seed)
+    for _ in range(8):
+        a, t = (int(x) for x in rng.integers(0, arena.n, size=2))
+        game = build_game(arena, k=1, agent_start=a, target_start=t)
+        sol = solve(game)
+        if sol.realizable:
+            return grid, game, sol
+    return None
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 9), st.integers(2, 9), st.integers(0, 4),
+       st.sampled_from([1, 2]))
+def test_view_table_gain_is_exact_gain(seed, h, w, n_window, block):
+    """g^K(l; Omega) from packed visible sets equals exact_gain on the same window, on concrete
+    and block-abstracted maps (the vantage cells of blocks)."""
+    grid = random_grid(seed, h * block, w * block)
+    arena = grid_arena(grid, 1, 1) if block == 1 else block_arena(grid, block, 1, 1)
+    cells = vantage_cells(build_game(arena, k=1, agent_start=0, target_start=0), grid)
+    views = ViewTable(grid, cells)
+    rng = np.random.default_rng(seed)
+    window = rng.integers(0, arena.n, size=n_window).tolist()
+    cand = np.arange(arena.n)
+    seen = window_seen(grid.free, [tuple(cells[x]) for x in window], None)
+    want = exact_gain(grid.free, seen)[cells[:, 0], cells[:, 1]]
+    assert np.array_equal(views(window, cand), want)
+    assert np.array_equal(views.seen(window), seen)
+    wrapped = FunctionGain(lambda f, s, c: exact_gain(f, s, c), views)
+    assert np.array_equal(wrapped(window, cand), want)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 6))
+def test_live_receding_gain_is_the_metric(seed, K):
+    found = small_game(seed)
+    if found is None:
+        return
+    grid, game, sol = found
+    planner = RecedingPlanner(game, sol.winning, grid, None, K=K,
+                              settings=RecedingSettings(horizon=2, beam=3))
+    ep = Episode(game, sol, grid, RecedingController(planner, sol), K=K, seed=seed)
+    for _ in range(12):
+        ep.step(random_target(ep, ep.rng))
+    path = [tuple(ep.cells[x]) for x in ep.agents]
+    assert np.allclose(ep.receding, receding_gain(grid.free, path, K))
+
+
+def brute_force(planner: RecedingPlanner, agent: int, value_next: int, history: list[int]):
+    """max J over every path m_1 .. m_H (module docstring of synth.plan.receding); where no
+    path reaches H steps, over the longest ones."""
+    s = planner.settings
+    first = planner.shield.moves(agent, value_next)
+    forecast = planner.shield.forecast(value_next, s.horizon - 1)
+    ends: list[tuple[int, float]] = []
+
+    def walk(path: list[int], score: float) -> None:
+        depth = len(path)
+        if depth == s.horizon:
+            ends.append((depth, score))
+            return
+        if depth == 0:
+            cand, weight = first, np.ones(len(first))
+        else:
+            succ = planner.game.agent_successors(path[-1])
+            f = forecast[depth - 1][succ]
+            keep = f >= max(s.threshold, 1e-12)
+            cand, weight = succ[keep], f[keep]
+        if len(cand) == 0:
+            ends.append((depth, score))
+            return
+        g = planner.gain((history + path)[-planner.K :], cand)
+        for m, wgt, gi in zip(cand.tolist(), weight, g, strict=True):
+            walk(path + [m], score + s.discount**depth * wgt * gi)
+
+    walk([], 0.0)
+    longest = max(d for d, _ in ends)
+    return max(score for d, score in ends if d == longest)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 3), st.sampled_from([0.0, 0.3]))
+def test_wide_beam_finds_the_best_path(seed, horizon, threshold):
+    """With a beam wider than the tree (H <= 3), the planner's path is optimal for J."""
+    found = small_game(seed, 4, 5, 1)
+    if found is None:
+        return
+    grid, game, sol = found
+    planner = RecedingPlanner(game, sol.winning, grid, None, K=2,
+                              settings=RecedingSettings(horizon=horizon, beam=10_000,
+                                                        threshold=threshold))
+    rng = np.random.default_rng(seed)
+    agent, value = game.init_agent, int(game.init_values[0])
+    history = [agent]
+    for _ in range(4):
+        value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
+                                if len(planner.shield.moves(agent, v))]))
+        d = planner.plan(agent, value, history)
+        assert d.gain == pytest.approx(brute_force(planner, agent, value, history))
+        agent = d.path[0]
+        history.append(agent)
+
+
+def test_horizon_one_is_the_greedy_argmax_and_prefers_staying():
+    found = small_game(11)
+    assert found is not None
+    grid, game, sol = found
+    planner = RecedingPlanner(game, sol.winning, grid, None, K=3,
+                              settings=RecedingSettings(horizon=1, beam=1))
+    agent, value = game.init_agent, int(game.init_values[0])
+    for v in game.env_successors(agent, value).tolist():
+        safe = planner.shield.moves(agent, v)
+        if not len(safe):
+            continue
+        g = planner.views([agent], safe)
+        d = planner.plan(agent, v, [agent])
+        assert d.path[0] in set(safe[g == g.max()].tolist())
+        # with nothing to gain anywhere the agent stays
+        if g.max() == 0 and agent in set(safe.tolist()):
+            assert d.path[0] == agent
+
+
+def test_forecast_is_the_random_walk():
+    found = small_game(5)
+    assert found is not None
+    grid, game, sol = found
+    shield = Shield(game, sol.winning)
+    t = int(game.target_start[0])
+    F1, F2 = shield.forecast(t, 2)
+    moves = target_moves(game, t)
+    assert np.allclose(F1, sol.winning[:, moves].mean(axis=1))
+    two = np.zeros(game.n)
+    for m in moves.tolist():
+        nxt = target_moves(game, m)
+        for m2 in nxt.tolist():
+            two += sol.winning[:, m2] / (len(moves) * len(nxt))
+    assert np.allclose(F2, two)
+    assert ((F1 >= 0) & (F1 <= 1)).all()
+
+
+@pytest.mark.parametrize("bad", [dict(horizon=0), dict(beam=0), dict(discount=0.0),
+                                 dict(threshold=1.5)])
+def test_settings_are_checked(bad):
+    with pytest.raises(ValueError):
+        RecedingSettings(**bad)
+
+
+def test_a_passed_gain_function_decides():
+    """The planner follows the gain it is given: a gain that only rates one cell leads there."""
+    grid = GridMap(np.ones((3, 7), dtype=bool), name="strip")
+    arena = grid_arena(grid, 2, 1)
+    game = build_game(arena, k=30, agent_start=arena.location_of(1, 3),
+                      target_start=arena.location_of(1, 4))
+    sol = solve(game)
+    goal = (1, 1)
+
+    def beacon(free, seen, cand):
+        out = np.zeros(free.shape)
+        out[goal] = 1.0
+        return out * cand
+
+    planner = RecedingPlanner(game, sol.winning, grid, beacon, K=3,
+                              settings=RecedingSettings(horizon=1, beam=1))
+    d = planner.plan(game.init_agent, int(game.init_values[0]), [game.init_agent])
+    assert tuple(arena.coords[d.path[0]]) == goal
+
+
+def test_baseline_keeps_still_when_it_can():
+    grid = GridMap(np.ones((4, 4), dtype=bool), name="open")
+    arena = grid_arena(grid, 1, 1)
+    game = build_game(arena, k=1, agent_start=0, target_start=5)
+    sol = solve(game)
+    ep = Episode(game, sol, grid, StillController(sol), K=3, seed=0)
+    for _ in range(8):
+        ep.step(ep.target)  # the target stays: so does the baseline on an open map
+    assert set(ep.agents) == {0}
+    assert list(itertools.accumulate(ep.receding))[-1] == 0.0
