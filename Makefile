@@ -6,7 +6,8 @@ PYTHON  ?= python3
 VENV    := .venv
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.stamp-installed
-APT_PKGS := libbdd-dev g++ make
+# chromium: Debian's headless browser for the test of `synth play` (tests/cli/test_play_browser.py)
+APT_PKGS := libbdd-dev g++ make chromium
 SLUGS   := tools/slugs/build/slugs
 SPEC    ?= specs/case_study.surv
 MAP     ?=

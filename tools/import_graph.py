@@ -32,9 +32,11 @@ ALLOWED: dict[str, set[str]] = {
     "synth.region": {"synth.model", "synth.slugs", "synth.solve"},
     "synth.check": {"synth.model", "synth.slugs", "synth.compile", "synth.solve", "synth.region"},
     "synth.plan": {"synth.model", "synth.region", "synth.solve"},
+    "synth.play": {"synth.model", "synth.region", "synth.solve", "synth.plan"},
     "synth.render": {"synth.model", "synth.region"},
     "synth.cli": {"synth", "synth.model", "synth.slugs", "synth.compile", "synth.solve",
-                  "synth.region", "synth.check", "synth.plan", "synth.render", "gain_model"},
+                  "synth.region", "synth.check", "synth.plan", "synth.play", "synth.render",
+                  "gain_model"},
     "synth.__main__": {"synth.cli"},
     "gain_model": {"synth.model"},
 }
@@ -42,7 +44,8 @@ ALLOWED: dict[str, set[str]] = {
 SOLE_USER = {"tcod": "synth.model.visibility"}
 # where the drawing puts each stage: (x, layer), layers top to bottom down the data flow
 PLACES = {"synth.__main__": (0.5, 0), "synth.cli": (0.5, 1), "synth.render": (0.12, 2),
-          "synth.plan": (0.42, 2), "gain_model": (0.88, 2), "synth.check": (0.68, 3),
+          "synth.play": (0.8, 1.55), "synth.plan": (0.42, 2), "gain_model": (0.88, 2),
+          "synth.check": (0.68, 3),
           "synth.region": (0.3, 4), "synth.solve": (0.62, 5), "synth.compile": (0.38, 6),
           "synth.slugs": (0.18, 7), "synth.model": (0.72, 7)}
 

@@ -91,17 +91,21 @@ class RecedingPlanner:
         self.gain: WindowGain = self.views if gain is None else FunctionGain(gain, self.views)
 
     def plan(self, agent: int, value_next: int, history: Sequence[int],
-             first_moves: np.ndarray | None = None) -> Decision:
+             first_moves: np.ndarray | None = None,
+             forecast: Sequence[np.ndarray] | None = None) -> Decision:
         """The decision after observing ``value_next`` from ``agent``; ``history`` lists the
         agent's past locations (the last is ``agent``).  ``first_moves``: the moves allowed now
-        (default the whole shield; the GR(1) progress moves when a goal is pursued)."""
+        (default the whole shield; the GR(1) progress moves when a goal is pursued).
+        ``forecast``: F_1 .. F_(H-1) to use instead of the random walk's (another target model,
+        or the target's future told to an oracle in a benchmark)."""
         t0 = time.perf_counter()
         s = self.settings
         first = self.shield.moves(agent, value_next) if first_moves is None else first_moves
         first = np.asarray(first, dtype=np.int64)
         if len(first) == 0:
             raise ValueError(f"no safe move from location {agent} for value {value_next}")
-        forecast = self.shield.forecast(value_next, s.horizon - 1) if s.horizon > 1 else []
+        if forecast is None:
+            forecast = self.shield.forecast(value_next, s.horizon - 1) if s.horizon > 1 else []
         past = list(history)
         branches = [_Branch(0.0, [])]
         for depth in range(s.horizon):
