@@ -155,9 +155,23 @@ void bddStart(int numVars, const BddSettings &s) {
     bdd_reorder_hook(onReorder);
 }
 
-void bddEnablePairReordering(int numPairs) {
+extern "C" void bdd_checkreorder(void);  // exported by libbdd, not declared in bdd.h
+
+void bddEnablePairReordering(int numPairs, long firstLive) {
     for (int k = 0; k < numPairs; ++k) bdd_intaddvarblock(2 * k, 2 * k + 1, BDD_REORDER_FIXED);
+    if (firstLive > 0) {
+        // BuDDy's own first threshold is the initial table size; one reordering of the
+        // (still empty) BDDs resets it to twice the live nodes, so that our threshold
+        // decides alone (a big table then keeps its warm caches).
+        bdd_reorder_hook(nullptr);
+        bdd_autoreorder(BDD_REORDER_SIFT);
+        bdd_checkreorder();
+        bdd_autoreorder(BDD_REORDER_NONE);
+        bdd_reorder_hook(onReorder);
+        g_next = firstLive;
+    }
     g_reorder = true;
+    g_armed = false;
     bddSafePoint();
 }
 

@@ -117,7 +117,8 @@ struct ReorderStats {
 // Initialise BuDDy with `numVars` variables; installs quiet handlers.
 void bddStart(int numVars, const BddSettings &s);
 // Keep variables 2k and 2k+1 adjacent under reordering; arm automatic sifting.
-void bddEnablePairReordering(int numPairs);
+// firstLive > 0: the first reordering waits for that many live nodes, whatever the table size.
+void bddEnablePairReordering(int numPairs, long firstLive = 0);
 // Called between BDD operations (no raw node numbers held): re-arms automatic reordering
 // once the time spent reordering is again below the cap.
 void bddSafePoint();

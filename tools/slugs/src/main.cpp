@@ -151,6 +151,7 @@ int main(int argc, char **argv) {
         Spec spec = parseSlugsin(opt.input);
         phases.lap("parse");
         long formulaNodes = static_cast<long>(spec.nodes.size());
+        long firstLive = 0;
         if (!cacheGiven) {
             // Operator caches: BuDDy's follow the node table (one entry per cacheRatio
             // nodes); a minimum sized by the input keeps them warm while the table is small.
@@ -163,15 +164,21 @@ int main(int argc, char **argv) {
             // the spec's own size need no reordering, and sifting them is not free).
             bs.initialNodes = firstGiven ? bs.reorderFirst
                                          : static_cast<int>(std::max(static_cast<long>(bs.reorderFirst), 2 * formulaNodes));
-        } else if (!nodesGiven) {
+        }
+        if (!nodesGiven && bs.reorder && !firstGiven && 2 * formulaNodes > bs.reorderFirst) {
+            // Big inputs: the static configuration's table (warm caches), and the first
+            // reordering only once the live nodes exceed four times the formula nodes.
+            firstLive = 4 * formulaNodes;
+        }
+        if (!nodesGiven && (!bs.reorder || firstLive > 0)) {
             // Size the node table by the input: a big table costs about 0.05 s per million
             // nodes to set up, and small tables thrash the operator caches on big games.
             long want = 64L * formulaNodes;
-            bs.initialNodes = static_cast<int>(std::max(1L << 16, std::min(want, static_cast<long>(bs.initialNodes))));
+            bs.initialNodes = static_cast<int>(std::max(1L << 16, std::min(want, static_cast<long>(BddSettings{}.initialNodes))));
         }
         bddStart(2 * spec.vars.numPairs() + 64, bs);
         spec.vars.setupBdd();
-        if (bs.reorder) bddEnablePairReordering(spec.vars.numPairs());
+        if (bs.reorder) bddEnablePairReordering(spec.vars.numPairs(), firstLive);
         GR1Game game(spec, gopt);
         phases.lap("build");
         Run run{opt, spec, game, BF(), false, phases, bs.reorder, start};
