@@ -67,6 +67,13 @@ def bounded_float(flag: str, lo: float, hi: float):
     return parse
 
 
+def folder_path(text: str) -> str:
+    """An argparse type for output folders: any path but the empty one."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path")
+    return text
+
+
 STEPS = bounded_int("--steps", 1, 1_000_000)
 SEED = bounded_int("--seed", 0, 2**63 - 1)
 

@@ -7,7 +7,7 @@ import argparse
 import time
 from pathlib import Path
 
-from synth.cli.common import EXIT_OK, default_out, emit_json, output_folder
+from synth.cli.common import EXIT_OK, default_out, emit_json, folder_path, output_folder
 
 NAME = "compile"
 HELP = "compile a spec to .structuredslugs, .slugsin and an encoding manifest"
@@ -15,7 +15,7 @@ HELP = "compile a spec to .structuredslugs, .slugsin and an encoding manifest"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", metavar="SPEC", help="a .surv spec file")
-    p.add_argument("-o", "--out", metavar="DIR",
+    p.add_argument("-o", "--out", metavar="DIR", type=folder_path,
                    help="output folder (default: out/NAME)")
     p.add_argument("--json", action="store_true", help="print a JSON summary instead")
 

@@ -15,6 +15,7 @@ from synth.cli.common import (
     EXIT_CHECK_FAILED,
     EXIT_OK,
     STEPS,
+    folder_path,
     load,
     output_folder,
     progress,
@@ -30,7 +31,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--spec", default="specs/case_study.surv", help="the spec (default: the case "
                                                                     "study)")
     p.add_argument("--map", metavar="FILE", help="use this map instead of the spec's")
-    p.add_argument("--out", metavar="DIR", help="results folder (default out/NAME)")
+    p.add_argument("--out", metavar="DIR", type=folder_path,
+                   help="results folder (default out/NAME)")
     p.add_argument("--steps", type=STEPS, default=None, help="simulation steps (default: "
                                                                   "the spec's)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON line")

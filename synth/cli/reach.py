@@ -11,6 +11,7 @@ from synth.cli.common import (
     EXIT_OK,
     add_spec_args,
     check_output,
+    folder_path,
     load,
     location_of_cell,
     output_folder,
@@ -30,7 +31,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mode", choices=("paper", "path"), default="paper",
                    help="R* reading: the paper's (default) or the tighter per-path version")
     p.add_argument("--backend", choices=("explicit", "native", "slugs"), default="explicit")
-    p.add_argument("-o", "--out", metavar="DIR", help="write reach.json and reach.png here")
+    p.add_argument("-o", "--out", metavar="DIR", type=folder_path,
+                   help="write reach.json and reach.png here")
 
 
 def run(args: argparse.Namespace) -> int:

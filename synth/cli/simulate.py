@@ -15,6 +15,7 @@ from synth.cli.common import (
     STEPS,
     add_spec_args,
     check_output,
+    folder_path,
     load,
     output_folder,
     progress,
@@ -40,7 +41,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=SEED, default=None)
     p.add_argument("--mode", choices=("paper", "path"), default="paper",
                    help="R* reading of the paper planner")
-    p.add_argument("--out", metavar="DIR", help="pictures and simulate.json (default out/NAME)")
+    p.add_argument("--out", metavar="DIR", type=folder_path,
+                   help="pictures and simulate.json (default out/NAME)")
     p.add_argument("--no-pictures", action="store_true", help="skip PNG/GIF output")
 
 

@@ -7,7 +7,7 @@ import json
 import time
 from pathlib import Path
 
-from synth.cli.common import EXIT_OK, check_solver_binary, emit_json, output_folder
+from synth.cli.common import EXIT_OK, check_solver_binary, emit_json, folder_path, output_folder
 
 NAME = "solve"
 HELP = "solve a spec (explicit IR solver, native slugs-compatible solver, upstream)"
@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--slugs", metavar="PATH",
                    help="solver binary (native: overrides tools/slugs/build/slugs; "
                         "slugs: the upstream binary, else $SLUGS)")
-    p.add_argument("-o", "--out", metavar="DIR",
+    p.add_argument("-o", "--out", metavar="DIR", type=folder_path,
                    help="also write the compiled files and NAME.solve.json to DIR")
     p.add_argument("--json", action="store_true", help="print the result as one JSON line")
 

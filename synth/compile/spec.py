@@ -312,31 +312,60 @@ def _syntax_error(src: SourceText, exc: UnexpectedInput) -> SpecError:
     elif isinstance(exc, UnexpectedCharacters):
         expected = set(exc.allowed or ())
         found = ""
-        ch = exc.char
-        if ch and not (" " < ch < "\x7f"):
-            what = "a byte-order mark (U+FEFF) inside the file" if ch == "\ufeff" else \
-                f"character {describe_char(ch)}"
-            return src.error(f"unexpected {what}; only ASCII outside quoted paths and "
-                             "comments", pos)
     else:
         expected, found = set(), ""
     text_line = src.text.splitlines()[line - 1] if line <= len(src.text.splitlines()) else ""
-    m = re.match(r"[A-Za-z_][A-Za-z0-9_]*|\S+", text_line[col - 1:])
+    rest = text_line[col - 1:]
+    odd = _odd_character(src, rest, Pos(line, col))
+    if odd is not None:
+        return odd
+    m = re.match(r"[A-Za-z_][A-Za-z0-9_]*|\S+", rest)
     word = m.group(0) if m else found
     words = _expected_words(expected)
     literal = [w.strip("'") for w in words if w.startswith("'")]
+    if word.startswith('"') and word.count('"') == 1 and rest.count('"') == 1:
+        return src.error('unterminated quoted path: close it with " on the same line', pos)
+    left = re.search(r"[+-]?[0-9]+$", text_line[:col - 1])
+    fraction = re.match(r"\.[0-9]*", rest)
+    if left and fraction:
+        got = left.group(0) + fraction.group(0)
+        return src.error(f"expected an integer, got '{got}'", Pos(line, col - len(left.group(0))))
     if word and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", word) and literal:
         close = difflib.get_close_matches(word, literal, n=1, cutoff=0.6)
         if word not in literal:
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            what = "unknown keyword" if not any(w == "a name" for w in words) else "unexpected"
+            known = word in set(keywords())
+            if known and col == 1 and word not in STATEMENT_WORDS:
+                return src.error(f"'{word}' cannot begin a statement (a statement is one "
+                                 "line: does it belong to the line above?)", pos)
+            hint = f" (did you mean '{close[0]}'?)" if close and not known else ""
+            what = ("unexpected" if known or any(w == "a name" for w in words)
+                    else "unknown keyword")
             msg = f"{what} '{word}'{hint}"
-            if not close:
+            if not hint:
                 msg += "; expected " + _join(words)
             return src.error(msg, pos)
     if word in ("", "\n") or found == "end of line":
         return src.error("unexpected end of line; expected " + _join(words), pos)
     return src.error(f"unexpected '{word}'; expected " + _join(words), pos)
+
+
+STATEMENT_WORDS = ("map", "abstraction", "agent", "target", "visibility", "belief", "always",
+                   "collision", "patrol", "planner", "region")
+
+
+def _odd_character(src: SourceText, rest: str, pos: Pos) -> SpecError | None:
+    """A non-ASCII character in the word at ``pos`` (outside quoted paths and comments), named
+    by its code point so invisible ones can be found."""
+    m = re.match(r"[^ \t]+", rest)
+    if not m:
+        return None
+    for k, ch in enumerate(m.group(0)):
+        if ord(ch) > 127:
+            what = ("byte-order mark (U+FEFF) inside the file" if ch == "\ufeff"
+                    else f"character {describe_char(ch)}")
+            return src.error(f"unexpected {what}; only ASCII outside quoted paths and "
+                             "comments", Pos(pos.line, pos.col + k))
+    return None
 
 
 def _join(words: list[str]) -> str:
@@ -636,6 +665,9 @@ def _build(src: SourceText, tree: Tree) -> Spec:
     _check_region_cycles(src, col.regions)
     f = col.fields
     end = Pos(1, 1)
+    if not tree.children:
+        raise src.error("the spec is empty: it needs a map, the agent, the target and a "
+                        "requirement (docs/spec-language.md)", end)
     required = (("map_path", 'a map: `map "maps/NAME.txt"`'),
                 ("agent_speed", "the agent's speed: `agent speed 1`"),
                 ("agent_start", "the agent's start: `agent start (0, 0)`"),

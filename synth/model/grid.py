@@ -178,6 +178,8 @@ def read_text_map(path: str | os.PathLike) -> str:
         raise MapError("the map path is a folder", file=path) from None
     except OSError as exc:
         raise MapError(f"cannot read map: {exc.strerror or exc}", file=path) from None
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise MapError("UTF-16 text; save the map as UTF-8 ('.' free, '#' obstacle)", file=path)
     if len(data) > 2 * MAX_MAP_CELLS:
         raise MapError(f"the file has {len(data):,} bytes, more than a map of at most "
                        f"{MAX_MAP_CELLS:,} cells", file=path)

@@ -19,13 +19,13 @@ CASES = sorted((FLAWED / "specs").glob("*.surv"))
 
 
 def expected(spec: Path) -> tuple[int, int, str]:
-    pos, msg = spec.with_suffix(".expected").read_text().strip().split(": ", 1)
+    pos, msg = spec.with_suffix(".expected").read_text(encoding="utf-8").strip().split(": ", 1)
     line, col = (int(x) for x in pos.split(":"))
     return line, col, msg
 
 
 def test_every_case_has_its_expected_message() -> None:
-    assert len(CASES) >= 30
+    assert len(CASES) >= 80
     assert sorted(p.stem for p in (FLAWED / "specs").glob("*.expected")) == [p.stem for p in CASES]
 
 
@@ -40,7 +40,11 @@ def test_a_flawed_spec_is_one_positioned_line_with_a_caret(spec: Path, tmp_path,
     first, *detail = err.splitlines()
     assert first.startswith(f"{spec}:{line}:{col}: "), first
     assert msg in first, first
-    source, caret = detail
-    assert source.strip() == spec.read_text().splitlines()[line - 1].strip()
-    assert caret.index("^") == col - 1 + 2  # two spaces of indent
+    text = spec.read_text(encoding="utf-8")
+    if not text.strip():  # an empty file has no line to show
+        assert detail == []
+    else:
+        source, caret = detail
+        assert source.strip() == text.splitlines()[line - 1].strip()
+        assert caret.index("^") == col - 1 + 2  # two spaces of indent
     assert not out.exists()

@@ -1,0 +1,2 @@
+# check compares slugs backends only
+synth check {specs}/tiny_room.surv --backend explicit

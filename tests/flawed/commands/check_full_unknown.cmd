@@ -1,0 +1,2 @@
+# --full maybe
+synth check {specs}/tiny_room.surv --full maybe

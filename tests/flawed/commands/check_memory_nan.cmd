@@ -1,0 +1,2 @@
+# --memory nan
+synth check {specs}/tiny_room.surv --memory nan

@@ -1,0 +1,2 @@
+# --plays=-3
+synth check {specs}/tiny_room.surv --plays=-3

@@ -1,0 +1,2 @@
+# --steps abc
+synth check {specs}/tiny_room.surv --steps abc

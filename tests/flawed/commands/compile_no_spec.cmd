@@ -1,0 +1,2 @@
+# compile without a spec
+synth compile

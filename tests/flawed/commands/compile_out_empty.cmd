@@ -1,0 +1,2 @@
+# an empty -o
+synth compile {specs}/tiny_room.surv -o ''

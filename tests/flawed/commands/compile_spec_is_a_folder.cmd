@@ -1,0 +1,2 @@
+# the spec is a folder
+synth compile {tmp}

@@ -1,0 +1,2 @@
+# no such spec
+synth compile {tmp}/nope.surv

@@ -1,0 +1,2 @@
+# an unknown option
+synth compile {specs}/tiny_room.surv --fast

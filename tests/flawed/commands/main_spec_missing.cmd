@@ -1,0 +1,2 @@
+# --spec names nothing
+synth main --spec {tmp}/nope.surv

@@ -1,0 +1,2 @@
+# --map names nothing
+synth reach {specs}/tiny_room.surv --map {tmp}/nope.txt

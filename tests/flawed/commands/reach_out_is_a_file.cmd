@@ -1,0 +1,3 @@
+# -o names a file
+@file out
+synth reach {specs}/tiny_room.surv -o {tmp}/out

@@ -1,0 +1,2 @@
+# --target on an obstacle
+synth reach {specs}/tiny_ring.surv --target 2,2

@@ -1,0 +1,2 @@
+# --mode that does not exist
+synth reach {specs}/tiny_room.surv --mode exact

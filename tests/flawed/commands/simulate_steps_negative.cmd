@@ -1,0 +1,2 @@
+# --steps -1
+synth simulate {specs}/tiny_room.surv --steps -1

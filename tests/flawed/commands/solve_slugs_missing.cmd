@@ -1,0 +1,2 @@
+# --slugs names nothing
+synth solve {specs}/tiny_room.surv --backend native --slugs {tmp}/none

@@ -1,0 +1,2 @@
+# a subcommand that does not exist
+synth verify {specs}/tiny_room.surv
