@@ -125,15 +125,34 @@ class EvasiveTarget:
 class ScriptedTarget:
     """Follows a file of ``row col`` lines (one location per step; the last one repeats).
 
-    A listed location that is not a legal target move is an error naming the file and line.
+    Format (docs/spec-language.md, "patrol window and planner"): UTF-8 text (a leading
+    byte-order mark is accepted), one game-grid cell per line as ``row col`` or ``row, col``
+    (blocks under an abstraction), ``#`` starts a comment, blank lines are skipped.  The line of
+    step i is the target's i-th move, so it must be a legal target move from the location before
+    (the first from the target's start); a listed location that is not is an error naming the
+    file and line.  At most :data:`MAX_SCRIPT_LINES` lines.
     """
+
+    MAX_SCRIPT_LINES = 1_000_000
 
     def __init__(self, path: str) -> None:
         self.path = path
         try:
-            lines = Path(path).read_text().splitlines()
+            data = Path(path).read_bytes()
+            if b"\x00" in data[:4096]:
+                raise SynthError("binary data, not a target script ('row col' lines)",
+                                 file=path)
+            lines = data.decode("utf-8-sig").splitlines()
+        except IsADirectoryError:
+            raise SynthError("cannot read target script: it is a folder", file=path) from None
         except OSError as exc:
-            raise SynthError(f"cannot read target script: {exc}", file=path) from None
+            raise SynthError(f"cannot read target script: {exc.strerror or exc}",
+                             file=path) from None
+        except UnicodeDecodeError:
+            raise SynthError("cannot read target script: not UTF-8 text", file=path) from None
+        if len(lines) > self.MAX_SCRIPT_LINES:
+            raise SynthError(f"the target script has {len(lines):,} lines; at most "
+                             f"{self.MAX_SCRIPT_LINES:,}", file=path)
         self.cells: list[tuple[int, int, int]] = []
         for i, line in enumerate(lines, start=1):
             text = line.split("#", 1)[0].strip()
@@ -141,7 +160,8 @@ class ScriptedTarget:
                 continue
             parts = text.replace(",", " ").split()
             if len(parts) != 2 or not all(p.lstrip("-").isdigit() for p in parts):
-                raise SynthError("expected 'row col'", file=path, line=i, col=1)
+                raise SynthError(f"expected 'row col', got {text[:40]!r}", file=path, line=i,
+                                 col=1)
             self.cells.append((i, int(parts[0]), int(parts[1])))
         if not self.cells:
             raise SynthError("empty target script", file=path, line=1, col=1)

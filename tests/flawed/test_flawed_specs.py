@@ -48,3 +48,25 @@ def test_a_flawed_spec_is_one_positioned_line_with_a_caret(spec: Path, tmp_path,
         assert source.strip() == text.splitlines()[line - 1].strip()
         assert caret.index("^") == col - 1 + 2  # two spaces of indent
     assert not out.exists()
+
+
+def test_accepted_variants(tmp_path, monkeypatch, capsys) -> None:
+    """Not flaws: a UTF-8 byte-order mark and Windows line ends in a spec; a scripted target
+    file beside the spec (resolved from the spec's folder, like the map), itself with a
+    byte-order mark, run from another working directory."""
+    from support import MAPS
+
+    room = (MAPS / "tiny_room.txt").as_posix()
+    text = (f'map "{room}"\r\nagent speed 1 start (0, 0)\r\ntarget speed 1 start (2, 3)\r\n'
+            'always belief <= 1\r\nplanner steps 3 target scripted "moves.txt"\r\n')
+    d = tmp_path / "specs"
+    d.mkdir()
+    (d / "s.surv").write_bytes(b"\xef\xbb\xbf" + text.encode())
+    (d / "moves.txt").write_bytes("\ufeff# row col\n1 3\n1, 2\n".encode())
+    elsewhere = tmp_path / "cwd"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert main(["compile", str(d / "s.surv"), "-o", str(tmp_path / "out")]) == 0
+    rc = main(["simulate", str(d / "s.surv"), "--no-pictures", "--out", str(tmp_path / "sim")])
+    assert rc == 0, capsys.readouterr().err
+    assert (tmp_path / "sim" / "run.json").exists()
