@@ -40,7 +40,8 @@ def session():
 def server(session):
     session.reset()
     srv = PlayServer(session, "127.0.0.1", 0)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
+    thread = threading.Thread(target=srv.serve_forever, kwargs={"poll_interval": 0.05},
+                              daemon=True)
     thread.start()
     yield srv
     srv.shutdown()
@@ -154,7 +155,7 @@ def test_reset_starts_a_new_game(server):
     assert status == 200 and reply["step"] == 0 and reply["game"] >= 2
 
 
-def test_play_command_binds_localhost_and_rejects_bad_input(tmp_path):
+def test_play_command_binds_localhost():
     proc = subprocess.Popen([sys.executable, "-m", "synth", "play", str(SPEC), "--port", "0"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -163,11 +164,24 @@ def test_play_command_binds_localhost_and_rejects_bad_input(tmp_path):
     finally:
         proc.terminate()
         proc.wait(10)
-    r = subprocess.run([sys.executable, "-m", "synth", "play", str(SPEC), "--port", "70000"],
-                       capture_output=True, text=True)
-    assert r.returncode == 2 and "--port" in r.stderr and "Traceback" not in r.stderr
-    missing = tmp_path / "nope.surv"
-    r = subprocess.run([sys.executable, "-m", "synth", "play", str(missing)],
-                       capture_output=True, text=True)
-    assert r.returncode == 2 and "nope.surv" in r.stderr and "Traceback" not in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_play_command_rejects_bad_input(tmp_path, capsys):
+    from synth.cli import main
+
+    def play(*args: str) -> tuple[int, str]:
+        try:
+            code = main(["play", *args])
+        except SystemExit as exc:  # argparse's usage errors
+            code = int(exc.code)
+        return code, capsys.readouterr().err
+
+    code, err = play(str(SPEC), "--port", "70000")
+    assert code == 2 and "--port" in err and "Traceback" not in err
+    code, err = play(str(tmp_path / "nope.surv"))
+    assert code == 2 and "nope.surv" in err and len(err.strip().splitlines()) == 1
+    with socket.socket() as taken:  # a port in use: one line, exit 2
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        code, err = play(str(SPEC), "--port", str(taken.getsockname()[1]))
+    assert code == 2 and "cannot listen" in err and len(err.strip().splitlines()) == 1

@@ -37,7 +37,7 @@ def winning_game(seed: int, h: int, w: int, va: int, k: int, objective: str, reg
         a, t = (int(x) for x in rng.integers(0, arena.n, size=2))
         part = block_regions(arena, regions, regions) if regions > 1 else None
         game = build_game(arena, k=k, agent_start=a, target_start=t, regions=part)
-        sol = solve(game, objective, k_live=k - 1 if objective != "G" else None)
+        sol = solve(game, objective, k_live=k if objective != "G" else None)
         if sol.realizable:
             return grid, game, sol
     return None
