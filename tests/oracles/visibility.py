@@ -133,3 +133,44 @@ def visibility_matrix(free: np.ndarray) -> np.ndarray:
                       - blocked[hi_r + 1, lo_c] + blocked[lo_r, lo_c])
             out[x, y] = out[y, x] = inside == 0 or sees(free, cells[x], cells[y])
     return out
+
+
+def random_maps(first: int, count: int, max_side: int = 6):
+    """Random small maps (2 to ``max_side`` cells a side, 10 to 45 % obstacles, connected free
+    space), deterministic in the seed."""
+    from support import random_grid
+
+    for seed in range(first, first + count):
+        rng = np.random.default_rng(seed)
+        h, w = (int(x) for x in rng.integers(2, max_side + 1, 2))
+        yield random_grid(seed, h, w, float(rng.uniform(0.1, 0.45)))
+
+
+def compare(maps, field_of_view) -> tuple[int, int, list]:
+    """``field_of_view(free, r, c)`` (a boolean grid) against :func:`visibility_matrix` on every
+    ordered pair of every map: (maps, pairs, the maps that differ)."""
+    n_maps = pairs = 0
+    differ = []
+    for g in maps:
+        ref = visibility_matrix(g.free)
+        cells = np.argwhere(g.free)
+        raw = np.array([field_of_view(g.free, int(r), int(c))[g.free] for r, c in cells])
+        n_maps += 1
+        pairs += ref.size
+        if not np.array_equal(raw, ref):
+            differ.append(g)
+    return n_maps, pairs, differ
+
+
+if __name__ == "__main__":  # python tests/oracles/visibility.py MAPS MAX_SIDE
+    import sys
+    import time
+
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parents[1]))
+    from synth.model.visibility import permissive_fov
+
+    count, side = int(sys.argv[1]), int(sys.argv[2])
+    t0 = time.perf_counter()
+    n, pairs, differ = compare(random_maps(0, count, side), permissive_fov)
+    print(f"{n} maps of 2-{side} cells a side, {pairs:,} ordered pairs: {len(differ)} maps "
+          f"differ from tcod's FOV_PERMISSIVE_8 ({time.perf_counter() - t0:.0f} s)")

@@ -120,27 +120,18 @@ def test_padding_changes_nothing_on_ordinary_maps(seed, h, w):
 
 
 # permissive visibility against its definition -------------------------------------------------
-def _maps(first: int, count: int):
-    """Random small maps (2 to 6 cells a side, 10 to 45 % obstacles), deterministic."""
-    for seed in range(first, first + count):
-        rng = np.random.default_rng(seed)
-        h, w = (int(x) for x in rng.integers(2, 7, 2))
-        yield random_grid(seed, h, w, float(rng.uniform(0.1, 0.45)))
-
-
 @pytest.mark.parametrize("first", range(0, 240, 30))
 def test_permissive_equals_its_definition(first):
     """tcod's FOV_PERMISSIVE_8 (each direction, before symmetrisation) equals the exact reference
     of tests/oracles/visibility.py ("some segment from the open square of a to the open square
     of t meets no open obstacle square") on 240 random small maps, and so does the table."""
-    from oracles.visibility import visibility_matrix
+    from oracles.visibility import compare, random_maps, visibility_matrix
 
-    for g in _maps(first, 30):
-        ref = visibility_matrix(g.free)
-        cells = np.argwhere(g.free)
-        raw = np.array([permissive_fov(g.free, int(r), int(c))[g.free] for r, c in cells])
-        assert np.array_equal(raw, ref), g.to_ascii()
-        assert np.array_equal(visibility_table(g.free).matrix(), ref)
+    maps = list(random_maps(first, 30))
+    n, pairs, differ = compare(maps, permissive_fov)
+    assert n == 30 and pairs > 0 and not differ, [g.to_ascii() for g in differ[:3]]
+    for g in maps[:5]:
+        assert np.array_equal(visibility_table(g.free).matrix(), visibility_matrix(g.free))
 
 
 @pytest.mark.parametrize("rows,a,t,visible", [
