@@ -4,17 +4,22 @@ Building the block abstraction of a large map needs one field of view per fine f
 later run with the same map content, block size, speeds and visibility model loads the arena from
 ``$SYNTH_CACHE`` (default ``~/.cache/surveillance-synth``) instead; ``SYNTH_CACHE=off`` disables
 the cache.  The key holds the map's content, the request, :data:`ARENA_VERSION` (bumped whenever
-the arena construction changes), :data:`~synth.model.visibility.VISIBILITY_VERSION` and tcod's
-version.  Entries are written atomically; an entry that cannot be read for any reason is rebuilt.
-The arena's name comes from the request, never from the entry.
+the arena construction changes), a digest of the source of the modules that build arenas
+(:func:`code_digest`, so a change nobody bumped for still misses the cache),
+:data:`~synth.model.visibility.VISIBILITY_VERSION` and tcod's version.  Entries are written
+atomically; an entry that cannot be read for any reason (not a zip, truncated, a folder, arrays
+that do not make an arena) is rebuilt, and a cache that cannot be written is not an error.  The
+arena's name comes from the request, never from the entry.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import io
 import os
 from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +29,31 @@ from synth.model.grid import GridMap, atomic_write_bytes
 from synth.model.visibility import TCOD_VERSION, VISIBILITY_VERSION
 
 ARENA_VERSION = 2
+# the modules whose code builds an arena: any change to their source is a new key
+ARENA_MODULES = ("synth.model.grid", "synth.model.moves", "synth.model.visibility",
+                 "synth.model.arena", "synth.model.abstraction", "synth.model.serialize",
+                 "synth.model.cache")
+
+
+def source_digest(paths: list[Path]) -> str:
+    """SHA-256 of the files' bytes (empty where a file cannot be read)."""
+    h = hashlib.sha256()
+    for path in paths:
+        try:
+            h.update(path.read_bytes())
+        except OSError:
+            h.update(b"?")
+    return h.hexdigest()[:16]
+
+
+@lru_cache(maxsize=1)
+def code_digest() -> str:
+    """The digest of the :data:`ARENA_MODULES` sources, so that a change to the arena's code
+    cannot be served an entry built by the old code, whether or not ARENA_VERSION was bumped."""
+    import importlib
+
+    return source_digest([Path(importlib.import_module(m).__file__ or "")
+                          for m in ARENA_MODULES])
 
 
 def cache_dir() -> Path | None:
@@ -35,19 +65,19 @@ def cache_dir() -> Path | None:
 
 def arena_key(grid: GridMap, *parts: object) -> str:
     h = hashlib.sha256()
-    h.update(f"arena{ARENA_VERSION}|vis{VISIBILITY_VERSION}|tcod{TCOD_VERSION}|"
-             f"{grid.shape}|".encode())
+    h.update(f"arena{ARENA_VERSION}|code{code_digest()}|vis{VISIBILITY_VERSION}|"
+             f"tcod{TCOD_VERSION}|{grid.shape}|".encode())
     h.update(np.packbits(grid.free).tobytes())
     h.update(repr(parts).encode())
     return h.hexdigest()[:32]
 
 
 def cached_arena(grid: GridMap, build: Callable[[], Arena], *parts: object, name: str) -> Arena:
-    """``build()``, or the cached arena for (map content, ``parts``), named ``name`` (the name
-    ``build()`` gives)."""
+    """``build()``, or the cached arena for (map content, ``parts``); named ``name`` either way
+    (the request's name, never the entry's or ``build()``'s)."""
     folder = cache_dir()
     if folder is None:
-        return build()
+        return _named(build(), name)
     path = folder / f"arena-{arena_key(grid, *parts)}.npz"
     if path.exists():
         try:
@@ -63,5 +93,8 @@ def cached_arena(grid: GridMap, build: Callable[[], Arena], *parts: object, name
         atomic_write_bytes(path, buf.getvalue())
     except OSError:
         pass  # a read-only cache is not an error
-    return arena
+    return _named(arena, name)
 
+
+def _named(arena: Arena, name: str) -> Arena:
+    return arena if arena.name == name else dataclasses.replace(arena, name=name)

@@ -1,0 +1,66 @@
+"""The arena cache: its key follows the code, the versions and the request; every unreadable
+entry is rebuilt; an unwritable cache is not an error (the round trip and the version keys are in
+tests/semantics/test_game.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+from support import random_grid
+
+import synth.model.cache as cache
+from synth.model.abstraction import block_arena
+
+
+def test_the_key_follows_the_code(tmp_path, monkeypatch) -> None:
+    grid = random_grid(3, 8, 8)
+    key = cache.arena_key(grid, "block", 2)
+    monkeypatch.setattr(cache, "code_digest", lambda: "changed")
+    assert cache.arena_key(grid, "block", 2) != key
+    a, b = tmp_path / "a.py", tmp_path / "b.py"
+    a.write_text("x = 1\n")
+    b.write_text("y = 2\n")
+    before = cache.source_digest([a, b])
+    a.write_text("x = 1  # a comment\n")
+    assert cache.source_digest([a, b]) != before
+    assert cache.source_digest([tmp_path / "missing.py"]) == cache.source_digest(
+        [tmp_path / "also_missing.py"])
+
+
+def test_every_unreadable_entry_is_rebuilt(tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("SYNTH_CACHE", str(tmp_path))
+    grid = random_grid(4, 8, 8)
+    calls = []
+
+    def build():
+        calls.append(1)
+        return block_arena(grid, 2, 1, 1)
+
+    first = cache.cached_arena(grid, build, "block", 2, 1, 1, name="g/2")
+    entry = next(tmp_path.glob("arena-*.npz"))
+    good = entry.read_bytes()
+    # arrays that load but do not make an arena (an asymmetric visibility matrix)
+    with np.load(entry) as f:
+        d = {k: f[k] for k in f.files}
+    d["arena_vis"] = np.packbits(np.triu(np.ones((first.n, first.n), dtype=bool)), axis=1)
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, **d)
+    for damage in ("folder", bad.read_bytes(), good[:100]):
+        entry.unlink() if entry.is_file() else entry.rmdir()
+        if damage == "folder":
+            entry.mkdir()
+        else:
+            entry.write_bytes(damage)
+        before = len(calls)
+        again = cache.cached_arena(grid, build, "block", 2, 1, 1, name="g/2")
+        assert len(calls) == before + 1, damage if isinstance(damage, str) else len(damage)
+        assert np.array_equal(again.vis, first.vis)
+
+
+def test_an_unwritable_cache_is_not_an_error(tmp_path, monkeypatch) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("SYNTH_CACHE", str(blocker / "cache"))
+    grid = random_grid(5, 6, 6)
+    arena = cache.cached_arena(grid, lambda: block_arena(grid, 2, 1, 1), "block", 2, 1, 1,
+                               name="g/2")
+    assert arena.n > 0 and arena.name == "g/2"
