@@ -27,17 +27,25 @@ states, seeded with the initial knowledge.
 Arrays (all immutable numpy):
 
 * ``beliefs``: uint64 masks of the nb beliefs, ascending (at most 64 regions);
+* ``belief_hidden``: |gamma(b) minus V(l)| as an (n, nb) int32 matrix;
+* ``init_agent`` and ``init_values``: the initial states (init_agent, v) for v in init_values;
+  the environment picks one of them (an initial observation of a set-valued target start).
+
+Computed on first use, since they grow with the number of states (n * n_values) rather than
+with the arena (a symbolic backend never needs them):
+
 * ``env_ptr``, ``env_succ``: CSR over states s = l_a * n_values + v listing the successor values
   (ascending; concrete ones first, the belief last);
 * ``hidden``: |gamma(v) minus V(l_a)| as an (n, n_values) int32 matrix; p_k is
-  ``hidden <= k`` (:meth:`BeliefGame.p`, :attr:`BeliefGame.safe`);
-* ``init_agent`` and ``init_values``: the initial states (init_agent, v) for v in init_values;
-  the environment picks one of them (an initial observation of a set-valued target start).
+  ``hidden <= k`` (:meth:`BeliefGame.p`, :attr:`BeliefGame.safe`).
+
+:meth:`BeliefGame.env_successors` of a single state needs neither.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -57,12 +65,11 @@ class BeliefGame:
     k: int
     collision: str
     beliefs: np.ndarray
-    env_ptr: np.ndarray
-    env_succ: np.ndarray
-    hidden: np.ndarray
+    belief_hidden: np.ndarray
     init_agent: int
     init_values: np.ndarray
     target_start: np.ndarray = field(repr=False)
+    chunk: int = 256
 
     # sizes -------------------------------------------------------------------------------------
     @property
@@ -108,8 +115,61 @@ class BeliefGame:
         return "belief over regions {" + ", ".join(map(str, self.belief_regions(value))) + "}"
 
     def env_successors(self, agent: int, value: int) -> np.ndarray:
-        s = self.state(agent, value)
-        return self.env_succ[self.env_ptr[s] : self.env_ptr[s + 1]]
+        """The successor values of (agent, value), ascending (from the CSR arrays when they
+        are built, else computed for this state alone)."""
+        if "env_ptr" in self.__dict__:
+            s = self.state(agent, value)
+            return self.env_succ[self.env_ptr[s] : self.env_ptr[s + 1]]
+        T = self.target_successors(value)
+        vis = self.arena.vis[agent]
+        seen = np.flatnonzero(T & vis)
+        hidden = T & ~vis
+        if not hidden.any():
+            return seen
+        mask = int(np.bitwise_or.reduce(_region_bits(self.regions[hidden])))
+        return np.append(seen, self.value_of_mask(mask)).astype(np.int64)
+
+    def target_successors(self, value: int) -> np.ndarray:
+        """succ_t(gamma(value)) as a boolean mask over locations."""
+        tm = self.arena.target_moves
+        cells = np.flatnonzero(self.gamma(value))
+        out = np.zeros(self.n, dtype=bool)
+        for c in cells.tolist():
+            out[tm.indices[tm.indptr[c] : tm.indptr[c + 1]]] = True
+        return out
+
+    # arrays that grow with the states, built on first use -----------------------------------
+    @cached_property
+    def _environment(self) -> tuple[np.ndarray, np.ndarray]:
+        vis = self.arena.vis
+        tm = self.arena.target_moves.tocsr()
+        tm.sort_indices()
+        steps = _TargetSteps.of(tm, _region_bits(self.regions))
+        closure = BeliefClosure(self.beliefs, [self.target_successors(self.n + i)
+                                               for i in range(len(self.beliefs))],
+                                [_alpha_rows(~vis & self.target_successors(self.n + i)[None, :],
+                                             _region_bits(self.regions))
+                                 for i in range(len(self.beliefs))])
+        env_ptr, env_succ = environment_successors(vis, steps, closure, self.chunk)
+        env_ptr.setflags(write=False)
+        env_succ.setflags(write=False)
+        return env_ptr, env_succ
+
+    @cached_property
+    def env_ptr(self) -> np.ndarray:
+        return self._environment[0]
+
+    @cached_property
+    def env_succ(self) -> np.ndarray:
+        return self._environment[1]
+
+    @cached_property
+    def hidden(self) -> np.ndarray:
+        out = np.empty((self.n, self.n_values), dtype=np.int32)
+        out[:, : self.n] = ~self.arena.vis
+        out[:, self.n :] = self.belief_hidden
+        out.setflags(write=False)
+        return out
 
     def agent_successors(self, agent: int) -> np.ndarray:
         m = self.arena.agent_moves
@@ -122,7 +182,10 @@ class BeliefGame:
         ``forbidden`` rule.
         """
         k = self.k if k is None else k
-        out = self.hidden <= k
+        out = np.empty((self.n, self.n_values), dtype=bool)
+        # a seen target hides at most its own cell: |{c} minus V(l)| = 1 - vis(l, c)
+        out[:, : self.n] = True if k >= 1 else self.arena.vis
+        out[:, self.n :] = self.belief_hidden <= k
         if self.collision == "forbidden":
             v = np.arange(self.n_values)
             where = self.singleton_location()
@@ -192,18 +255,26 @@ class _TargetSteps:
         return cls(cell, padded, valid, np.where(valid, bits[cell], np.uint64(0)))
 
 
-def hidden_successor_masks(vis: np.ndarray, steps: _TargetSteps, chunk: int) -> np.ndarray:
-    """alpha(succ_t(c) minus V(l)) for every agent location l and target cell c, an (n, n)
-    uint64 matrix: the belief after a target seen at c moves out of sight (0: none hidden)."""
+def hidden_successor_masks(vis: np.ndarray, steps: _TargetSteps, a0: int, a1: int
+                           ) -> np.ndarray:
+    """alpha(succ_t(c) minus V(l)) for every agent location l in a0..a1-1 and target cell c, an
+    (a1 - a0, n) uint64 matrix: the belief after a target seen at c moves out of sight (0:
+    none hidden)."""
+    hidden = ~vis[a0:a1][:, steps.cell] & steps.valid[None]  # (ch, n, dmax)
+    acc = np.zeros((a1 - a0, vis.shape[0]), dtype=np.uint64)
+    for j in range(steps.cell.shape[1]):
+        acc |= np.where(hidden[:, :, j], steps.bits[None, :, j], np.uint64(0))
+    return acc
+
+
+def seen_belief_masks(vis: np.ndarray, steps: _TargetSteps, chunk: int) -> set[int]:
+    """Every nonzero alpha(succ_t(c) minus V(l)) over all (l, c): the beliefs that arise from a
+    seen target (one chunk of agents at a time, keeping only the distinct masks)."""
     n = vis.shape[0]
-    out = np.zeros((n, n), dtype=np.uint64)
+    out: set[int] = set()
     for a0 in range(0, n, chunk):
-        a1 = min(n, a0 + chunk)
-        hidden = ~vis[a0:a1][:, steps.cell] & steps.valid[None]  # (ch, n, dmax)
-        acc = np.zeros((a1 - a0, n), dtype=np.uint64)
-        for j in range(steps.cell.shape[1]):
-            acc |= np.where(hidden[:, :, j], steps.bits[None, :, j], np.uint64(0))
-        out[a0:a1] = acc
+        out.update(int(x) for x in np.unique(hidden_successor_masks(vis, steps, a0,
+                                                                    min(n, a0 + chunk))) if x)
     return out
 
 
@@ -246,8 +317,8 @@ def belief_closure(vis: np.ndarray, tm: sp.csr_matrix, regions: np.ndarray,
                          [hidden_masks[int(b)] for b in beliefs])
 
 
-def environment_successors(vis: np.ndarray, steps: _TargetSteps, conc_masks: np.ndarray,
-                           closure: BeliefClosure, chunk: int) -> tuple[np.ndarray, np.ndarray]:
+def environment_successors(vis: np.ndarray, steps: _TargetSteps, closure: BeliefClosure,
+                           chunk: int) -> tuple[np.ndarray, np.ndarray]:
     """The successor values of every state (l, v), as CSR arrays ``(env_ptr, env_succ)`` over
     states s = l * n_values + v, successors ascending: every visible c' in succ_t(gamma(v)) as
     "seen at c'", then the belief alpha(succ_t(gamma(v)) minus V(l)) if it is nonempty.
@@ -272,7 +343,7 @@ def environment_successors(vis: np.ndarray, steps: _TargetSteps, conc_masks: np.
         ai, ci, ji = np.nonzero(seen)
         s = (ags[ai] * nv + ci).astype(np.int64)
         parts.append(s * nv + steps.padded[ci, ji])
-        cm = conc_masks[a0:a1]
+        cm = hidden_successor_masks(vis, steps, a0, a1)
         ai, ci = np.nonzero(cm)
         s = (ags[ai] * nv + ci).astype(np.int64)
         parts.append(s * nv + value_index(cm[ai, ci]))
@@ -292,14 +363,12 @@ def environment_successors(vis: np.ndarray, steps: _TargetSteps, conc_masks: np.
     return env_ptr, np.concatenate(succ_parts)
 
 
-def hidden_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int, beliefs: np.ndarray
-                  ) -> np.ndarray:
-    """|gamma(v) minus V(l)| for every state, an (n, n_values) int32 matrix (p_k is ``<= k``)."""
+def belief_hidden_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int,
+                         beliefs: np.ndarray) -> np.ndarray:
+    """|gamma(b) minus V(l)| for every location l and belief b, an (n, nb) int32 matrix."""
     n = vis.shape[0]
-    nbel = len(beliefs)
-    out = np.zeros((n, n + nbel), dtype=np.int32)
-    out[:, :n] = ~vis
-    if nbel:
+    out = np.zeros((n, len(beliefs)), dtype=np.int32)
+    if len(beliefs):
         region_size = np.bincount(regions, minlength=n_regions)
         onehot = np.zeros((n, n_regions), dtype=np.int64)
         onehot[np.arange(n), regions] = 1
@@ -307,7 +376,7 @@ def hidden_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int, beliefs:
         hidden_per_region = region_size[None, :] - visible_per_region
         member = ((beliefs[:, None] >> np.arange(n_regions, dtype=np.uint64)[None, :])
                   & np.uint64(1))
-        out[:, n:] = hidden_per_region @ member.astype(np.int64).T  # (agent, belief)
+        out[:] = hidden_per_region @ member.astype(np.int64).T  # (agent, belief)
     return out
 
 
@@ -374,23 +443,21 @@ def build_game(
     tm.sort_indices()
 
     steps = _TargetSteps.of(tm, bits)
-    conc_masks = hidden_successor_masks(vis, steps, chunk)
-    seeds = {int(x) for x in np.unique(conc_masks) if x}
+    seeds = seen_belief_masks(vis, steps, chunk)
     start_mask = initial_belief(vis, agent_start, tstart, bits)
     if start_mask:
         seeds.add(start_mask)
     closure = belief_closure(vis, tm, regions, seeds)
-    env_ptr, env_succ = environment_successors(vis, steps, conc_masks, closure, chunk)
-    hidden = hidden_counts(vis, regions, m, closure.beliefs)
-    init_values = initial_values(vis, agent_start, tstart, bits, closure.beliefs)
-
     beliefs = closure.beliefs
-    for arr in (beliefs, env_ptr, env_succ, hidden, init_values, regions, tstart):
+    belief_hidden = belief_hidden_counts(vis, regions, m, beliefs)
+    init_values = initial_values(vis, agent_start, tstart, bits, beliefs)
+
+    for arr in (beliefs, belief_hidden, init_values, regions, tstart):
         arr.setflags(write=False)
     return BeliefGame(
         arena=arena, regions=regions, n_regions=m, k=k, collision=collision, beliefs=beliefs,
-        env_ptr=env_ptr, env_succ=env_succ, hidden=hidden, init_agent=int(agent_start),
-        init_values=init_values, target_start=tstart,
+        belief_hidden=belief_hidden, init_agent=int(agent_start), init_values=init_values,
+        target_start=tstart, chunk=chunk,
     )
 
 

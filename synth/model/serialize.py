@@ -1,7 +1,8 @@
 """Compact serialisation of the game IR: one compressed ``.npz`` file.
 
 ``save_game(game, path)`` writes the arena's arrays (packed visibility, CSR move relations, block
-members) and the game's arrays (regions, beliefs, environment CSR, hidden counts, initial states);
+members) and the game's arrays (regions, beliefs, their hidden counts, initial states; the
+environment CSR is rebuilt on demand);
 ``load_game(path)`` rebuilds an identical :class:`~synth.model.game.BeliefGame`.  Writing is
 atomic (temporary file, then rename).
 """
@@ -18,7 +19,7 @@ from synth.model.arena import Arena
 from synth.model.game import BeliefGame
 from synth.model.grid import atomic_write_bytes
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 
 def save_game(game: BeliefGame, path: str | os.PathLike) -> None:
@@ -27,7 +28,7 @@ def save_game(game: BeliefGame, path: str | os.PathLike) -> None:
         format_version=np.asarray(FORMAT_VERSION),
         regions=game.regions, n_regions=np.asarray(game.n_regions), k=np.asarray(game.k),
         collision=np.asarray(game.collision), beliefs=game.beliefs,
-        env_ptr=game.env_ptr, env_succ=game.env_succ, hidden=game.hidden,
+        belief_hidden=game.belief_hidden,
         init_agent=np.asarray(game.init_agent), init_values=game.init_values,
         target_start=game.target_start, name=np.asarray(game.arena.name),
     )
@@ -47,7 +48,7 @@ def load_game(path: str | os.PathLike) -> BeliefGame:
     arena = Arena.from_arrays(d, name=str(d["name"]))
     return BeliefGame(
         arena=arena, regions=d["regions"], n_regions=int(d["n_regions"]), k=int(d["k"]),
-        collision=str(d["collision"]), beliefs=d["beliefs"], env_ptr=d["env_ptr"],
-        env_succ=d["env_succ"], hidden=d["hidden"], init_agent=int(d["init_agent"]),
+        collision=str(d["collision"]), beliefs=d["beliefs"], belief_hidden=d["belief_hidden"],
+        init_agent=int(d["init_agent"]),
         init_values=d["init_values"], target_start=d["target_start"],
     )

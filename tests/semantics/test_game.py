@@ -98,15 +98,22 @@ def test_winning_region_is_closed_and_safe(seed, h, w, va, vt, k, part):
         _check_closed(game, sol.winning)
 
 
-@given(seeds, st.integers(2, 6), st.integers(2, 6), speeds, speeds)
-def test_environment_successors_follow_the_observation_rule(seed, h, w, va, vt):
+@given(seeds, st.integers(2, 6), st.integers(2, 6), speeds, speeds, st.booleans())
+def test_environment_successors_follow_the_observation_rule(seed, h, w, va, vt, csr):
+    """Both roads to a state's successors (the CSR arrays of all states, and one state computed
+    alone, as large games do) follow the rule and agree."""
     grid = random_grid(seed, h, w)
     arena = grid_arena(grid, va, vt)
     game = build_game(arena, k=1, agent_start=0, target_start=0, regions=block_regions(arena, 2, 2))
+    alone = build_game(arena, k=1, agent_start=0, target_start=0,
+                       regions=block_regions(arena, 2, 2))
+    if csr:
+        assert len(game.env_ptr) == game.n_states + 1  # build the CSR first
     tm = arena.target_moves
     for a in range(game.n):
         for v in range(game.n_values):
             succ = game.env_successors(a, v)
+            assert np.array_equal(succ, alone.env_successors(a, v))
             T = (game.gamma(v).astype(int) @ tm.toarray()) > 0
             assert np.all(np.diff(succ) > 0)
             concrete = succ[succ < game.n]
@@ -117,6 +124,7 @@ def test_environment_successors_follow_the_observation_rule(seed, h, w, va, vt):
             if hidden.any():
                 assert set(game.belief_regions(int(beliefs[0]))) == set(
                     game.regions[hidden].tolist())
+    assert "env_ptr" not in alone.__dict__  # a single state never builds the arrays of all
 
 
 def test_p_k_counts_hidden_cells():
