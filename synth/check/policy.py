@@ -57,7 +57,7 @@ from synth.solve.explicit import Solution
 
 # measured peak of the explicit concrete check (build + solve): bytes per environment edge, and a
 # fixed part (docs/semantics.md, "What the check covers")
-BYTES_PER_EDGE = 16
+BYTES_PER_EDGE = 18
 BASE_BYTES = 300 * 2**20
 MAX_BUDGET = 8 * 2**30
 
