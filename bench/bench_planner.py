@@ -109,7 +109,8 @@ class Oracle(RecedingController):
         forecast = [region.column(t).astype(float) for t in later]
         forecast += [forecast[-1] if forecast else region.column(self.future[i]).astype(float)
                      ] * (H - 1 - len(forecast))
-        d = self.planner.plan(ep.agent, value_next, ep.agents, forecast=forecast)
+        d = self.planner.plan(ep.agent, value_next, ep.agents, forecast=forecast,
+                              value=ep.value)
         return d.path[0], d
 
 

@@ -245,7 +245,8 @@ class RecedingController:
             else:
                 first = self.solution.safe_moves(ep.agent, value_next, goal=self.goals.current,
                                                  value=ep.value)
-        d = self.planner.plan(ep.agent, value_next, ep.agents, first_moves=first)
+        d = self.planner.plan(ep.agent, value_next, ep.agents, first_moves=first,
+                              value=ep.value)
         return d.path[0], d
 
 

@@ -17,10 +17,16 @@ m_(j+1) in succ_a(m_j); its value is the receding gain it collects,
 where Omega_j is the window of the K vantage points before m_j (the agent's own history followed by
 m_1 ... m_(j-1)), g^K the gain of paper eq. 1 (exact, or the CNN of V-C, passed in), F_0 = 1 on the
 shield and F_j the forecast that m_(j+1) is still safe after j unseen target moves; steps after
-the first with F_j(m) < theta are not considered.  The search is a beam search: at every depth
-each of the B best partial paths is extended by its B best next moves (by their own term of J),
-and of all extensions the B best are kept, at most one per (first move, last location).  The
-agent takes m_1 of the best path.  Ties prefer staying, then the lower location index.
+the first with F_j(m) < theta are not considered.  Two kinds of candidates compete:
+
+* a beam search over safe moves: at every depth each of the B best partial paths is extended by
+  its B best next moves (by their own term of J), and of all extensions the B best are kept, at
+  most one per (first move, last location);
+* the witness paths of R*(l, v) up to H steps (the paper's candidates, paper V-B, from the state
+  before the target's move): every step of those is safe whatever the target does, so F = 1 on
+  all of them.
+
+The agent takes m_1 of the best candidate.  Ties prefer staying, then the lower location index.
 
 Only m_1 is executed, and it is checked against the shield of the value actually observed, so the
 look-ahead may be wrong about the target without any risk: the planner never leaves W.  With
@@ -44,6 +50,7 @@ from synth.model.visibility import VisibilityModel
 from synth.plan.planner import Decision, vantage_cells
 from synth.plan.shield import Shield
 from synth.plan.views import FunctionGain, GainFunction, ViewTable, WindowGain
+from synth.region.reach import maximal_reach_set
 from synth.region.winning import WinningRegion
 
 
@@ -92,12 +99,15 @@ class RecedingPlanner:
 
     def plan(self, agent: int, value_next: int, history: Sequence[int],
              first_moves: np.ndarray | None = None,
-             forecast: Sequence[np.ndarray] | None = None) -> Decision:
+             forecast: Sequence[np.ndarray] | None = None, value: int | None = None
+             ) -> Decision:
         """The decision after observing ``value_next`` from ``agent``; ``history`` lists the
         agent's past locations (the last is ``agent``).  ``first_moves``: the moves allowed now
         (default the whole shield; the GR(1) progress moves when a goal is pursued).
         ``forecast``: F_1 .. F_(H-1) to use instead of the random walk's (another target model,
-        or the target's future told to an oracle in a benchmark)."""
+        or the target's future told to an oracle in a benchmark).  ``value``: the knowledge
+        before the target's move; when given, the witness paths of R*(agent, value) compete
+        too, with F = 1 on every step."""
         t0 = time.perf_counter()
         s = self.settings
         first = self.shield.moves(agent, value_next) if first_moves is None else first_moves
@@ -129,9 +139,39 @@ class RecedingPlanner:
             if not grown:
                 break
             branches = _select(grown, agent, s.beam)
-        best = branches[0]
+        if value is not None:
+            branches += self._witness_branches(agent, value, past, set(first.tolist()))
+        best = _select(branches, agent, 1)[0]
         return Decision(goal=best.path[-1], path=best.path, reach_set=first,
                         gain=float(best.score), seconds=time.perf_counter() - t0)
+
+
+    def _witness_branches(self, agent: int, value: int, past: list[int], first: set[int]
+                          ) -> list[_Branch]:
+        """Every witness path of R*(agent, value) (paper V-B) up to H steps, scored by J with
+        F = 1: R* guarantees each of its steps for every target behaviour."""
+        s = self.settings
+        reach = maximal_reach_set(self.game, self.shield.region, agent, value,
+                                  max_depth=s.horizon)
+        tree = {agent: _Branch(0.0, [])}
+        out = []
+        for j, layer in enumerate(reach.layers, start=1):
+            children: dict[int, list[int]] = {}
+            for loc in layer.tolist():
+                children.setdefault(reach.parent[j][loc], []).append(loc)
+            level = {}
+            for parent, kids in children.items():
+                br = tree.get(parent)
+                if br is None:
+                    continue
+                cand = np.array(kids, dtype=np.int64)
+                g = np.asarray(self.gain((past + br.path)[-self.K :], cand), dtype=float)
+                for loc, gain in zip(kids, g.tolist(), strict=True):
+                    level[loc] = _Branch(br.score + s.discount ** (j - 1) * gain,
+                                         br.path + [loc])
+            tree = level
+            out += [b for b in level.values() if b.path[0] in first]
+        return out
 
 
 def _best(term: np.ndarray, cand: np.ndarray, here: int, k: int) -> np.ndarray:

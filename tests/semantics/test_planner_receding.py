@@ -204,3 +204,39 @@ def test_baseline_keeps_still_when_it_can():
         ep.step(ep.target)  # the target stays: so does the baseline on an open map
     assert set(ep.agents) == {0}
     assert list(itertools.accumulate(ep.receding))[-1] == 0.0
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 4))
+def test_witness_paths_of_r_star_compete_with_certainty(seed, horizon):
+    """With the knowledge before the target's move, the decision is worth at least the best
+    witness path of R* scored by J with F = 1 (computed here from ReachSet.path_to)."""
+    from synth.region.reach import maximal_reach_set
+
+    found = small_game(seed, 5, 6, 2)
+    if found is None:
+        return
+    grid, game, sol = found
+    planner = RecedingPlanner(game, sol.winning, grid, None, K=3,
+                              settings=RecedingSettings(horizon=horizon, beam=2))
+    agent, value = game.init_agent, int(game.init_values[0])
+    R = maximal_reach_set(game, sol.winning, agent, value, max_depth=horizon)
+    want = {}
+    for j, layer in enumerate(R.layers, start=1):
+        for loc in layer.tolist():
+            path = R.path_to(loc, layer=j)
+            want[tuple(path)] = sum(planner.settings.discount**i
+                                    * planner.views(([agent] + path[:i])[-3:], np.array([m]))[0]
+                                    for i, m in enumerate(path))
+    firsts = set(game.agent_successors(agent).tolist())
+    got = {tuple(b.path): b.score for b in planner._witness_branches(agent, value, [agent],
+                                                                      firsts)}
+    assert got.keys() == want.keys()
+    assert all(got[p] == pytest.approx(want[p]) for p in want)
+    for v in game.env_successors(agent, value).tolist():
+        safe = planner.shield.moves(agent, v)
+        if not len(safe):
+            continue
+        d = planner.plan(agent, v, [agent], value=value)
+        assert d.gain >= max([want[p] for p in want if p[0] in set(safe.tolist())] or [0]) - 1e-9
+        assert d.path[0] in set(safe.tolist())
