@@ -120,3 +120,19 @@ def test_a_flawed_command_is_one_line_and_leaves_nothing(case: Path, tmp_path, m
     assert want["stderr"].format(**fill) in lines[0], lines[0]
     assert snapshot(tmp_path) == before, sorted(snapshot(tmp_path) - before)
     assert not os.environ.get("SYNTH_LEFTOVER")
+
+
+def test_a_relative_solver_path_stays_a_path(tmp_path, monkeypatch, capsys) -> None:
+    """Not a flaw: ``--slugs ./myslugs`` is the file in the working directory (the ``./`` used
+    to be dropped, which made it a command name looked up on PATH)."""
+    import shutil
+
+    from synth.solve.slugs_backend import ensure_native
+
+    shutil.copy(ensure_native(), tmp_path / "myslugs")
+    monkeypatch.chdir(tmp_path)
+    rc = main(["solve", str(SPECS / "tiny_room.surv"), "--backend", "native", "--slugs",
+               "./myslugs", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert '"realizable": true' in out
