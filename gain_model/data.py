@@ -153,28 +153,39 @@ def _explore_maps(job: tuple) -> tuple[list, list, list, list]:
 
 def generate(n_maps: int, size: int, seed: int, *, families: Sequence[str] = ("city",),
              explore_eps: float = 0.2, window_frac: float = 0.3, max_steps: int = 40,
-             workers: int = 1, progress: bool = True) -> dict[str, np.ndarray]:
+             workers: int = 1, progress: bool = True, scheduler: str | None = None,
+             chunk: int = 20) -> dict[str, np.ndarray]:
     """Generate the data set as arrays (see the module docstring for the layout).
 
-    The maps are explored in chunks of 20, by ``workers`` processes; the result does not depend
-    on ``workers`` (every map has its own seeds)."""
+    The maps are explored in chunks of ``chunk``, by ``workers`` processes, or with
+    ``scheduler`` as tasks of the sweep engine (:mod:`synth.sweep.engine`: ``"local"`` for a
+    local Dask cluster of ``workers`` processes, else a scheduler's address); the chunks are
+    put together in their order, so the result depends neither on ``workers`` nor on the
+    engine (every map has its own seeds)."""
     from tqdm import tqdm
 
     check_families(families)
-    jobs = [(lo, min(lo + 20, n_maps), size, seed, tuple(families), explore_eps, window_frac,
-             max_steps) for lo in range(0, n_maps, 20)]
+    if chunk < 1:
+        raise ValueError(f"chunk must be >= 1, got {chunk}")
+    jobs = [(lo, min(lo + chunk, n_maps), size, seed, tuple(families), explore_eps,
+             window_frac, max_steps) for lo in range(0, n_maps, chunk)]
     frees, seens, labels, map_idx = [], [], [], []
     bar = tqdm(total=n_maps, desc="maps", unit="map", disable=not progress)
 
-    def collect(part: tuple[list, list, list, list], job: tuple) -> None:
+    def collect(part: tuple[list, list, list, list], job: tuple, count: bool = True) -> None:
         offset = len(frees)
         frees.extend(part[0])
         seens.extend(part[1])
         labels.extend(part[2])
         map_idx.extend(offset + m for m in part[3])
-        bar.update(job[1] - job[0])
+        if count:
+            bar.update(job[1] - job[0])
 
-    if workers > 1:
+    if scheduler is not None:
+        for part, job in zip(_explore_on_engine(jobs, scheduler, workers, bar), jobs,
+                             strict=True):
+            collect(part, job, count=False)
+    elif workers > 1:
         with process_pool(workers) as pool:
             for part, job in zip(pool.imap(_explore_maps, jobs), jobs, strict=True):
                 collect(part, job)
@@ -190,6 +201,23 @@ def generate(n_maps: int, size: int, seed: int, *, families: Sequence[str] = ("c
         "label": np.stack(labels),
         "map": np.array(map_idx, dtype=np.int32),
     }
+
+
+def _explore_on_engine(jobs: list[tuple], scheduler: str, workers: int, bar) -> list:
+    """The parts of ``jobs`` in their order, each chunk one task of the sweep engine (a failed
+    chunk, after its retry, is an error: the data set would have a hole)."""
+    from synth.sweep.engine import run_tasks
+
+    def arrived(outcome) -> None:
+        if outcome.status != "done":
+            raise RuntimeError(f"maps {outcome.key}: {outcome.error}")
+        job = jobs[int(outcome.key.split("-")[1])]
+        bar.update(job[1] - job[0])
+
+    items = [(f"chunk-{i}", job) for i, job in enumerate(jobs)]
+    out = run_tasks(_explore_maps, items, scheduler=None if scheduler == "local" else scheduler,
+                    workers=workers, on_outcome=arrived)
+    return [out[key].value for key, _ in items]
 
 
 def save(data: dict[str, np.ndarray], path: str | Path) -> None:
@@ -253,6 +281,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--max-steps", type=int, default=40,
                     help="vantage points per exploration with K = infinity (K = 5: 25)")
     ap.add_argument("--workers", type=int, default=1, help="processes (the result is the same)")
+    ap.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                    help="run the chunks on Dask through the sweep engine: 'local' (a local "
+                         "cluster of --workers processes) or a scheduler's tcp://host:port "
+                         "(the result is the same)")
     ap.add_argument("--out", default="out/gain_data/train.npz")
     args = ap.parse_args(argv)
     families = [f for f in args.families.split(",") if f]
@@ -264,7 +296,7 @@ def main(argv: list[str] | None = None) -> None:
         ap.error("--max-steps: must be at least 1")
     t0 = time.perf_counter()
     data = generate(args.maps, args.size, args.seed, families=families,
-                    max_steps=args.max_steps, workers=args.workers)
+                    max_steps=args.max_steps, workers=args.workers, scheduler=args.scheduler)
     save(data, args.out)
     print(f"{len(data['seen'])} samples from {len(data['free'])} maps -> {args.out} "
           f"({time.perf_counter() - t0:.0f} s)")

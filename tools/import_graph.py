@@ -28,25 +28,29 @@ ALLOWED: dict[str, set[str]] = {
     "synth.model": set(),
     "synth.slugs": set(),
     "synth.compile": {"synth.model", "synth.slugs"},
-    "synth.solve": {"synth.model", "synth.slugs", "synth.compile"},
-    "synth.region": {"synth.model", "synth.slugs", "synth.solve"},
+    "synth.region": {"synth.model", "synth.slugs"},
+    "synth.solve": {"synth.model", "synth.slugs", "synth.compile", "synth.region"},
     "synth.check": {"synth.model", "synth.slugs", "synth.compile", "synth.solve", "synth.region"},
     "synth.plan": {"synth.model", "synth.region", "synth.solve"},
     "synth.play": {"synth.model", "synth.region", "synth.solve", "synth.plan"},
     "synth.render": {"synth.model", "synth.region"},
+    "synth.sweep": {"synth.model", "synth.slugs", "synth.compile", "synth.solve",
+                    "synth.region", "synth.check"},
     "synth.cli": {"synth", "synth.model", "synth.slugs", "synth.compile", "synth.solve",
                   "synth.region", "synth.check", "synth.plan", "synth.play", "synth.render",
-                  "gain_model"},
+                  "synth.sweep", "gain_model"},
     "synth.__main__": {"synth.cli"},
-    "gain_model": {"synth.model"},
+    "gain_model": {"synth.model", "synth.sweep"},
 }
 # the one module allowed to import each of these external libraries
-SOLE_USER = {"tcod": "synth.model.visibility"}
+SOLE_USER = {"tcod": "synth.model.visibility", "dask": "synth.sweep.engine",
+             "distributed": "synth.sweep.engine"}
 # where the drawing puts each stage: (x, layer), layers top to bottom down the data flow
 PLACES = {"synth.__main__": (0.5, 0), "synth.cli": (0.5, 1), "synth.render": (0.12, 2),
           "synth.play": (0.8, 1.55), "synth.plan": (0.42, 2), "gain_model": (0.88, 2),
+          "synth.sweep": (0.88, 3.6),
           "synth.check": (0.68, 3),
-          "synth.region": (0.3, 4), "synth.solve": (0.62, 5), "synth.compile": (0.38, 6),
+          "synth.solve": (0.62, 4), "synth.compile": (0.38, 5), "synth.region": (0.3, 6),
           "synth.slugs": (0.18, 7), "synth.model": (0.72, 7)}
 
 
