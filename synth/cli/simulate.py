@@ -35,7 +35,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--planner", choices=PLANNERS, default="receding",
                    help="receding: re-plans under the W shield after every observation "
                         "(docs/planner.md); paper: R* and its witness paths (paper V-B)")
-    p.add_argument("--gain", choices=("exact", "cnn", "hybrid", "auto"), default=None)
+    p.add_argument("--gain", choices=("exact", "cnn", "hybrid", "auto"), default=None,
+                   help="auto: exact up to 256^2 cells, then the hybrid CNN (for the receding "
+                        "planner always the exact gain, asked only where it searches)")
     p.add_argument("--baseline", choices=("still",), default=None,
                    help="surveillance only: a winning strategy that keeps still when it can")
     p.add_argument("--seed", type=SEED, default=None)
@@ -61,12 +63,16 @@ def make_controller(problem, sol, *, planner: str, gain: str | None, baseline: b
 
     if baseline:
         return StillController(sol), None
-    fn, gain_used = gain_function(gain or "auto", problem.grid.free.size)
+    if planner == "receding" and (gain or "auto") == "auto":
+        # the receding planner asks g^K only at the locations its search visits: the exact gain
+        # on packed visible sets (computed on first use) at any map size
+        fn, gain_used = None, "exact"
+    else:
+        fn, gain_used = gain_function(gain or "auto", problem.grid.free.size)
     if planner == "paper":
         patrol = PatrolPlanner(problem.game, sol.winning, problem.grid, fn,
                                K=problem.patrol_window, reach_mode=mode)
         return PaperController(patrol, sol), gain_used
-    # the exact gain is asked on packed visible sets (the same numbers, many windows at once)
     receding = RecedingPlanner(problem.game, sol.winning, problem.grid,
                                None if gain_used.startswith("exact") else fn,
                                K=problem.patrol_window, visibility=problem.visibility,

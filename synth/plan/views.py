@@ -36,17 +36,20 @@ class WindowGain(Protocol):
 
 class ViewTable:
     """V(l) on the vantage map for the vantage cell of every location l, packed, computed on
-    first use.  ``cells[l]`` is the (row, col) of location l on the vantage map."""
+    first use.  ``cells[l]`` is the (row, col) of location l on the vantage map.  Up to
+    ``dense_bytes`` the rows live in one array, above it in a dictionary of the rows computed."""
 
     def __init__(self, vantage_map: GridMap, cells: np.ndarray,
-                 model: VisibilityModel | None = None) -> None:
+                 model: VisibilityModel | None = None, dense_bytes: int = 64 << 20) -> None:
         self.free = vantage_map.free
         self.cells = np.asarray(cells, dtype=np.int64)
         self.model = model or VisibilityModel()
         self.n_free = int(self.free.sum())
         n = len(self.cells)
         self._bytes = -(-self.free.size // 8)
-        self._packed = np.zeros((n, self._bytes), dtype=np.uint8)
+        self.dense = n * self._bytes <= dense_bytes
+        self._packed = np.zeros((n if self.dense else 0, self._bytes), dtype=np.uint8)
+        self._rows: dict[int, np.ndarray] = {}
         self._known = np.zeros(n, dtype=bool)
 
     def packed(self, locations: np.ndarray | Sequence[int]) -> np.ndarray:
@@ -54,16 +57,22 @@ class ViewTable:
         locs = np.asarray(locations, dtype=np.int64)
         for loc in np.unique(locs[~self._known[locs]]).tolist():
             r, c = self.cells[loc]
-            seen = visible_from(self.free, (int(r), int(c)), self.model)
-            self._packed[loc] = np.packbits(seen.ravel())
+            row = np.packbits(visible_from(self.free, (int(r), int(c)), self.model).ravel())
+            if self.dense:
+                self._packed[loc] = row
+            else:
+                self._rows[loc] = row
             self._known[loc] = True
-        return self._packed[locs]
+        if self.dense:
+            return self._packed[locs]
+        if len(locs) == 0:
+            return np.zeros((0, self._bytes), dtype=np.uint8)
+        return np.stack([self._rows[loc] for loc in locs.tolist()])
 
-    def fill(self, budget_bytes: int = 64 << 20,
-             progress: Callable[[int, int], None] | None = None) -> bool:
-        """Compute every V(l) now when the table fits in ``budget_bytes`` (else they stay lazy);
-        returns whether it did."""
-        if self._packed.nbytes > budget_bytes:
+    def fill(self, progress: Callable[[int, int], None] | None = None) -> bool:
+        """Compute every V(l) now when the table is dense (else they stay lazy); returns
+        whether it did."""
+        if not self.dense:
             return False
         todo = np.flatnonzero(~self._known)
         for i, chunk in enumerate(np.array_split(todo, max(1, len(todo) // 64)), start=1):

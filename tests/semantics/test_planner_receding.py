@@ -240,3 +240,15 @@ def test_witness_paths_of_r_star_compete_with_certainty(seed, horizon):
         d = planner.plan(agent, v, [agent], value=value)
         assert d.gain >= max([want[p] for p in want if p[0] in set(safe.tolist())] or [0]) - 1e-9
         assert d.path[0] in set(safe.tolist())
+
+
+def test_a_large_view_table_stays_lazy_and_equal():
+    grid = random_grid(3, 9, 9)
+    arena = grid_arena(grid, 1, 1)
+    dense = ViewTable(grid, arena.coords)
+    sparse = ViewTable(grid, arena.coords, dense_bytes=0)
+    assert dense.dense and not sparse.dense and not sparse.fill()
+    cand = np.arange(arena.n)
+    for window in ([], [0], [1, 5, 2]):
+        assert np.array_equal(dense(window, cand), sparse(window, cand))
+    assert len(sparse._rows) == arena.n
