@@ -10,6 +10,7 @@ from pathlib import Path
 
 from synth.compile.encoding import Encoding, manifest
 from synth.compile.problem import Problem
+from synth.compile.relations import Relations, factors
 from synth.compile.to_slugsin import lower_slugsin
 from synth.compile.to_structured import lower_structured
 from synth.model.grid import atomic_write_bytes
@@ -49,15 +50,21 @@ class Compiled:
         return paths
 
 
-def compile_problem(problem: Problem, structured: bool = True) -> Compiled:
-    """Lower ``problem`` to both slugs formats and the manifest."""
-    enc = Encoding.of(problem)
+def compile_problem(problem: Problem, structured: bool = True, order: str = "target-first"
+                    ) -> Compiled:
+    """Lower ``problem`` to both slugs formats and the manifest (the factors are built once,
+    :mod:`synth.compile.relations`)."""
+    enc = Encoding.of(problem, order)
     seconds = dict(problem.seconds)
-    low = lower_slugsin(problem, enc)
+    t0 = time.perf_counter()
+    rel = Relations(problem, enc)
+    fac = factors(problem, rel)
+    seconds["relations"] = time.perf_counter() - t0
+    low = lower_slugsin(problem, enc, fac, rel)
     seconds["slugsin"] = low.seconds
     text_s = ""
     if structured:
-        st = lower_structured(problem, enc)
+        st = lower_structured(problem, enc, fac, rel)
         seconds["structured"] = st.seconds
         text_s = st.text
     t0 = time.perf_counter()

@@ -1,18 +1,30 @@
 """The bit encoding shared by both lowerings, and its JSON manifest.
 
-Two integer variables (DESIGN.md section 4, upstream structuredslugs conventions):
+Locations and values are written as (row, column) pairs of the game grid (the map itself, or the
+block grid of an abstraction), so that the geometry of moves and visibility stays visible to the
+BDDs (DESIGN.md section 4 for the integer conventions).  Four integer variables:
 
-* ``t:0...nv-1`` (an INPUT, the environment's): the target knowledge, the IR's *value* v --
-  ``v < n``: the target was seen at location v; ``v >= n``: a belief, a set of regions;
-* ``a:0...n-1`` (an OUTPUT, the system's): the agent's location, the IR's location index.
+* ``tr``, ``tc`` (INPUTs, the environment's): the target knowledge, the IR's *value* v.  A
+  concrete value "seen at location l" is the game cell (r, c) of l; belief number i (value
+  n + i) is the virtual cell (R + i div 2^cb, i mod 2^cb) below the grid (R rows, cb the bits of
+  the columns), so ``tr >= R`` reads "a belief";
+* ``ar``, ``ac`` (OUTPUTs, the system's): the agent's location, its game cell.
 
-Both are :class:`synth.slugs.intvar.IntVar` (bits, names and range constraints there).  Range
-constraints go unprimed to ``ENV_INIT``/``SYS_INIT`` and primed to ``ENV_TRANS``/``SYS_TRANS``.
+Each is a :class:`synth.slugs.intvar.IntVar` (``tr:0...R - 1 + belief rows``, ``tc:0...C - 1``,
+``ar:0...R - 1``, ``ac:0...C - 1``, or ``0...2^cb - 1`` for ``tc`` when beliefs use every
+column).  Obstacle cells and unused belief cells are encodings inside the ranges that are not
+values; the lowerings constrain t' to values (``ENV_TRANS``) and a' to locations (the agent's
+moves), so W is read on values only (docs/semantics-compile.md).
 
-Declaration order (and so the order of variables in a slugs solver's BDD manager, each ``v``
-followed by ``v'``) is ``t``'s bits, then ``a``'s bits, both least significant first.
+Variable order (a slugs solver's BDD order is declaration order, each v followed by v'): every
+integer's bits most significant first; with ``order="target-first"`` (the default) all of the
+target's bits (tr then tc) above all of the agent's (ar then ac): the agent's moves, the widest
+relation, then stay inside each target cofactor.  ``order="interleaved"`` alternates target and
+agent bits of equal significance (tr/ar, then tc/ac).  The ``.slugsin`` declares its bits in
+that order (repeating ``[INPUT]``/``[OUTPUT]`` sections where needed); the structured file
+declares the integers.
 
-The manifest (:func:`manifest`) lists the variables, their bits, and what every value means, so
+The manifest (:func:`manifest`) lists the variables, their bits, and what every code means, so
 that any result over the bits decodes to cells and beliefs.
 """
 
@@ -23,48 +35,110 @@ from dataclasses import dataclass
 import numpy as np
 
 from synth.compile.problem import Problem
-from synth.slugs.intvar import IntVar
+from synth.slugs.intvar import IntVar, bit_width
 
-MANIFEST_FORMAT = "synth-encoding/1"
+MANIFEST_FORMAT = "synth-encoding/2"
+ORDERS = ("target-first", "interleaved")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Encoding:
-    """The variables of a compiled problem: ``t`` (input) and ``a`` (output)."""
+    """The variables of a compiled problem and the code of every location and value.
 
-    target: IntVar
-    agent: IntVar
+    ``agent_code[l]`` = (row, col) of location l; ``value_code[v]`` = (tr, tc) of value v.
+    """
+
+    tr: IntVar
+    tc: IntVar
+    ar: IntVar
+    ac: IntVar
     n: int
     n_values: int
+    rows: int
+    agent_code: np.ndarray
+    value_code: np.ndarray
+    order: str = "target-first"
 
     @classmethod
-    def of(cls, problem: Problem) -> Encoding:
-        n, nv = problem.game.n, problem.game.n_values
+    def of(cls, problem: Problem, order: str = "target-first") -> Encoding:
+        if order not in ORDERS:
+            raise ValueError(f"unknown variable order {order!r} ({', '.join(ORDERS)})")
+        game = problem.game
+        n, nv = game.n, game.n_values
+        R, C = (int(x) for x in problem.arena.shape)
+        cb = bit_width(0, C - 1)
+        nb = nv - n
+        belief_rows = -(-nb // (1 << cb)) if nb else 0
+        tc_hi = C - 1 if nb <= C else (1 << cb) - 1
+        coords = np.asarray(problem.arena.coords, dtype=np.int64)
+        value_code = np.zeros((nv, 2), dtype=np.int64)
+        value_code[:n] = coords
+        i = np.arange(nb, dtype=np.int64)
+        value_code[n:, 0] = R + (i >> cb)
+        value_code[n:, 1] = i & ((1 << cb) - 1)
+        for arr in (coords, value_code):
+            arr.setflags(write=False)
         return cls(
-            target=IntVar("t", 0, nv - 1, "input", "target knowledge"),
-            agent=IntVar("a", 0, n - 1, "output", "agent location"),
-            n=n, n_values=nv,
+            tr=IntVar("tr", 0, R - 1 + belief_rows, "input", "target row (>= rows: a belief)"),
+            tc=IntVar("tc", 0, tc_hi, "input", "target column"),
+            ar=IntVar("ar", 0, R - 1, "output", "agent row"),
+            ac=IntVar("ac", 0, C - 1, "output", "agent column"),
+            n=n, n_values=nv, rows=R, agent_code=coords, value_code=value_code, order=order,
         )
 
     @property
     def variables(self) -> list[IntVar]:
-        return [self.target, self.agent]
+        return [self.tr, self.tc, self.ar, self.ac]
+
+    @property
+    def target(self) -> tuple[IntVar, IntVar]:
+        return self.tr, self.tc
+
+    @property
+    def agent(self) -> tuple[IntVar, IntVar]:
+        return self.ar, self.ac
+
+    def declaration(self) -> list[tuple[IntVar, int]]:
+        """Every bit as (variable, bit index), in declaration order (most significant first)."""
+        msb = [[(v, j) for j in reversed(range(v.nbits))] for v in self.variables]
+        tr, tc, ar, ac = msb
+        if self.order == "target-first":
+            return tr + tc + ar + ac
+        return _interleave(tr, ar) + _interleave(tc, ac)
 
     @property
     def inputs(self) -> list[str]:
-        return self.target.bits()
+        return [v.bit(j) for v, j in self.declaration() if v.kind == "input"]
 
     @property
     def outputs(self) -> list[str]:
-        return self.agent.bits()
+        return [v.bit(j) for v, j in self.declaration() if v.kind == "output"]
 
     def manager_order(self) -> list[str]:
         """Bits in a slugs solver's variable order: each bit followed by its primed copy."""
         out = []
-        for v in self.variables:
-            for j in range(v.nbits):
-                out += [v.bit(j), v.bit(j, True)]
+        for v, j in self.declaration():
+            out += [v.bit(j), v.bit(j, True)]
         return out
+
+    def declaration_sections(self) -> list[tuple[str, list[str]]]:
+        """``[INPUT]``/``[OUTPUT]`` sections in declaration order (consecutive bits of one kind
+        share a section)."""
+        out: list[tuple[str, list[str]]] = []
+        for v, j in self.declaration():
+            name = "INPUT" if v.kind == "input" else "OUTPUT"
+            if not out or out[-1][0] != name:
+                out.append((name, []))
+            out[-1][1].append(v.bit(j))
+        return out
+
+
+def _interleave(xs: list, ys: list) -> list:
+    """Alternate two lists aligned at their ends (bits of equal significance side by side)."""
+    k = max(len(xs), len(ys))
+    xs = [None] * (k - len(xs)) + xs
+    ys = [None] * (k - len(ys)) + ys
+    return [b for pair in zip(xs, ys, strict=True) for b in pair if b is not None]
 
 
 def _bounds(problem: Problem, loc: int) -> list[int]:
@@ -82,7 +156,7 @@ def manifest(problem: Problem, enc: Encoding) -> dict:
     game = problem.game
     n = game.n
     locations = [
-        {"value": i, "cell": [int(x) for x in problem.arena.coords[i]],
+        {"location": i, "cell": [int(x) for x in problem.arena.coords[i]],
          "map_cells": _bounds(problem, i),
          "free_cells": (1 if problem.arena.members is None
                         else int(len(problem.arena.members[i]))),
@@ -90,12 +164,13 @@ def manifest(problem: Problem, enc: Encoding) -> dict:
         for i in range(n)
     ]
     values = [{"value": v, "kind": "seen", "location": v,
-               "cell": [int(x) for x in problem.arena.coords[v]]} for v in range(n)]
+               "code": [int(x) for x in enc.value_code[v]]} for v in range(n)]
     for v in range(n, game.n_values):
         regs = game.belief_regions(v)
         values.append({"value": v, "kind": "belief", "regions": regs,
                        "mask": hex(int(game.beliefs[v - n])),
-                       "locations": int(game.gamma(v).sum())})
+                       "locations": int(game.gamma(v).sum()),
+                       "code": [int(x) for x in enc.value_code[v]]})
 
     def var_json(v: IntVar) -> dict:
         return {"name": v.name, "kind": v.kind, "role": v.role, "min": v.lo, "max": v.hi,
@@ -112,13 +187,17 @@ def manifest(problem: Problem, enc: Encoding) -> dict:
         "block": problem.block,
         "game_grid_shape": [int(x) for x in problem.arena.shape],
         "variables": [var_json(v) for v in enc.variables],
-        "declaration_order": enc.inputs + enc.outputs,
+        "variable_order": enc.order,
+        "declaration_order": [v.bit(j) for v, j in enc.declaration()],
         "manager_order": enc.manager_order(),
-        "agent": {"variable": "a", "meaning": "value i = location i", "locations": locations},
+        "agent": {"variables": ["ar", "ac"],
+                  "meaning": "(ar, ac) = the game cell of the agent's location",
+                  "locations": locations},
         "target": {
-            "variable": "t",
-            "meaning": "value v < n: target seen at location v; v >= n: a belief, the set "
-                       "of regions listed (gamma = union of their locations)",
+            "variables": ["tr", "tc"],
+            "meaning": "value v < n: target seen at location v, code = its game cell; v >= n: "
+                       f"a belief (code tr >= {enc.rows}), the set of regions listed (gamma = "
+                       "union of their locations)",
             "n": n, "values": values,
         },
         "regions": {"count": int(game.n_regions),

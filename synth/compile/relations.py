@@ -1,27 +1,35 @@
-"""The game's relations as functions of the bits: decomposition of the IR, truth tables, BDDs.
+"""The game's relations over the encoding's bits, built from the arena's sparse relations.
 
-The environment relation of the IR, E(a, t, t') iff t' is in ``env_successors(a, t)``, is
-decomposed into three factors that both lowerings write (``n`` locations, ``nv`` values):
+Both lowerings write the IR's game (:mod:`synth.model.game`) as these factors, over the codes of
+:mod:`synth.compile.encoding` (t = (tr, tc) the target knowledge, a = (ar, ac) the agent; R the
+game grid's rows, so ``tr >= R`` is the belief part of the code space)::
 
-    TM(t, t')   iff  t' >= n  or  t' in succ_t(gamma(t))            the target moves
-    OBS(a, t')  iff  t' >= n  or  vis(a, t')                        a seen target is visible
-    BEL(a, t, t') iff t' < n  or  t' = beta(a, t)                   the one belief successor
+    ENV_TRANS   TM(t, t')      t a value  ->  t' a target successor of gamma(t), or tr' >= R
+                OBS(a, t')     a a location  ->  t' visible from a, or tr' >= R
+                BEL(a, t, t')  t a value, a a location, tr' >= R  ->  t' = beta(a, t)
+                VALUE(t')      t' is a value;     the range constraint of t'
+    SYS_TRANS   AM(a, a')      a a location  ->  a' in succ_a(a);   the range constraint of a'
+                S(a', t')      p_k: t' = b a belief  ->  |gamma(b) minus V(a')| <= k
+                               (and, collision forbidden, not the target on the agent's cell)
+    ENV_INIT    VALUE of the initial knowledge, the range constraint of t
+    SYS_INIT    a = a0, S(a, t), the range constraint of a
+    SYS_LIVENESS  p_k_live; each agent goal
 
-    E = TM & OBS & BEL     on valid encodings (t' in range)
+Every factor constrains only the codes it names (an implication, as the readable
+``.structuredslugs`` lines of :mod:`synth.compile.to_structured` read), and the range constraints
+are upstream's, so both files describe the same game on every encoding inside the ranges; on
+values, E = TM & OBS & BEL & VALUE' is exactly "t' in env_successors(a, t)".
 
-where beta(a, t) = alpha(succ_t(gamma(t)) minus V(a)) when that set is nonempty (undefined
-otherwise: then no belief successor).  The factors are *derived from the IR's arrays* (TM as the
-projection of E's concrete part onto (t, t'), OBS onto (a, t')) and the factorisation is
-*checked* by counting: |E_concrete| = sum over c of |{t : TM(t, c)}| * |{a : OBS(a, c)}| exactly
-when E_concrete = TM & OBS (it always includes it), so a change of the IR's observation model
-that breaks the product form is reported instead of compiled wrongly.
+Nothing here enumerates states: TM, OBS and AM are the arena's sparse relations (pairs of cells),
+reduced to BDDs by :class:`synth.compile.nodes.NodeTable`; beta is computed symbolically,
 
-The system's relation is AM(a, a') (agent moves); safety is S = p_k as a relation on (a, t).
+    H_q(a, t) = exists t'. TM_q(t, t') & not VIS(a, t')      (a successor in region q is hidden)
+    beta(a, t) = b   iff   AND_q (H_q(a, t) <-> q in b)
 
-Truth tables are numpy boolean arrays with one axis per integer variable, of length
-``2**nbits`` (out-of-range encodings included); :func:`table_to_bdd` turns a table into a
-dd.cudd BDD bottom-up in the manager's variable order (a reduction by ``np.unique`` per
-level, one ``ite`` per BDD node), :func:`bdd_to_table` is its inverse.
+(TM_q: the target's moves to seen cells of region q), with dd.cudd's relational product; p_k
+holds on every seen value (a seen target hides at most its own cell, k >= 1) and on a belief
+whose hidden count is at most k, from the IR's per-belief counts.  :func:`check_environment`
+counts E against the IR's environment edges where the IR's arrays are small enough to build.
 """
 
 from __future__ import annotations
@@ -32,255 +40,277 @@ import numpy as np
 from dd import cudd
 
 from synth.compile.encoding import Encoding
+from synth.compile.nodes import NodeTable, keys_of
 from synth.compile.problem import Problem
 from synth.slugs.intvar import IntVar
 
-Axis = tuple[IntVar, bool]  # (variable, primed)
+CHECK_LIMIT = 2_000_000  # states up to which the IR's environment edges are counted
 
 
 class CompileError(RuntimeError):
     """An internal inconsistency between the IR and its lowering (a bug, not bad input)."""
 
 
-# the IR decomposed ----------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Decomposition:
-    """The factors of the game, as dense boolean matrices over valid values.
-
-    * ``tm[v, c]``: a target with knowledge v can be seen next at location c;
-    * ``obs[l, c]``: a target at c is seen from location l;
-    * ``beta[l, v]``: the belief successor value of (l, v), or -1;
-    * ``am[l, l2]``: agent moves; ``safe[l, v]``: S = p_k; ``init_values``, ``init_agent``.
-    """
-
-    tm: np.ndarray
-    obs: np.ndarray
-    beta: np.ndarray
-    am: np.ndarray
-    safe: np.ndarray | None
-    liveness: list[tuple[str, np.ndarray]]
-    init_values: np.ndarray
-    init_agent: int
+Var = tuple[IntVar, bool]  # (integer variable, primed)
 
 
-def decompose(problem: Problem) -> Decomposition:
+class Relations:
+    """Builds the factors of one problem as dd.cudd functions in the solver's variable order."""
+
+    def __init__(self, problem: Problem, enc: Encoding, bdd: cudd.BDD | None = None) -> None:
+        """``bdd``: build in this manager (for example one holding a solver's W), declaring
+        whatever of the encoding's bits it lacks; by default a new one in the solver's order."""
+        self.problem = problem
+        self.enc = enc
+        self.game = problem.game
+        if bdd is None:
+            bdd = cudd.BDD()
+            bdd.configure(reordering=False)
+        self.bdd = bdd
+        missing = [x for x in enc.manager_order() if x not in bdd.vars]
+        if missing:
+            bdd.declare(*missing)
+        self.table = NodeTable(enc.manager_order())
+        self._dd_cache: dict[int, cudd.Function] = {}
+        self.T = [(enc.tr, False), (enc.tc, False)]
+        self.Tp = [(enc.tr, True), (enc.tc, True)]
+        self.A = [(enc.ar, False), (enc.ac, False)]
+        self.Ap = [(enc.ar, True), (enc.ac, True)]
+
+    # sets of points -> BDDs ------------------------------------------------------------------
+    def points(self, support: list[Var], codes: list[np.ndarray]) -> cudd.Function:
+        """The set of points whose variables ``support[g]`` take ``codes[g][i]`` for some i."""
+        names = [v.bit(j, p) for v, p in support for j in range(v.nbits)]
+        levels = sorted(self.table.level[x] for x in names)
+        rank = {lv: i for i, lv in enumerate(levels)}
+        positions = [[rank[self.table.level[v.bit(j, p)]] for j in range(v.nbits)]
+                     for v, p in support]
+        widths = [v.nbits for v, _ in support]
+        shifted = [np.asarray(c, dtype=np.int64) - v.lo for c, (v, _) in zip(codes, support,
+                                                                                strict=True)]
+        keys = np.unique(keys_of(shifted, widths, positions))
+        root = self.table.reduce(keys, levels)
+        return self.table.to_dd(self.bdd, root, self._dd_cache)
+
+    def cells(self, pair: list[Var], codes: np.ndarray) -> cudd.Function:
+        """A set of (row, col) codes of one integer pair."""
+        codes = np.asarray(codes, dtype=np.int64).reshape(-1, 2)
+        return self.points(pair, [codes[:, 0], codes[:, 1]])
+
+    def pairs(self, left: list[Var], right: list[Var], lcodes: np.ndarray, rcodes: np.ndarray
+              ) -> cudd.Function:
+        """A relation given by aligned (row, col) codes of two integer pairs."""
+        lc = np.asarray(lcodes, dtype=np.int64).reshape(-1, 2)
+        rc = np.asarray(rcodes, dtype=np.int64).reshape(-1, 2)
+        return self.points(left + right, [lc[:, 0], lc[:, 1], rc[:, 0], rc[:, 1]])
+
+    # the factors ------------------------------------------------------------------------------
+    def values(self, primed: bool, which: np.ndarray | None = None) -> cudd.Function:
+        """VALUE(t) (or VALUE(t')): t is the code of a value (of ``which`` values only)."""
+        codes = self.enc.value_code if which is None else self.enc.value_code[which]
+        return self.cells(self.Tp if primed else self.T, codes)
+
+    def beliefs(self, primed: bool) -> cudd.Function:
+        return self.values(primed, np.arange(self.game.n, self.game.n_values))
+
+    def belief_rows(self, primed: bool) -> cudd.Function:
+        """tr >= R: the belief part of the code space (every encoding, values or not)."""
+        tr = self.enc.tr
+        codes = np.arange(self.enc.rows, tr.lo + tr.size)
+        if len(codes) == 0:
+            return self.bdd.false
+        return self.points([(tr, primed)], [codes])
+
+    def locations(self, primed: bool, which: np.ndarray | None = None) -> cudd.Function:
+        codes = self.enc.agent_code if which is None else self.enc.agent_code[which]
+        return self.cells(self.Ap if primed else self.A, codes)
+
+    def range_constraint(self, pair: list[Var]) -> cudd.Function:
+        """Upstream's range constraint ``lo <= x <= hi`` of each variable of ``pair``."""
+        f = self.bdd.true
+        for v, p in pair:
+            if v.needs_limit:
+                f &= self.points([(v, p)], [np.arange(v.lo, v.hi + 1)])
+        return f
+
+    def _csr_pairs(self, m, left_codes: np.ndarray, right_codes: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        m = m.tocsr()
+        rows = np.repeat(np.arange(m.shape[0]), np.diff(m.indptr))
+        return left_codes[rows], right_codes[m.indices]
+
+    def target_pairs(self, region: int | None = None) -> cudd.Function:
+        """The pairs (t, t' = c') with c' a target successor of gamma(t) (with ``region``: in
+        that region only)."""
+        game, enc = self.game, self.enc
+        n = game.n
+        tm = game.arena.target_moves.tocsr()
+        src, dst = self._csr_pairs(tm, enc.value_code[:n], enc.value_code[:n])
+        if region is not None:
+            keep = game.regions[tm.indices] == region
+            src, dst = src[keep], dst[keep]
+        srcs, dsts = [src], [dst]
+        for v in range(n, game.n_values):  # a belief's successors: succ_t(gamma(b))
+            succ = np.flatnonzero(game.target_successors(v))
+            if region is not None:
+                succ = succ[game.regions[succ] == region]
+            srcs.append(np.repeat(enc.value_code[v:v + 1], len(succ), axis=0))
+            dsts.append(enc.value_code[succ])
+        return self.pairs(self.T, self.Tp, np.concatenate(srcs), np.concatenate(dsts))
+
+    def target_moves(self) -> cudd.Function:
+        """TM(t, t') = t a value -> (t' a target successor of gamma(t), or tr' >= R)."""
+        return ~self.values(False) | self.target_pairs() | self.belief_rows(True)
+
+    def visibility(self) -> cudd.Function:
+        """VIS(a, t'): a location a and a seen t' = c' visible from a."""
+        enc = self.enc
+        vis = np.asarray(self.game.arena.vis)
+        src, dst = [], []
+        for a0 in range(0, len(vis), 1024):
+            ai, ci = np.nonzero(vis[a0:a0 + 1024])
+            src.append(enc.agent_code[a0 + ai])
+            dst.append(enc.value_code[ci])
+        return self.pairs(self.A, self.Tp, np.concatenate(src), np.concatenate(dst))
+
+    def observation(self, vis: cudd.Function) -> cudd.Function:
+        """OBS(a, t') = a a location -> (VIS(a, t') or tr' >= R)."""
+        return ~self.locations(False) | vis | self.belief_rows(True)
+
+    def hidden_in_region(self, region: int, vis: cudd.Function) -> cudd.Function:
+        """H_q(a, t) = exists t'. TM_q(t, t') & not VIS(a, t')."""
+        tp = [v.bit(j, True) for v, _ in self.Tp for j in range(v.nbits)]
+        return cudd.and_exists(self.target_pairs(region), ~vis, tp)
+
+    def belief_successor(self, vis: cudd.Function) -> cudd.Function:
+        """BEL(a, t, t') = (t a value, a a location, tr' >= R) -> t' = beta(a, t)."""
+        game = self.game
+        beta = self.bdd.false
+        if game.n_values > game.n:
+            hidden = [self.hidden_in_region(q, vis) for q in range(game.n_regions)]
+            for i, mask in enumerate(game.beliefs.tolist()):
+                same = self.bdd.true
+                for q, h in enumerate(hidden):
+                    same &= h if mask >> q & 1 else ~h
+                beta |= self.values(True, np.array([game.n + i])) & same
+        guard = self.values(False) & self.locations(False) & self.belief_rows(True)
+        return ~guard | beta
+
+    def agent_moves(self) -> cudd.Function:
+        """AM(a, a') = a a location -> a' in succ_a(a)."""
+        src, dst = self._csr_pairs(self.game.arena.agent_moves, self.enc.agent_code,
+                                   self.enc.agent_code)
+        return ~self.locations(False) | self.pairs(self.A, self.Ap, src, dst)
+
+    def same_cell(self, primed: bool) -> cudd.Function:
+        """ar = tr and ac = tc, on every encoding."""
+        enc = self.enc
+        A, T = (self.Ap, self.Tp) if primed else (self.A, self.T)
+        rows = np.arange(min(enc.ar.size, enc.tr.size))
+        cols = np.arange(min(enc.ac.size, enc.tc.size))
+        rr, cc = np.meshgrid(rows, cols, indexing="ij")
+        codes = np.stack([rr.ravel(), cc.ravel()], axis=1)
+        return self.pairs(A, T, codes, codes)
+
+    def surveillance(self, k: int, primed: bool) -> cudd.Function:
+        """p_k(a, t) (primed: p_k(a', t')), the IR's ``p`` on locations and values: a belief
+        t = b needs |gamma(b) minus V(a)| <= k; under ``collision forbidden`` the target must
+        not be known on the agent's cell (seen there, or a belief of that one cell)."""
+        game, enc = self.game, self.enc
+        if k < 1:
+            raise CompileError(f"p_k is lowered for k >= 1, got {k}")
+        A, T = (self.Ap, self.Tp) if primed else (self.A, self.T)
+        n = game.n
+        ok = game.belief_hidden <= k  # (n, nb)
+        f = self.bdd.true
+        if game.collision == "forbidden":
+            f = self.belief_rows(primed) | ~self.same_cell(primed)
+            singleton = game.singleton_location()
+            for i in range(len(game.beliefs)):
+                if singleton[n + i] >= 0:
+                    ok[singleton[n + i], i] = False
+        if len(game.beliefs):
+            li, bi = np.nonzero(ok)
+            good = self.pairs(A, T, enc.agent_code[li], enc.value_code[n + bi])
+            f &= ~self.values(primed, np.arange(n, game.n_values)) | good
+        return f
+
+    def agent_goal(self, mask: np.ndarray) -> cudd.Function:
+        return self.locations(False, np.flatnonzero(mask))
+
+
+@dataclass
+class Factors:
+    """Every section of the lowering as (comment, function) lines."""
+
+    env_init: list[tuple[str, cudd.Function]]
+    sys_init: list[tuple[str, cudd.Function]]
+    env_trans: list[tuple[str, cudd.Function]]
+    sys_trans: list[tuple[str, cudd.Function]]
+    sys_liveness: list[tuple[str, cudd.Function]]
+
+    def sections(self) -> dict[str, list[tuple[str, cudd.Function]]]:
+        return {"ENV_INIT": self.env_init, "SYS_INIT": self.sys_init,
+                "ENV_TRANS": self.env_trans, "SYS_TRANS": self.sys_trans,
+                "SYS_LIVENESS": self.sys_liveness}
+
+
+def factors(problem: Problem, rel: Relations) -> Factors:
+    """The game's sections (module docstring) as BDDs."""
     game = problem.game
-    n, nv = game.n, game.n_values
-    counts = np.diff(game.env_ptr)
-    owner = np.repeat(np.arange(n * nv, dtype=np.int64), counts)
-    a_of, v_of = np.divmod(owner, nv)
-    succ = game.env_succ.astype(np.int64)
-    conc = succ < n
-    tm = np.zeros((nv, n), dtype=bool)
-    tm[v_of[conc], succ[conc]] = True
-    obs = np.zeros((n, n), dtype=bool)
-    obs[a_of[conc], succ[conc]] = True
-    product = int((tm.sum(axis=0).astype(np.int64) * obs.sum(axis=0)).sum())
-    if product != int(conc.sum()):
-        raise CompileError("the IR's concrete successors are not TM(t, t') & OBS(a, t'); "
-                           "the lowering's factorisation no longer applies")
-    bel = ~conc
-    beta = -np.ones(n * nv, dtype=np.int64)
-    if np.bincount(owner[bel], minlength=n * nv).max(initial=0) > 1:
-        raise CompileError("a state of the IR has more than one belief successor")
-    beta[owner[bel]] = succ[bel]
-    am = problem.arena.agent_moves.toarray().astype(bool)
-    return Decomposition(tm=tm, obs=obs, beta=beta.reshape(n, nv), am=am,
-                         safe=problem.safety(), liveness=problem.liveness(),
-                         init_values=np.asarray(game.init_values, dtype=np.int64),
-                         init_agent=int(game.init_agent))
+    k = problem.k
+    safe = problem.objective in ("G", "G+GF")
+    vis = rel.visibility()
+    sys_init = [(f"the agent starts at location {game.init_agent} = "
+                 f"{problem.describe_location(game.init_agent)}",
+                 rel.locations(False, np.array([game.init_agent])))]
+    if safe:
+        sys_init.append((f"p_{k} holds initially", rel.surveillance(k, False)))
+    env_trans = [
+        ("target moves: a seen t' is a target successor of gamma(t)", rel.target_moves()),
+        ("observation: a seen t' is visible from the agent's current location a",
+         rel.observation(vis)),
+        ("hidden successors: a belief t' is alpha(succ_t(gamma(t)) minus V(a))",
+         rel.belief_successor(vis)),
+        ("t' is a value (a free cell of the game grid, or a belief)", rel.values(True)),
+    ]
+    sys_trans = [("agent moves", rel.agent_moves())]
+    if safe:
+        sys_trans.append((f"G p_{k}: the next state satisfies p_{k}", rel.surveillance(k, True)))
+    live = []
+    if problem.objective in ("GF", "G+GF"):
+        live.append((f"GF p_{problem.k_live}", rel.surveillance(int(problem.k_live), False)))
+    for g in problem.goals:
+        live.append((f"GF agent in {g.text}", rel.agent_goal(g.mask)))
+    tv = ", ".join(str(int(v)) for v in game.init_values[:8])
+    more = " ..." if len(game.init_values) > 8 else ""
+    ranges = [
+        ("ENV_INIT", rel.T), ("SYS_INIT", rel.A), ("ENV_TRANS", rel.Tp), ("SYS_TRANS", rel.Ap)]
+    fac = Factors(
+        env_init=[(f"initial target knowledge: values {{{tv}{more}}}",
+                   rel.values(False, np.asarray(game.init_values)))],
+        sys_init=sys_init, env_trans=env_trans, sys_trans=sys_trans, sys_liveness=live)
+    for section, pair in ranges:
+        for v, p in pair:  # one line per variable, under upstream's comment
+            if v.needs_limit:
+                fac.sections()[section].append((v.limit_comment(p),
+                                                rel.range_constraint([(v, p)])))
+    return fac
 
 
-# truth tables -------------------------------------------------------------------------------
-def _padded(m: np.ndarray, shape: tuple[int, ...], fill: bool = False) -> np.ndarray:
-    out = np.full(shape, fill, dtype=bool)
-    out[tuple(slice(0, k) for k in m.shape)] = m
-    return out
-
-
-@dataclass(frozen=True)
-class Tables:
-    """The truth tables written to the slugs files (axes named in ``axes``)."""
-
-    enc: Encoding
-    dec: Decomposition
-
-    # shapes
-    def _sz(self, *vs: IntVar) -> tuple[int, ...]:
-        return tuple(v.size for v in vs)
-
-    def target_moves(self) -> np.ndarray:
-        """TM over (t, t'): valid t rows; t' >= n (beliefs and out of range) is 1."""
-        t, n = self.enc.target, self.enc.n
-        out = np.zeros(self._sz(t, t), dtype=bool)
-        out[: self.enc.n_values, :n] = self.dec.tm
-        out[: self.enc.n_values, n:] = True
-        return out
-
-    def observation(self) -> np.ndarray:
-        """OBS over (a, t'): valid a rows; t' >= n is 1."""
-        a, t, n = self.enc.agent, self.enc.target, self.enc.n
-        out = np.zeros(self._sz(a, t), dtype=bool)
-        out[:n, :n] = self.dec.obs
-        out[:n, n:] = True
-        return out
-
-    def belief_function(self) -> np.ndarray:
-        """beta over (a, t) as an int table (-1: no belief successor or invalid)."""
-        a, t = self.enc.agent, self.enc.target
-        out = -np.ones(self._sz(a, t), dtype=np.int64)
-        out[: self.enc.n, : self.enc.n_values] = self.dec.beta
-        return out
-
-    def agent_moves(self) -> np.ndarray:
-        a = self.enc.agent
-        return _padded(self.dec.am, self._sz(a, a))
-
-    def safety(self) -> np.ndarray | None:
-        """S over (a, t) on valid encodings (0 elsewhere)."""
-        if self.dec.safe is None:
-            return None
-        return _padded(self.dec.safe, self._sz(self.enc.agent, self.enc.target))
-
-    def liveness(self) -> list[tuple[str, np.ndarray]]:
-        return [(label, _padded(m, self._sz(self.enc.agent, self.enc.target)))
-                for label, m in self.dec.liveness]
-
-    def init_target(self) -> np.ndarray:
-        out = np.zeros(self.enc.target.size, dtype=bool)
-        out[self.dec.init_values] = True
-        return out
-
-    def init_agent(self) -> np.ndarray:
-        out = np.zeros(self.enc.agent.size, dtype=bool)
-        out[self.dec.init_agent] = True
-        return out
-
-
-# BDDs ---------------------------------------------------------------------------------------
-def new_manager(enc: Encoding) -> cudd.BDD:
-    """A dd.cudd manager with the slugs solver's variable order and no reordering."""
-    bdd = cudd.BDD()
-    bdd.configure(reordering=False)
-    bdd.declare(*enc.manager_order())
-    return bdd
-
-
-def _bit_axes(axes: list[Axis]) -> list[str]:
-    """Names of the bit axes of a table reshaped to (2,)*N: per variable, MSB first."""
-    names = []
-    for v, primed in axes:
-        names += [v.bit(j, primed) for j in reversed(range(v.nbits))]
-    return names
-
-
-def table_to_bdd(bdd: cudd.BDD, table: np.ndarray, axes: list[Axis]) -> cudd.Function:
-    """The BDD of a boolean table (axis i = value of integer variable ``axes[i]``).
-
-    Bottom-up reduction: after transposing the bits into the manager's order (top first),
-    the table of level i is a vector of node ids; pairs (low, high) of equal ids collapse, the
-    distinct remaining pairs become nodes ``ite(var_i, high, low)``.
-    """
-    if table.shape != tuple(v.size for v, _ in axes):
-        raise ValueError(f"table shape {table.shape} does not match the axes")
-    names = _bit_axes(axes)
-    if not names:
-        return bdd.true if bool(table.reshape(-1)[0]) else bdd.false
-    if not table.any():
-        return bdd.false
-    if table.all():
-        return bdd.true
-    levels = [bdd.level_of_var(x) for x in names]
-    perm = list(np.argsort(levels))
-    order = [names[i] for i in perm]
-    ids = np.transpose(table.reshape((2,) * len(names)), perm).reshape(-1).astype(np.int64)
-    funcs: list[cudd.Function] = [bdd.false, bdd.true]
-    for var in reversed(order):
-        pairs = ids.reshape(-1, 2)
-        lo, hi = pairs[:, 0], pairs[:, 1]
-        diff = lo != hi
-        out = lo.copy()
-        if diff.any():
-            m = len(funcs)
-            keys, inv = _unique(lo[diff] * m + hi[diff], m * m)
-            x = bdd.var(var)
-            for key in keys.tolist():
-                low, high = divmod(key, m)
-                funcs.append(bdd.ite(x, funcs[high], funcs[low]))
-            out[diff] = m + inv
-        ids = out
-    return funcs[int(ids[0])]
-
-
-def _unique(keys: np.ndarray, space: int) -> tuple[np.ndarray, np.ndarray]:
-    """``np.unique(keys, return_inverse=True)``, by a dense table when the key space is small
-    (the lower levels of a BDD, where the arrays are largest)."""
-    if space <= max(1 << 22, 4 * len(keys)):
-        present = np.zeros(space, dtype=bool)
-        present[keys] = True
-        uniq = np.flatnonzero(present)
-        rank = np.cumsum(present) - 1
-        return uniq, rank[keys]
-    return np.unique(keys, return_inverse=True)
-
-
-def function_to_bdd(bdd: cudd.BDD, fn: np.ndarray, args: list[Axis], result: Axis
-                    ) -> cudd.Function:
-    """The relation ``result = fn(args)`` (false where ``fn < 0``): defined & AND_j (r_j <->
-    bit_j(fn))."""
-    rv, primed = result
-    defined = fn >= 0
-    out = table_to_bdd(bdd, defined, args)
-    safe_fn = np.where(defined, fn - rv.lo, 0)
-    cache: dict[bytes, cudd.Function] = {defined.tobytes(): out}
-    for j in range(rv.nbits):
-        tab = ((safe_fn >> j) & 1).astype(bool)
-        key = tab.tobytes()
-        bit = cache.get(key)
-        if bit is None:
-            bit = cache[key] = table_to_bdd(bdd, tab, args)
-        out &= ~bdd.apply("xor", bdd.var(rv.bit(j, primed)), bit)
-    return out
-
-
-def bdd_to_table(bdd: cudd.BDD, f: cudd.Function, axes: list[Axis]) -> np.ndarray:
-    """The truth table of ``f`` over the given integer variables (its support must be among
-    their bits)."""
-    names = _bit_axes(axes)
-    extra = set(f.support) - set(names)
-    if extra:
-        raise ValueError(f"function depends on {sorted(extra)} outside the axes")
-    levels = [bdd.level_of_var(x) for x in names]
-    perm = list(np.argsort(levels))
-    order = [names[i] for i in perm]
-    order_levels = [levels[i] for i in perm]
-    memo: dict[tuple[int, int], np.ndarray] = {}
-    N = len(order)
-
-    def tab(u: cudd.Function, i: int) -> np.ndarray:
-        if u == bdd.true:
-            return np.ones(1 << (N - i), dtype=bool)
-        if u == bdd.false:
-            return np.zeros(1 << (N - i), dtype=bool)
-        key = (int(u), i)
-        hit = memo.get(key)
-        if hit is not None:
-            return hit
-        if u.level == order_levels[i]:
-            neg = u.negated
-            low, high = u.low, u.high
-            if neg:
-                low, high = ~low, ~high
-            res = np.concatenate([tab(low, i + 1), tab(high, i + 1)])
-        else:
-            sub = tab(u, i + 1)
-            res = np.concatenate([sub, sub])
-        memo[key] = res
-        return res
-
-    flat = tab(f, 0)
-    # flat is indexed by the bits in manager order, the top bit most significant
-    arr = flat.reshape((2,) * N) if N else flat.reshape(())
-    inv = np.argsort(perm)
-    arr = np.transpose(arr, inv) if N else arr
-    return arr.reshape(tuple(v.size for v, _ in axes))
+def check_environment(problem: Problem, rel: Relations, env_trans: list[cudd.Function]) -> bool:
+    """On games of at most :data:`CHECK_LIMIT` states: |E on locations and values| must equal
+    the IR's number of environment edges (the factorisation holds).  Returns whether it ran."""
+    game = problem.game
+    if game.n_states > CHECK_LIMIT:
+        return False
+    e = rel.bdd.true
+    for f in env_trans:
+        e &= f
+    e &= rel.locations(False) & rel.values(False)
+    nvars = sum(v.nbits for v, _ in rel.A + rel.T + rel.Tp)
+    count = 0 if e == rel.bdd.false else int(rel.bdd.count(e, nvars=nvars))
+    if count != len(game.env_succ):
+        raise CompileError(f"ENV_TRANS holds for {count} (a, t, t') on values, the IR has "
+                           f"{len(game.env_succ)} environment edges")
+    return True

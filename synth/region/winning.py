@@ -3,8 +3,9 @@
 A state is (l, v): the agent's location l and the target knowledge v (a value of the IR,
 :mod:`synth.model.game`).  W is read as the explicit solver defines it (W & S on valid encodings,
 docs/semantics-compile.md).  Every consumer (R*, the planner's guard, the simulation, the
-pictures) asks through :class:`WinningRegion`, so W may be a dense matrix (small games, the
-explicit solver) or a BDD (large games, the symbolic backends) without the consumer knowing:
+pictures) asks through :class:`WinningRegion`, so W may be a dense matrix (:class:`DenseRegion`:
+small games, the explicit solver) or a BDD (:class:`SymbolicRegion`: large games, the symbolic
+backends) without the consumer knowing:
 
 * ``contains(l, v)``: is (l, v) winning;
 * ``winning_for_all(values, among)``: for every location l (or every l in ``among``), whether
@@ -20,6 +21,8 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+
+from synth.slugs.decode import Codes, Evaluator
 
 
 @runtime_checkable
@@ -62,6 +65,72 @@ class DenseRegion:
 
     def share_seen(self) -> np.ndarray:
         return self.matrix[:, : self.n].mean(axis=1)
+
+    def to_matrix(self) -> np.ndarray:
+        return self.matrix
+
+
+class SymbolicRegion:
+    """W as a BDD over the codes of the states (a slugs backend's W, read with ``& S``), queried
+    by evaluating only the points a query needs (:class:`synth.slugs.decode.Evaluator`).
+
+    ``f`` is W & S; ``valid`` the BDD of "a location and a value" (for the exact count).
+    """
+
+    def __init__(self, bdd, f, codes: Codes, valid) -> None:
+        self.bdd, self.f, self.codes, self.valid = bdd, f, codes, valid
+        self.n, self.n_values = codes.shape
+        self._ev = Evaluator(bdd, f, list(codes.row_vars) + list(codes.col_vars))
+        self._columns: dict[int, np.ndarray] = {}
+
+    def _points(self, agents: np.ndarray, values: np.ndarray) -> list[np.ndarray]:
+        rc = self.codes.row_codes[agents]
+        cc = self.codes.col_codes[values]
+        return [rc[:, g] for g in range(rc.shape[1])] + [cc[:, g] for g in range(cc.shape[1])]
+
+    def contains(self, agent: int, value: int) -> bool:
+        return bool(self._ev(self._points(np.array([agent]), np.array([value])))[0])
+
+    def column(self, value: int) -> np.ndarray:
+        col = self._columns.get(value)
+        if col is None:
+            agents = np.arange(self.n)
+            col = self._ev(self._points(agents, np.full(self.n, value)))
+            if len(self._columns) < 4096:
+                self._columns[value] = col
+        return col.copy()
+
+    def winning_for_all(self, values: np.ndarray, among: np.ndarray | None = None
+                        ) -> np.ndarray:
+        out = np.ones(self.n if among is None else len(among), dtype=bool)
+        for v in np.asarray(values, dtype=np.int64).tolist():
+            col = self.column(int(v))
+            out &= col if among is None else col[np.asarray(among, dtype=np.int64)]
+        return out
+
+    def count(self) -> int:
+        g = self.f & self.valid
+        if g == self.bdd.false:
+            return 0
+        nvars = sum(v.nbits for v in list(self.codes.row_vars) + list(self.codes.col_vars))
+        return int(self.bdd.count(g, nvars=nvars))
+
+    def share_seen(self) -> np.ndarray:
+        n = self.n
+        out = np.zeros(n)
+        step = max(1, (1 << 22) // max(1, n))
+        for a0 in range(0, n, step):
+            a1 = min(n, a0 + step)
+            agents = np.repeat(np.arange(a0, a1), n)
+            values = np.tile(np.arange(n), a1 - a0)
+            out[a0:a1] = self._ev(self._points(agents, values)).reshape(a1 - a0, n).mean(axis=1)
+        return out
+
+    def to_matrix(self) -> np.ndarray:
+        """W on every state, decoded (for games small enough to hold it)."""
+        from synth.slugs.decode import decode_winning
+
+        return decode_winning(self.bdd, self.f, self.codes)
 
 
 def as_region(winning: WinningRegion | np.ndarray) -> WinningRegion:

@@ -1,68 +1,120 @@
-"""The winning region W of a slugs backend, decoded from its BDD to the IR's states.
+"""A BDD over integer variables evaluated at many points at once, and W decoded to the IR's states.
 
-A slugs solver returns W as a BDD over the encoding's unprimed bits (``t@...`` for the target
-knowledge, ``a@...`` for the agent's location, least significant bit first; see the encoding
-manifest).  :func:`decode_winning` turns it into the IR's (n, n_values) boolean matrix over valid
-encodings, so every query (membership, safe moves, R*) runs on the same representation for every
-backend.  slugs puts ``G p_k`` into SYS_TRANS, so its W is CPre(W_explicit); ``& p_k`` recovers
-the explicit W (docs/semantics.md, "Objectives and the winning region").
+A slugs solver returns W as a BDD over the unprimed bits of the compiled integers (names as in
+:class:`synth.slugs.intvar.IntVar`).  :class:`Evaluator` copies the BDD's nodes into arrays
+(variable, low child, high child; complemented edges resolved, since dd.cudd's ``low``/``high``
+of a negated function are the children of its regular node) and walks the diagram for a whole
+array of points at once, one vectorised step per level.  :class:`Codes` says where the rows
+(agent locations) and columns (values) of the IR's (n, n_values) state matrix sit in the code
+space: each is a pair of integer variables and an (m, 2) array of codes.
+
+:func:`decode_winning` is the matrix of W on states, for games small enough to hold it;
+symbolic queries on large games evaluate only the points they need
+(:class:`synth.region.winning.SymbolicRegion`).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from synth.slugs.intvar import IntVar
 
+CHUNK = 1 << 22  # points per vectorised walk
 
-def decode_winning(bdd, winning, agent: IntVar, target: IntVar, n: int, n_values: int
-                   ) -> np.ndarray:
-    """W as an (n, n_values) boolean matrix (out-of-range encodings dropped).
 
-    The BDD's nodes are copied into arrays (variable, low child, high child; complemented edges
-    resolved, since dd.cudd's ``low``/``high`` of a negated function are the children of its
-    regular node), then every state walks the diagram at once: one vectorised step per level.
-    """
-    agent_bits, target_bits = agent.bits(), target.bits()
-    col = {b: i for i, b in enumerate(agent_bits + target_bits)}
-    true_id, false_id = 0, 1
-    ids = {int(bdd.true): true_id, int(bdd.false): false_id}
-    var, low, high = [-1, -1], [true_id, false_id], [true_id, false_id]
-    pending = []
+@dataclass(frozen=True, eq=False)
+class Codes:
+    """Rows: ``row_vars`` (a pair of integers) take ``row_codes[i]`` at row i; columns alike."""
 
-    def index(u) -> int:
-        key = int(u)
-        if key not in ids:
-            ids[key] = len(var)
-            var.append(-1)
-            low.append(-1)
-            high.append(-1)
-            pending.append(u)
-        return ids[key]
+    row_vars: tuple[IntVar, ...]
+    col_vars: tuple[IntVar, ...]
+    row_codes: np.ndarray
+    col_codes: np.ndarray
 
-    root = index(winning)
-    while pending:
-        u = pending.pop()
-        i = ids[int(u)]
-        if u.var not in col:
-            raise ValueError(f"W depends on a variable outside the encoding: {u.var}")
-        var[i] = col[u.var]
-        lo, hi = (~u.low, ~u.high) if u.negated else (u.low, u.high)
-        low[i], high[i] = index(lo), index(hi)
-    var_a, low_a, high_a = np.array(var), np.array(low), np.array(high)
-    loc = np.repeat(np.arange(n, dtype=np.int64), n_values) - agent.lo
-    value = np.tile(np.arange(n_values, dtype=np.int64), n) - target.lo
-    bits = np.zeros((len(col), n * n_values), dtype=bool)
-    for j in range(len(agent_bits)):
-        bits[j] = (loc >> j) & 1
-    for j in range(len(target_bits)):
-        bits[len(agent_bits) + j] = (value >> j) & 1
-    cur = np.full(n * n_values, root, dtype=np.int64)
-    states = np.arange(n * n_values)
-    for _ in range(len(col) + 1):
-        inner = np.flatnonzero(var_a[cur] >= 0)
-        if len(inner) == 0:
-            break
-        c = cur[inner]
-        cur[inner] = np.where(bits[var_a[c], states[inner]], high_a[c], low_a[c])
-    return (cur == true_id).reshape(n, n_values)
+    @property
+    def shape(self) -> tuple[int, int]:
+        return len(self.row_codes), len(self.col_codes)
+
+
+class Evaluator:
+    """f(x) for arrays of points x over the bits of some integer variables (each an
+    :class:`IntVar`, or ``(IntVar, primed)`` for its primed copy)."""
+
+    def __init__(self, bdd, f, variables: list) -> None:
+        pairs = [v if isinstance(v, tuple) else (v, False) for v in variables]
+        names = [v.bit(j, p) for v, p in pairs for j in range(v.nbits)]
+        self.variables = [v for v, _ in pairs]
+        col = {b: i for i, b in enumerate(names)}
+        true_id, false_id = 0, 1
+        ids = {int(bdd.true): true_id, int(bdd.false): false_id}
+        var, low, high = [-1, -1], [true_id, false_id], [true_id, false_id]
+        pending = []
+
+        def index(u) -> int:
+            key = int(u)
+            if key not in ids:
+                ids[key] = len(var)
+                var.append(-1)
+                low.append(-1)
+                high.append(-1)
+                pending.append(u)
+            return ids[key]
+
+        self.root = index(f)
+        while pending:
+            u = pending.pop()
+            i = ids[int(u)]
+            if u.var not in col:
+                raise ValueError(f"the function depends on a variable outside the encoding: "
+                                 f"{u.var}")
+            var[i] = col[u.var]
+            lo, hi = (~u.low, ~u.high) if u.negated else (u.low, u.high)
+            low[i], high[i] = index(lo), index(hi)
+        self.var, self.low, self.high = np.array(var), np.array(low), np.array(high)
+        self.depth = len(names)
+        self.offsets = np.cumsum([0] + [v.nbits for v in self.variables])
+
+    def __call__(self, values: list[np.ndarray]) -> np.ndarray:
+        """f at the points whose variable g has ``values[g][i]`` (arrays of equal length)."""
+        m = len(values[0]) if values else 1
+        out = np.empty(m, dtype=bool)
+        for s in range(0, m, CHUNK):
+            out[s:s + CHUNK] = self._walk([np.asarray(x[s:s + CHUNK], dtype=np.int64)
+                                           for x in values])
+        return out
+
+    def _walk(self, values: list[np.ndarray]) -> np.ndarray:
+        m = len(values[0]) if values else 1
+        bits = np.zeros((self.depth, m), dtype=bool)
+        for g, (v, x) in enumerate(zip(self.variables, values, strict=True)):
+            enc = x - v.lo
+            for j in range(v.nbits):
+                bits[self.offsets[g] + j] = (enc >> j) & 1
+        cur = np.full(m, self.root, dtype=np.int64)
+        points = np.arange(m)
+        for _ in range(self.depth + 1):
+            inner = np.flatnonzero(self.var[cur] >= 0)
+            if len(inner) == 0:
+                break
+            c = cur[inner]
+            cur[inner] = np.where(bits[self.var[c], points[inner]], self.high[c], self.low[c])
+        return cur == 0
+
+
+def decode_winning(bdd, winning, codes: Codes) -> np.ndarray:
+    """W as an (n, n_values) boolean matrix: row i, column j is W at (row_codes[i],
+    col_codes[j])."""
+    ev = Evaluator(bdd, winning, list(codes.row_vars) + list(codes.col_vars))
+    n, nv = codes.shape
+    out = np.empty((n, nv), dtype=bool)
+    step = max(1, CHUNK // max(1, nv))
+    cc = np.asarray(codes.col_codes)
+    for r0 in range(0, n, step):
+        r1 = min(n, r0 + step)
+        rc = np.repeat(np.asarray(codes.row_codes)[r0:r1], nv, axis=0)
+        ct = np.tile(cc, (r1 - r0, 1))
+        vals = [rc[:, g] for g in range(rc.shape[1])] + [ct[:, g] for g in range(ct.shape[1])]
+        out[r0:r1] = ev(vals).reshape(r1 - r0, nv)
+    return out

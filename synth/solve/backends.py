@@ -25,13 +25,16 @@ import numpy as np
 
 from synth.compile import compile_problem
 from synth.compile.problem import Problem
+from synth.compile.relations import Relations
 from synth.errors import SolverError
 from synth.model.grid import atomic_write_bytes
-from synth.slugs.decode import decode_winning
+from synth.region.winning import DenseRegion, SymbolicRegion, WinningRegion
+from synth.slugs.decode import Codes
 from synth.solve.explicit import Solution, solve_problem
 from synth.solve.slugs_backend import NATIVE_BINARY, SlugsError, solve_slugsin
 
 BACKENDS = ("native", "explicit", "slugs")
+DENSE_LIMIT = 20_000_000  # states up to which a slugs backend's W is also decoded to a matrix
 
 
 def default_backend() -> str:
@@ -43,15 +46,19 @@ def default_backend() -> str:
 class BackendResult:
     """W of one backend on the IR's states, with what the backend measured.
 
-    ``info`` holds at least ``realizable``, ``winning_states`` (= ``winning.sum()``) and
-    ``seconds`` (the solver's own time); slugs backends add ``winning_states_slugs`` (slugs'
-    |W| on valid encodings), ``winning_all_encodings``, ``total_all_encodings``, ``binary``,
-    ``compile_seconds``, ``decode_seconds`` and ``slugsin_bytes``.  ``solution`` is the explicit
-    solution (strategies, ranks) for the explicit backend, else ``None``.
+    ``region`` answers every query; ``winning`` is W as an (n, n_values) matrix, ``None`` for a
+    slugs backend on a game of more than :data:`DENSE_LIMIT` states.  ``info`` holds at least
+    ``realizable``, ``winning_states`` (|W| on states, counted exactly) and ``seconds`` (the
+    solver's own time); slugs backends add ``winning_states_slugs`` (slugs' |W| on states),
+    ``winning_all_encodings``, ``total_all_encodings``, ``binary``, ``compile_seconds``,
+    ``import_seconds`` (W & S and the counts as BDDs), ``decode_seconds`` (the matrix, where
+    made) and ``slugsin_bytes``.  ``solution`` is the explicit solution (strategies, ranks) for
+    the explicit backend, else ``None``.
     """
 
     backend: str
-    winning: np.ndarray
+    winning: np.ndarray | None
+    region: WinningRegion
     info: dict = field(default_factory=dict)
     solution: Solution | None = None
 
@@ -69,7 +76,7 @@ def winning_region(problem: Problem, backend: str, slugs_path: str | None = None
             compile_problem(problem).write(out_dir)
         info = {"realizable": bool(sol.realizable), "winning_states": sol.winning_states,
                 "seconds": sol.seconds, "iterations": sol.iterations}
-        return BackendResult("explicit", sol.winning, info, sol)
+        return BackendResult("explicit", sol.winning, DenseRegion(sol.winning), info, sol)
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} ({', '.join(BACKENDS)})")
     return _slugs_winning(problem, backend, slugs_path, out_dir)
@@ -93,20 +100,33 @@ def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
             raise SolverError(str(exc), file=where) from None
     enc = compiled.encoding
     t1 = time.perf_counter()
-    w_slugs = decode_winning(res.bdd, res.winning, enc.agent, enc.target, enc.n, enc.n_values)
-    decode_seconds = time.perf_counter() - t1
-    safe = problem.safety()
-    w = w_slugs if safe is None else w_slugs & safe
+    bdd = res.bdd
+    rel = Relations(problem, enc, bdd)
+    valid = rel.locations(False) & rel.values(False)
+    safe = bdd.true
+    if problem.objective in ("G", "G+GF"):
+        safe = rel.surveillance(problem.k, False)
+    f = res.winning & safe
+    codes = Codes((enc.ar, enc.ac), (enc.tr, enc.tc), enc.agent_code, enc.value_code)
+    region = SymbolicRegion(bdd, f, codes, valid)
+    nvars = sum(v.nbits for v in enc.variables)
+    slugs_on_states = res.winning & valid
     info = {
         "realizable": bool(res.realizable),
-        "winning_states": int(w.sum()),
+        "winning_states": region.count(),
         "seconds": float(res.seconds),
-        "winning_states_slugs": int(w_slugs.sum()),
+        "winning_states_slugs": (0 if slugs_on_states == bdd.false
+                                 else int(bdd.count(slugs_on_states, nvars=nvars))),
         "winning_all_encodings": res.winning_states,
         "total_all_encodings": res.total_states,
         "binary": res.binary,
         "compile_seconds": compile_seconds,
-        "decode_seconds": decode_seconds,
+        "import_seconds": time.perf_counter() - t1,
         "slugsin_bytes": len(compiled.slugsin.encode()),
     }
-    return BackendResult(backend, w, info)
+    matrix = None
+    if problem.game.n_states <= DENSE_LIMIT:
+        t2 = time.perf_counter()
+        matrix = region.to_matrix()
+        info["decode_seconds"] = time.perf_counter() - t2
+    return BackendResult(backend, matrix, region, info)

@@ -36,11 +36,11 @@ def test_compile_writes_three_files(tmp_path, capsys) -> None:
                      "tiny_corridor.structuredslugs"]
     assert "tiny_corridor.slugsin" in out and "BDD nodes" in out and " s" in out
     man = json.loads((tmp_path / "tiny_corridor.encoding.json").read_text())
-    assert man["variables"][0]["bits"][0] == "t@0.0.9"
+    assert man["variables"][0]["bits"][0] == "tr@0.0.4"  # 4 map rows and a row of beliefs
     assert [v["kind"] for v in man["target"]["values"]].count("belief") == 3
     slugsin = (tmp_path / "tiny_corridor.slugsin").read_text()
-    assert "[INPUT]\nt@0.0.9\nt@1\nt@2\nt@3\n" in slugsin
-    assert "## Variable limits: 0<=t'<=9" in slugsin
+    assert "[INPUT]\ntr@2\ntr@1\ntr@0.0.4\ntc@2\ntc@1\ntc@0.0.6\n" in slugsin  # msb first
+    assert "## Variable limits: 0<=tr'<=4" in slugsin
 
 
 def test_compile_json(tmp_path, capsys) -> None:

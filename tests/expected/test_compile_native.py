@@ -14,7 +14,7 @@ from support import SPECS
 
 from synth.compile import compile_problem, load_problem
 from synth.compile.encoding import Encoding
-from synth.compile.relations import bdd_to_table, table_to_bdd
+from synth.slugs.decode import Codes, decode_winning
 from synth.slugs.structured import translate_structured
 from synth.solve.explicit import solve_problem
 from synth.solve.slugs_backend import NATIVE_BINARY, solve_slugsin
@@ -31,22 +31,14 @@ def _native_w(problem, text: str, tmp_path, name: str):
 
 
 def _check(problem, res, sol) -> None:
+    """W of the native solver on states equals CPre(W_explicit), and W & S = W_explicit."""
     enc = Encoding.of(problem)
-    axes = [(enc.agent, False), (enc.target, False)]
-    want = cpre(problem.game, sol.winning)
-    if enc.agent.size * enc.target.size <= 1 << 16:
-        got = bdd_to_table(res.bdd, res.winning, axes)[: enc.n, : enc.n_values]
-        assert np.array_equal(got, want)
-        safe = problem.safety()
-        if safe is not None:
-            assert np.array_equal(got & safe, sol.winning)
-    else:  # compare as BDDs inside the valid ranges
-        pad = np.zeros((enc.agent.size, enc.target.size), dtype=bool)
-        valid = pad.copy()
-        valid[: enc.n, : enc.n_values] = True
-        pad[: enc.n, : enc.n_values] = want
-        v = table_to_bdd(res.bdd, valid, axes)
-        assert (res.winning & v) == table_to_bdd(res.bdd, pad, axes)
+    codes = Codes(enc.agent, enc.target, enc.agent_code, enc.value_code)
+    got = decode_winning(res.bdd, res.winning, codes)
+    assert np.array_equal(got, cpre(problem.game, sol.winning))
+    safe = problem.safety()
+    if safe is not None:
+        assert np.array_equal(got & safe, sol.winning)
     assert res.realizable == sol.realizable
 
 

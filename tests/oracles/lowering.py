@@ -29,7 +29,7 @@ import numpy as np
 
 from synth.compile.encoding import Encoding
 from synth.compile.problem import Problem
-from synth.compile.relations import bdd_to_table
+from synth.slugs.decode import Evaluator
 from synth.slugs.slugsin import parse_slugsin
 from synth.solve import gr1_dd
 from synth.solve.explicit import solve_problem
@@ -84,23 +84,50 @@ def cpre(game, Z: np.ndarray) -> np.ndarray:
     return ~bad.reshape(n, nv)
 
 
+def _all_codes(pair) -> np.ndarray:
+    """Every encoding of an integer pair (in range or not), as (m, 2) codes."""
+    r = np.arange(pair[0].lo, pair[0].lo + pair[0].size)
+    c = np.arange(pair[1].lo, pair[1].lo + pair[1].size)
+    rr, cc = np.meshgrid(r, c, indexing="ij")
+    return np.stack([rr.ravel(), cc.ravel()], axis=1)
+
+
+def _others(codes: np.ndarray, pair) -> np.ndarray:
+    """The encodings of the pair that are not in ``codes``."""
+    every = _all_codes(pair)
+    mine = {tuple(x) for x in np.asarray(codes).tolist()}
+    return np.array([x for x in every.tolist() if tuple(x) not in mine],
+                    dtype=np.int64).reshape(-1, 2)
+
+
 def check_slugsin(problem: Problem, text: str, exp: Expected | None = None,
-                  winning: bool = True) -> list[str]:
-    """Mismatches between a slugsin text and the IR (empty: it describes the IR's game)."""
+                  winning: bool = True, order: str = "target-first") -> list[str]:
+    """Mismatches between a slugsin text and the IR (empty: it describes the IR's game).
+
+    Every section is evaluated at every combination of codes of locations and values (and at
+    the codes that are neither, where a transition must be refused)."""
     exp = exp or expected(problem)
-    enc = Encoding.of(problem)
+    enc = Encoding.of(problem, order)
     spec = parse_slugsin(text)
     errors: list[str] = []
-    if spec.inputs != enc.inputs or spec.outputs != enc.outputs:
+    if set(spec.inputs) != set(enc.inputs) or set(spec.outputs) != set(enc.outputs):
         errors.append(f"variables {spec.inputs} / {spec.outputs} differ from the encoding's")
         return errors
     g = gr1_dd.build_game(spec)
     bdd = g.bdd
     n, nv = enc.n, enc.n_values
-    T, A = enc.target, enc.agent
+    A, T = (enc.ar, enc.ac), (enc.tr, enc.tc)
 
-    def tab(f, axes):
-        return bdd_to_table(bdd, f, axes)
+    def tab(f, axes) -> np.ndarray:
+        """f at every combination of the axes' codes: axes are (pair, primed, codes)."""
+        variables = [(v, p) for pair, p, _ in axes for v in pair]
+        ev = Evaluator(bdd, f, variables)
+        sizes = [len(c) for _, _, c in axes]
+        grids = np.meshgrid(*[np.arange(k) for k in sizes], indexing="ij")
+        values = []
+        for (_, _, codes), idx in zip(axes, grids, strict=True):
+            values += [codes[idx.ravel(), 0], codes[idx.ravel(), 1]]
+        return ev(values).reshape(sizes)
 
     def cmp(name: str, got: np.ndarray, want: np.ndarray) -> None:
         if got.shape != want.shape:
@@ -110,18 +137,22 @@ def check_slugsin(problem: Problem, text: str, exp: Expected | None = None,
             errors.append(f"{name}: {len(bad)} mismatches, first at {bad[0].tolist()} "
                           f"(file {bool(got[tuple(bad[0])])}, IR {bool(want[tuple(bad[0])])})")
 
-    cmp("ENV_INIT", tab(g.init_env, [(T, False)])[:nv], exp.init_t)
-    cmp("SYS_INIT", tab(g.init_sys, [(A, False), (T, False)])[:n, :nv], exp.init_sys)
-    env = tab(g.trans_env, [(A, False), (T, False), (T, True)])
-    cmp("ENV_TRANS", env[:n, :nv, :nv], exp.env)
-    if env[:n, :nv, nv:].any():
-        errors.append("ENV_TRANS allows an out-of-range t'")
-    sys_t = tab(g.trans_sys, [(A, False), (T, False), (T, True), (A, True)])
+    a_, t_ = enc.agent_code, enc.value_code
+    cmp("ENV_INIT", tab(g.init_env, [(T, False, t_)]), exp.init_t)
+    cmp("SYS_INIT", tab(g.init_sys, [(A, False, a_), (T, False, t_)]), exp.init_sys)
+    cmp("ENV_TRANS", tab(g.trans_env, [(A, False, a_), (T, False, t_), (T, True, t_)]), exp.env)
+    no_value = _others(t_, T)
+    if len(no_value) and tab(g.trans_env, [(A, False, a_), (T, False, t_),
+                                           (T, True, no_value)]).any():
+        errors.append("ENV_TRANS allows a t' that is not a value")
+    sys_t = tab(g.trans_sys, [(A, False, a_), (T, False, t_), (T, True, t_), (A, True, a_)])
     want_sys = exp.agent[:, None, None, :] & exp.safe.T[None, None, :, :]
     want_sys = np.broadcast_to(want_sys, (n, nv, nv, n))
-    cmp("SYS_TRANS", sys_t[:n, :nv, :nv, :n], want_sys)
-    if sys_t[:n, :nv, :nv, n:].any():
-        errors.append("SYS_TRANS allows an out-of-range a'")
+    cmp("SYS_TRANS", sys_t, want_sys)
+    no_loc = _others(a_, A)
+    if len(no_loc) and tab(g.trans_sys, [(A, False, a_), (T, False, t_), (T, True, t_),
+                                         (A, True, no_loc)]).any():
+        errors.append("SYS_TRANS allows an a' that is not a location")
     if len(spec.formulas["ENV_LIVENESS"]):
         errors.append("unexpected ENV_LIVENESS")
     live = spec.formulas["SYS_LIVENESS"]
@@ -129,10 +160,10 @@ def check_slugsin(problem: Problem, text: str, exp: Expected | None = None,
         errors.append(f"{len(live)} SYS_LIVENESS lines, expected {len(exp.goals)}")
     elif live:
         for j, (f, want) in enumerate(zip(g.sys_live, exp.goals, strict=True)):
-            cmp(f"SYS_LIVENESS[{j}]", tab(f, [(A, False), (T, False)])[:n, :nv], want)
+            cmp(f"SYS_LIVENESS[{j}]", tab(f, [(A, False, a_), (T, False, t_)]), want)
     if winning and not errors:
         w = gr1_dd.winning_region(g)
-        W = tab(w, [(A, False), (T, False)])[:n, :nv]
+        W = tab(w, [(A, False, a_), (T, False, t_)])
         cmp("W = CPre(W_explicit)", W, exp.cpre_winning)
         cmp("W & S = W_explicit", W & exp.safe, exp.winning)
         if gr1_dd.realizable(g, w) != exp.realizable:

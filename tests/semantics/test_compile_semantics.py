@@ -24,9 +24,10 @@ from synth.compile import compile_problem, load_problem, parse_spec
 from synth.compile.dag import bdd_line
 from synth.compile.encoding import Encoding
 from synth.compile.problem import build_problem
-from synth.compile.relations import bdd_to_table, new_manager, table_to_bdd
+from synth.compile.relations import Relations
 from synth.errors import SpecError
 from synth.model.grid import save_ascii
+from synth.slugs.decode import Codes, Evaluator, decode_winning
 from synth.slugs.slugsin import parse_slugsin
 from synth.slugs.structured import translate_structured
 from synth.solve import gr1_dd
@@ -118,33 +119,37 @@ def test_slugs_w_is_cpre_of_explicit_w_and_can_differ() -> None:
     exp = expected(problem)
     g = gr1_dd.build_game(parse_slugsin(compile_problem(problem).slugsin))
     enc = Encoding.of(problem)
-    w = bdd_to_table(g.bdd, gr1_dd.winning_region(g), [(enc.agent, False),
-                                                          (enc.target, False)])
-    w = w[: enc.n, : enc.n_values]
+    codes = Codes(enc.agent, enc.target, enc.agent_code, enc.value_code)
+    w = decode_winning(g.bdd, gr1_dd.winning_region(g), codes)
     assert np.array_equal(w, exp.cpre_winning)
     assert np.array_equal(w & exp.safe, exp.winning)
     assert (w & ~exp.safe).sum() == 1
 
 
 # BDD building blocks ---------------------------------------------------------------------------
-def test_table_bdd_roundtrip_and_dag_lines() -> None:
+@pytest.mark.parametrize("order", ["target-first", "interleaved"])
+def test_point_sets_roundtrip_through_bdds_and_dag_lines(order: str) -> None:
+    """A random relation over (a, t') built from its points (synth.compile.nodes) holds exactly
+    at those points, in the manager and after a trip through a slugsin line and the parser."""
     problem = load_problem(SPECS / "tiny_corridor.surv")
-    enc = Encoding.of(problem)
-    bdd = new_manager(enc)
+    enc = Encoding.of(problem, order)
+    rel = Relations(problem, enc)
+    every_a = np.array([(r, c) for r in range(enc.ar.size) for c in range(enc.ac.size)])
+    every_t = np.array([(r, c) for r in range(enc.tr.size) for c in range(enc.tc.size)])
+    ia, it = np.meshgrid(np.arange(len(every_a)), np.arange(len(every_t)), indexing="ij")
+    ia, it = ia.ravel(), it.ravel()
     rng = np.random.default_rng(3)
-    axes = [(enc.agent, False), (enc.target, True)]
     for density in (0.0, 0.1, 0.5, 1.0):
-        table = rng.random((enc.agent.size, enc.target.size)) < density
-        f = table_to_bdd(bdd, table, axes)
-        assert np.array_equal(bdd_to_table(bdd, f, axes), table)
-        for g in (f, ~f):
-            spec = parse_slugsin("[INPUT]\n" + "\n".join(enc.inputs) + "\n[OUTPUT]\n"
-                                 + "\n".join(enc.outputs) + "\n[SYS_TRANS]\n"
-                                 + bdd_line(bdd, g) + "\n")
-            game = gr1_dd.build_game(spec)
-            got = bdd_to_table(game.bdd, game.trans_sys, axes)
-            want = bdd_to_table(bdd, g, axes)
-            assert np.array_equal(got, want)
+        keep = rng.random(len(ia)) < density
+        f = rel.pairs(rel.A, rel.Tp, every_a[ia[keep]], every_t[it[keep]])
+        for g, want in ((f, keep), (~f, ~keep)):
+            text = ("[INPUT]\n" + "\n".join(enc.inputs) + "\n[OUTPUT]\n"
+                    + "\n".join(enc.outputs) + "\n[SYS_TRANS]\n" + bdd_line(rel.bdd, g) + "\n")
+            game = gr1_dd.build_game(parse_slugsin(text))
+            for manager, h in ((rel.bdd, g), (game.bdd, game.trans_sys)):
+                ev = Evaluator(manager, h, [enc.ar, enc.ac, (enc.tr, True), (enc.tc, True)])
+                got = ev([every_a[ia, 0], every_a[ia, 1], every_t[it, 0], every_t[it, 1]])
+                assert np.array_equal(got, want)
 
 
 def test_dag_line_has_no_forward_references() -> None:
