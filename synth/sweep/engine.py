@@ -13,7 +13,8 @@ What the client does (docs/sweeps.md, "Limits, failures, retries"):
 
 * every attempt announces its start on the worker (a Dask event on :data:`TOPIC`); the client
   times the attempt from that moment, and an attempt over the time limit is cancelled and its
-  worker restarted through its nanny (a Python thread cannot be stopped otherwise);
+  worker process ended (a Python thread cannot be stopped otherwise): its nanny starts a fresh
+  one;
 * the attempt samples its process's memory; over the memory limit it says so on the same topic
   and is stopped the same way; on the embedded cluster the nanny also restarts a worker that
   passes :data:`NANNY_MARGIN` times the limit (memory that grows faster than it is sampled;
@@ -44,6 +45,7 @@ TOPIC = "synth-sweep"
 SAMPLE_SECONDS = 0.05
 NANNY_MARGIN = 1.25  # the nanny's limit over the task's: the backstop for memory sampled too late
 MAX_REQUEUES = 3  # resubmissions of an attempt that never started (its worker died first)
+HEAL_SECONDS = 2.0  # how often the local cluster's size is checked
 
 
 @dataclass
@@ -166,6 +168,7 @@ class Engine:
         self._events: list[dict] = []
         self._lock = threading.Lock()
         self.restarts = 0
+        self._healed = 0.0
 
     # set-up --------------------------------------------------------------------------------
     def __enter__(self) -> Engine:
@@ -304,6 +307,7 @@ class Engine:
                 if tr is None:  # cancelled by a limit, already recorded
                     continue
                 self._completed(tr, fut, fail, submit, finish)
+            self._heal()
             if self.seconds is not None:
                 now = time.monotonic()
                 for dk, tr in list(pending.items()):
@@ -340,15 +344,27 @@ class Engine:
             return
         fail(tr, "error", f"{type(exc).__name__}: {exc}")
 
+    def _heal(self) -> None:
+        """Bring the local cluster back to its size: a nanny whose worker died again while it
+        was starting gives up, and the cluster would shrink with every such death."""
+        now = time.monotonic()
+        if self.cluster is None or now - self._healed < HEAL_SECONDS:
+            return
+        self._healed = now
+        if len(self.cluster.workers) < self.workers:
+            self.log(f"the local cluster lost a worker: starting {self.workers} again")
+            self.cluster.scale(self.workers)
+
     def _restart(self, worker: str | None) -> None:
-        """Restart ``worker`` through its nanny (stops a task that ran over a limit)."""
+        """End the process of ``worker`` (the only way to stop a task's thread); its nanny
+        starts a fresh one.  A worker without a nanny is gone for the rest of the run."""
         if worker is None or self.client is None:
             return
         self.restarts += 1
         try:
-            self.client.restart_workers([worker], timeout=60, raise_for_error=False)
-        except Exception as exc:  # a worker without nanny: say so, carry on
-            self.log(f"could not restart {worker} ({exc}); its task may still run")
+            self.client.run(os._exit, 1, workers=[worker], on_error="ignore")
+        except Exception as exc:  # the worker went away first: nothing left to stop
+            self.log(f"stopping {worker}: {type(exc).__name__}: {exc}")
 
 
 def run_tasks(fn: Callable[[object], object], items: list[tuple[str, object]],
