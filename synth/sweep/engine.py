@@ -36,6 +36,7 @@ import threading
 import time
 import traceback
 import uuid
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
@@ -210,11 +211,13 @@ class Engine:
                 import psutil
 
                 self.memory = psutil.virtual_memory().available // max(1, self.workers)
-            with dask.config.set(self._config()):
+            with dask.config.set(self._config()), warnings.catch_warnings():
+                # the scheduler's HTTP server (no dashboard) moves off a busy default port
+                warnings.filterwarnings("ignore", "Port .* is already in use")
                 self.cluster = LocalCluster(
                     n_workers=self.workers, threads_per_worker=1, processes=True,
                     memory_limit=int(self.memory * NANNY_MARGIN), dashboard_address=None,
-                    scheduler_kwargs={"allowed_failures": 0, "dashboard": False},
+                    scheduler_kwargs={"allowed_failures": 0},
                     silence_logs=logging.CRITICAL,
                     host="127.0.0.1")
                 self.client = Client(self.cluster)
