@@ -62,11 +62,20 @@ class NodeTable:
         """The root of the function that is ``leaves[i]`` (TRUE by default) on ``keys[i]`` and
         FALSE elsewhere.  ``keys``: unique, ascending uint64; bit ``len(levels) - 1 - p`` of a key
         is the variable at manager level ``levels[p]`` (``levels`` ascending: top first)."""
+        if len(keys) == 0:
+            return FALSE
+        _, ids = self.reduce_low(keys, levels, leaves)
+        return int(ids[0])
+
+    def reduce_low(self, keys: np.ndarray, levels: list[int], leaves: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Reduce only the ``len(levels)`` lowest key bits (``levels``: their manager levels,
+        top first): returns the distinct higher parts of the keys (ascending) and, for each,
+        the root of its function of the low bits.  With as many levels as key bits this is
+        :meth:`reduce` (one prefix, 0)."""
         if len(levels) and np.any(np.diff(levels) <= 0):
             raise ValueError("levels must be strictly ascending (top variable first)")
         keys = np.asarray(keys, dtype=np.uint64)
-        if len(keys) == 0:
-            return FALSE
         ids = (np.full(len(keys), TRUE, dtype=np.int64) if leaves is None
                else np.asarray(leaves, dtype=np.int64).copy())
         pref = keys
@@ -86,7 +95,7 @@ class NodeTable:
             high[group[bit]] = ids[bit]
             ids = self._nodes(level, low, high)
             pref = parent[starts]
-        return int(ids[0])
+        return pref, ids
 
     def _nodes(self, level: int, low: np.ndarray, high: np.ndarray) -> np.ndarray:
         """``node(level, low[i], high[i])`` for every i, one dictionary lookup per distinct

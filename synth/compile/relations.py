@@ -82,13 +82,10 @@ class Relations:
         """The set of points whose variables ``support[g]`` take ``codes[g][i]`` for some i."""
         names = [v.bit(j, p) for v, p in support for j in range(v.nbits)]
         levels = sorted(self.table.level[x] for x in names)
-        rank = {lv: i for i, lv in enumerate(levels)}
-        positions = [[rank[self.table.level[v.bit(j, p)]] for j in range(v.nbits)]
-                     for v, p in support]
-        widths = [v.nbits for v, _ in support]
-        shifted = [np.asarray(c, dtype=np.int64) - v.lo for c, (v, _) in zip(codes, support,
-                                                                                strict=True)]
-        keys = np.unique(keys_of(shifted, widths, positions))
+        keys = self._key(support, codes)
+        keys.sort()
+        if len(keys) > 1:
+            keys = keys[np.concatenate([[True], keys[1:] != keys[:-1]])]
         root = self.table.reduce(keys, levels)
         return self.table.to_dd(self.bdd, root, self._dd_cache)
 
@@ -163,15 +160,52 @@ class Relations:
         return ~self.values(False) | self.target_pairs() | self.belief_rows(True)
 
     def visibility(self) -> cudd.Function:
-        """VIS(a, t'): a location a and a seen t' = c' visible from a."""
-        enc = self.enc
+        """VIS(a, t'): a location a and a seen t' = c' visible from a.
+
+        When every t' bit lies above every a bit (the target-first order) the relation is built
+        one chunk of targets at a time: each target's column (the locations that see it) is
+        reduced over the a bits, then the columns are joined over the t' bits; memory stays at
+        one chunk's pairs."""
+        enc, table = self.enc, self.table
         vis = np.asarray(self.game.arena.vis)
-        src, dst = [], []
-        for a0 in range(0, len(vis), 1024):
-            ai, ci = np.nonzero(vis[a0:a0 + 1024])
-            src.append(enc.agent_code[a0 + ai])
-            dst.append(enc.value_code[ci])
-        return self.pairs(self.A, self.Tp, np.concatenate(src), np.concatenate(dst))
+        n = len(vis)
+        t_names = [v.bit(j, True) for v, _ in self.Tp for j in range(v.nbits)]
+        a_names = [v.bit(j) for v, _ in self.A for j in range(v.nbits)]
+        t_levels = [table.level[x] for x in t_names]
+        a_levels = [table.level[x] for x in a_names]
+        if max(t_levels) > min(a_levels):  # interleaved: one reduction over all pairs
+            src, dst = [], []
+            for c0 in range(0, n, 1024):
+                ci, ai = np.nonzero(vis[c0:c0 + 1024])
+                src.append(enc.agent_code[ai])
+                dst.append(enc.value_code[c0 + ci])
+            return self.pairs(self.A, self.Tp, np.concatenate(src), np.concatenate(dst))
+        a_key = self._key(self.A, [enc.agent_code[:, 0], enc.agent_code[:, 1]])
+        a_order = np.argsort(a_key)
+        a_sorted = a_key[a_order]
+        columns = np.zeros(n, dtype=np.int64)  # FALSE where no location sees the target
+        chunk = 512
+        for c0 in range(0, n, chunk):
+            block = vis[c0:c0 + chunk][:, a_order]  # vis is symmetric: row c = who sees c
+            ci, ai = np.nonzero(block)
+            keys = (ci.astype(np.uint64) << np.uint64(len(a_names))) | a_sorted[ai]
+            pref, ids = table.reduce_low(keys, sorted(a_levels))
+            columns[c0 + pref.astype(np.int64)] = ids
+        t_key = self._key(self.Tp, [enc.value_code[:n, 0], enc.value_code[:n, 1]])
+        order = np.argsort(t_key)
+        root = table.reduce(t_key[order], sorted(t_levels), leaves=columns[order])
+        return table.to_dd(self.bdd, root, self._dd_cache)
+
+    def _key(self, support: list[Var], codes: list[np.ndarray]) -> np.ndarray:
+        """The keys of points over ``support`` alone (its bits in manager order)."""
+        names = [v.bit(j, p) for v, p in support for j in range(v.nbits)]
+        levels = sorted(self.table.level[x] for x in names)
+        rank = {lv: i for i, lv in enumerate(levels)}
+        positions = [[rank[self.table.level[v.bit(j, p)]] for j in range(v.nbits)]
+                     for v, p in support]
+        shifted = [np.asarray(c, dtype=np.int64) - v.lo for c, (v, _) in zip(codes, support,
+                                                                                strict=True)]
+        return keys_of(shifted, [v.nbits for v, _ in support], positions)
 
     def observation(self, vis: cudd.Function) -> cudd.Function:
         """OBS(a, t') = a a location -> (VIS(a, t') or tr' >= R)."""

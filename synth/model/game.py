@@ -271,6 +271,13 @@ def seen_belief_masks(vis: np.ndarray, steps: _TargetSteps, chunk: int) -> set[i
     """Every nonzero alpha(succ_t(c) minus V(l)) over all (l, c): the beliefs that arise from a
     seen target (one chunk of agents at a time, keeping only the distinct masks)."""
     n = vis.shape[0]
+    if len(np.unique(steps.bits[steps.valid])) == 1:
+        # one region: the only mask is that region's, arising iff some l has some target
+        # successor (of any cell) out of sight
+        image = np.zeros(n, dtype=bool)
+        image[steps.cell[steps.valid]] = True
+        hidden = any(not vis[a0:a0 + chunk][:, image].all() for a0 in range(0, n, chunk))
+        return {int(steps.bits[steps.valid][0])} if hidden else set()
     out: set[int] = set()
     for a0 in range(0, n, chunk):
         out.update(int(x) for x in np.unique(hidden_successor_masks(vis, steps, a0,
@@ -370,10 +377,9 @@ def belief_hidden_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int,
     out = np.zeros((n, len(beliefs)), dtype=np.int32)
     if len(beliefs):
         region_size = np.bincount(regions, minlength=n_regions)
-        onehot = np.zeros((n, n_regions), dtype=np.int64)
-        onehot[np.arange(n), regions] = 1
-        visible_per_region = vis.astype(np.int64) @ onehot  # (agent, region)
-        hidden_per_region = region_size[None, :] - visible_per_region
+        visible = np.stack([vis[:, regions == q].sum(axis=1, dtype=np.int64)
+                            for q in range(n_regions)], axis=1)  # (agent, region)
+        hidden_per_region = region_size[None, :] - visible
         member = ((beliefs[:, None] >> np.arange(n_regions, dtype=np.uint64)[None, :])
                   & np.uint64(1))
         out[:] = hidden_per_region @ member.astype(np.int64).T  # (agent, belief)

@@ -74,13 +74,34 @@ class ReachSet:
 
 
 def env_image(game: BeliefGame, agents: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """The set of successor values of all states (l, s), l in ``agents``, s in ``values``."""
-    states = (agents[:, None] * game.n_values + values[None, :]).ravel()
-    starts, stops = game.env_ptr[states], game.env_ptr[states + 1]
-    lengths = stops - starts
-    idx = np.repeat(starts - np.cumsum(lengths) + lengths, lengths) + np.arange(lengths.sum())
+    """The set of successor values of all states (l, s), l in ``agents``, s in ``values``
+    (ascending).  From the IR's CSR arrays when they are built; otherwise straight from the
+    rule, per value s: T = succ_t(gamma(s)); every c' in T seen from some l is a successor, and
+    each l's hidden part alpha(T minus V(l)) its belief successor."""
+    agents = np.asarray(agents, dtype=np.int64)
+    values = np.asarray(values, dtype=np.int64)
     out = np.zeros(game.n_values, dtype=bool)
-    out[game.env_succ[idx]] = True
+    if "env_ptr" in game.__dict__:
+        states = (agents[:, None] * game.n_values + values[None, :]).ravel()
+        starts, stops = game.env_ptr[states], game.env_ptr[states + 1]
+        lengths = stops - starts
+        idx = np.repeat(starts - np.cumsum(lengths) + lengths, lengths) + np.arange(lengths.sum())
+        out[game.env_succ[idx]] = True
+        return np.flatnonzero(out)
+    vis = game.arena.vis[agents]
+    bits = np.left_shift(np.uint64(1), game.regions.astype(np.uint64))
+    for s in values.tolist():
+        cells = np.flatnonzero(game.target_successors(s))
+        seen = vis[:, cells]
+        out[cells[seen.any(axis=0)]] = True
+        hidden = ~seen
+        masks = np.zeros(len(agents), dtype=np.uint64)
+        for q_bit in np.unique(bits[cells]):
+            cols = bits[cells] == q_bit
+            masks |= np.where(hidden[:, cols].any(axis=1), q_bit, np.uint64(0))
+        for m in np.unique(masks).tolist():
+            if m:
+                out[game.value_of_mask(int(m))] = True
     return np.flatnonzero(out)
 
 

@@ -85,28 +85,62 @@ class Evaluator:
                                            for x in values])
         return out
 
-    def _walk(self, values: list[np.ndarray]) -> np.ndarray:
+    def _walk(self, values: list[np.ndarray], start: np.ndarray | int | None = None,
+              only: np.ndarray | None = None) -> np.ndarray:
+        """The node each point reaches from ``start`` (default: the root), following only the
+        bits in ``only`` (a mask over bits; default all): TRUE is node 0."""
         m = len(values[0]) if values else 1
         bits = np.zeros((self.depth, m), dtype=bool)
         for g, (v, x) in enumerate(zip(self.variables, values, strict=True)):
             enc = x - v.lo
             for j in range(v.nbits):
                 bits[self.offsets[g] + j] = (enc >> j) & 1
-        cur = np.full(m, self.root, dtype=np.int64)
+        cur = np.full(m, self.root if start is None else 0, dtype=np.int64)
+        if start is not None:
+            cur[:] = start
+        follow = np.ones(self.depth + 1, dtype=bool) if only is None else np.append(only, False)
         points = np.arange(m)
         for _ in range(self.depth + 1):
-            inner = np.flatnonzero(self.var[cur] >= 0)
+            inner = np.flatnonzero(follow[self.var[cur]] & (self.var[cur] >= 0))
             if len(inner) == 0:
                 break
             c = cur[inner]
             cur[inner] = np.where(bits[self.var[c], points[inner]], self.high[c], self.low[c])
-        return cur == 0
+        return cur if only is not None or start is not None else cur == 0
 
 
 def decode_winning(bdd, winning, codes: Codes) -> np.ndarray:
     """W as an (n, n_values) boolean matrix: row i, column j is W at (row_codes[i],
-    col_codes[j])."""
+    col_codes[j]).
+
+    When every column bit lies above every row bit in the BDD's order (the encoding's
+    target-first order), each column's cofactor is found once by walking its bits, and the rows
+    are walked once per distinct cofactor; otherwise every state walks the whole diagram."""
     ev = Evaluator(bdd, winning, list(codes.row_vars) + list(codes.col_vars))
+    n, nv = codes.shape
+    row_bits = [v.bit(j) for v in codes.row_vars for j in range(v.nbits)]
+    col_bits = [v.bit(j) for v in codes.col_vars for j in range(v.nbits)]
+    if max(bdd.level_of_var(x) for x in col_bits) < min(bdd.level_of_var(x) for x in row_bits):
+        return _decode_by_columns(ev, codes, len(row_bits))
+    return _decode_by_states(ev, codes)
+
+
+def _decode_by_columns(ev: Evaluator, codes: Codes, n_row_bits: int) -> np.ndarray:
+    n, nv = codes.shape
+    rc, cc = np.asarray(codes.row_codes), np.asarray(codes.col_codes)
+    zeros_r = [np.zeros(nv, dtype=np.int64)] * rc.shape[1]
+    only = np.zeros(ev.depth, dtype=bool)
+    only[n_row_bits:] = True  # the column bits come after the row bits in the evaluator
+    node = ev._walk(zeros_r + [cc[:, g] for g in range(cc.shape[1])], only=only)
+    out = np.empty((n, nv), dtype=bool)
+    rows = [rc[:, g] for g in range(rc.shape[1])]
+    zeros_c = [np.zeros(n, dtype=np.int64)] * cc.shape[1]
+    for u in np.unique(node).tolist():
+        out[:, node == u] = (ev._walk(rows + zeros_c, start=u) == 0)[:, None]
+    return out
+
+
+def _decode_by_states(ev: Evaluator, codes: Codes) -> np.ndarray:
     n, nv = codes.shape
     out = np.empty((n, nv), dtype=bool)
     step = max(1, CHUNK // max(1, nv))

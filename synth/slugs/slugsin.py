@@ -89,8 +89,9 @@ def _allowed(section: str, is_input: bool, primed: bool) -> bool:
     return True
 
 
-def parse_slugsin(text: str) -> SlugsSpec:
-    """Parse the text of a ``.slugsin`` file."""
+def parse_slugsin(text: str, formulas: bool = True) -> SlugsSpec:
+    """Parse the text of a ``.slugsin`` file (``formulas=False``: the sections, variables and
+    range comments only, every formula line skipped unparsed)."""
     spec = SlugsSpec()
     kinds: dict[str, bool] = {}  # name -> is input
     section: str | None = None
@@ -128,7 +129,8 @@ def parse_slugsin(text: str) -> SlugsSpec:
             spec._order.append(var)
             (spec.inputs if section == "INPUT" else spec.outputs).append(var)
             continue
-        spec.formulas[section].append(_parse_formula(toks, lineno, section, kinds))
+        if formulas:
+            spec.formulas[section].append(_parse_formula(toks, lineno, section, kinds))
     return spec
 
 
@@ -186,8 +188,8 @@ def _parse_formula(toks: list[str], lineno: int, section: str, kinds: dict[str, 
     return root
 
 
-def read_slugsin(path: str | Path) -> SlugsSpec:
-    return parse_slugsin(Path(path).read_text())
+def read_slugsin(path: str | Path, formulas: bool = True) -> SlugsSpec:
+    return parse_slugsin(Path(path).read_text(), formulas)
 
 
 def fold(node: Node, leaf: Callable[[Node], object], ops: dict[str, Callable]) -> object:

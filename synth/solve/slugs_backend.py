@@ -181,7 +181,7 @@ def solve_slugsin(
 ) -> SlugsResult:
     """Solve a ``.slugsin`` file; see the module docstring."""
     path = Path(path)
-    spec = read_slugsin(path)
+    spec = read_slugsin(path, formulas=backend != "native")  # native: names and ranges only
     sem = ["--sysInitRoboticsSemantics"] if robotics else []
     if backend == "native":
         binary = resolve_binary("native", slugs_path)

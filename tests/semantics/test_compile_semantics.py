@@ -35,16 +35,18 @@ from synth.solve import gr1_dd
 SMALL_SPECS = ["tiny_ring.surv", "tiny_room.surv", "tiny_corridor.surv"]
 
 
-def _check_both(problem) -> None:
-    compiled = compile_problem(problem)
+def _check_both(problem, order: str = "target-first") -> None:
+    compiled = compile_problem(problem, order=order)
     exp = expected(problem)
-    assert check_slugsin(problem, compiled.slugsin, exp) == []
-    assert check_slugsin(problem, translate_structured(compiled.structured), exp) == []
+    assert check_slugsin(problem, compiled.slugsin, exp, order=order) == []
+    assert check_slugsin(problem, translate_structured(compiled.structured), exp,
+                         order=order) == []
 
 
+@pytest.mark.parametrize("order", ["target-first", "interleaved"])
 @pytest.mark.parametrize("name", SMALL_SPECS)
-def test_shipped_small_specs_match_the_ir(name: str) -> None:
-    _check_both(load_problem(SPECS / name))
+def test_shipped_small_specs_match_the_ir(name: str, order: str) -> None:
+    _check_both(load_problem(SPECS / name), order)
 
 
 # random specs ----------------------------------------------------------------------------------

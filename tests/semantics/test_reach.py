@@ -71,3 +71,23 @@ def test_open_room_reaches_everything_in_one_layer():
     R = maximal_reach_set(game, W, 0, 5)
     assert set(R.layers[0].tolist()) == set(range(arena.n))
     assert R.path_to(11) == [11]
+
+
+@given(st.integers(0, 10_000), st.integers(2, 6), st.integers(2, 6), st.integers(1, 2),
+       st.integers(1, 4))
+def test_env_image_from_the_rule_equals_the_csr(seed, h, w, vt, regions):
+    """Large games never build the CSR of all states: R* then takes the successors straight
+    from the observation rule, which must give the same sets."""
+    grid = random_grid(seed, h, w)
+    arena = grid_arena(grid, 1, vt)
+    parts = block_regions(arena, regions, 1)
+    lazy = build_game(arena, k=1, agent_start=0, target_start=0, regions=parts)
+    full = build_game(arena, k=1, agent_start=0, target_start=0, regions=parts)
+    assert len(full.env_ptr) == full.n_states + 1
+    rng = np.random.default_rng(seed)
+    for _ in range(10):
+        agents = rng.choice(lazy.n, size=int(rng.integers(1, lazy.n + 1)), replace=False)
+        values = rng.choice(lazy.n_values, size=int(rng.integers(1, lazy.n_values + 1)),
+                            replace=False)
+        assert np.array_equal(env_image(lazy, agents, values), env_image(full, agents, values))
+    assert "env_ptr" not in lazy.__dict__

@@ -52,13 +52,14 @@ def test_constant_functions():
     assert not decode_winning(bdd, bdd.false, CODES).any()
 
 
-@given(st.integers(0, 100_000))
-def test_pair_codes_decode_to_the_points_they_name(seed):
-    """Rows and columns at arbitrary (row, col) codes of integer pairs, in any order."""
+@given(st.integers(0, 100_000), st.booleans())
+def test_pair_codes_decode_to_the_points_they_name(seed, columns_on_top):
+    """Rows and columns at arbitrary (row, col) codes of integer pairs, in any order, with the
+    column bits above the row bits (decoded column by column) or not (state by state)."""
     ar, ac, tr, tc = (IntVar(x, 0, 3) for x in ("ar", "ac", "tr", "tc"))
     names = [v.bit(j) for v in (ar, ac, tr, tc) for j in range(v.nbits)]
     bdd = cudd.BDD()
-    bdd.declare(*names)
+    bdd.declare(*(names[4:] + names[:4] if columns_on_top else names))
     rng = np.random.default_rng(seed)
     f = bdd.false
     for _ in range(4):
