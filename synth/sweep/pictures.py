@@ -83,7 +83,7 @@ def realizability(records: list[dict], path: Path) -> Path | None:
                 else:
                     text = ""
                 ax.text(j, i, text, ha="center", va="center", fontsize=7)
-        ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=1, aspect="auto")
+        ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=-0.4, vmax=1.4, aspect="auto")
         ax.set_facecolor("#cccccc")
         ax.set_xticks(range(len(ks)), [str(k) for k in ks])
         ax.set_yticks(range(len(bs)), [str(b) for b in bs])
@@ -111,22 +111,28 @@ def conservatism(records: list[dict], path: Path) -> Path | None:
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
     blocks = sorted({_value(r, "block") for r in done}, key=_block_order)
     x = {b: i for i, b in enumerate(blocks)}
+    top = 2 * max((_value(r, "k") or 1) for r in done)  # where "no k realizable" is drawn
     for (spec, map_label), recs in list(_panels(done).items())[:MAX_PANELS]:
-        least = {}
+        least, none = {}, []
         for b in blocks:
-            ks = [_value(r, "k") for r in recs if _value(r, "block") == b
-                  and r["figures"].get("realizable")]
+            here = [r for r in recs if _value(r, "block") == b]
+            ks = [_value(r, "k") for r in here if r["figures"].get("realizable")]
             if ks:
                 least[b] = min(ks)
-        if least:
-            pts = sorted(least.items(), key=lambda kv: _block_order(kv[0]))
-            left.plot([x[b] for b, _ in pts], [k for _, k in pts], marker="o",
-                      label=_title(spec, map_label))
+            elif here:
+                none.append(b)
+        pts = sorted(least.items(), key=lambda kv: _block_order(kv[0]))
+        (line,) = left.plot([x[b] for b, _ in pts], [k for _, k in pts], marker="o",
+                            label=_title(spec, map_label))
+        if none:
+            left.plot([x[b] for b in none], [top] * len(none), marker="x", linestyle="",
+                      color=line.get_color())
     left.set_xticks(range(len(blocks)), [str(b) for b in blocks])
     left.set_xlabel("block size")
     left.set_ylabel("least realizable k in the sweep")
     left.set_yscale("log", base=2)
-    left.set_title("the abstraction's cost: least k with a realizable point", fontsize=9)
+    left.set_title("the abstraction's cost: least k with a realizable point\n(x at the top: "
+                   "no k of the sweep realizable)", fontsize=9)
     if left.lines:
         left.legend(fontsize=6, ncol=2)
     measured = [r for r in done if r["figures"].get("check_conservatism") is not None]
@@ -180,11 +186,13 @@ def solve_time(records: list[dict], path: Path) -> Path | None:
     return out
 
 
+NAMES = ("realizability.png", "conservatism.png", "solve_time.png")
+
+
 def draw_all(records: list[dict], folder: Path) -> list[Path]:
     """Every picture that has something to show, into ``folder``."""
     out = []
-    for fn, name in ((realizability, "realizability.png"), (conservatism, "conservatism.png"),
-                     (solve_time, "solve_time.png")):
+    for fn, name in zip((realizability, conservatism, solve_time), NAMES, strict=True):
         p = fn(records, folder / name)
         if p is not None:
             out.append(p)

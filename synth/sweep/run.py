@@ -96,7 +96,8 @@ def run_sweep(path: str | os.PathLike, out: str | os.PathLike | None = None,
                     if bar is not None:
                         bar.close()
         finally:
-            summary = _finish(sf, points, earlier, out_dir, rlog, t0)
+            summary = _finish(sf, points, earlier, out_dir, redraw=bool(ran) or not
+                              (out_dir / "table.csv").exists())
     summary.update(ran=ran["done"] + ran["failed"], ran_done=ran["done"],
                    ran_failed=ran["failed"], retried=ran["retried"], restarts=restarts,
                    skipped=len(points) - len(todo),
@@ -106,16 +107,20 @@ def run_sweep(path: str | os.PathLike, out: str | os.PathLike | None = None,
     return summary
 
 
-def _finish(sf, points: list[Point], records: dict[str, dict], out_dir: Path, rlog,
-            t0: float) -> dict:
-    """Table, pictures and counts of every point of the sweep that has a record."""
-    from synth.sweep.pictures import draw_all
+def _finish(sf, points: list[Point], records: dict[str, dict], out_dir: Path,
+            redraw: bool = True) -> dict:
+    """Table, pictures and counts of every point of the sweep that has a record (the table and
+    pictures are left as they are when ``redraw`` is false: nothing new was recorded)."""
+    from synth.sweep.pictures import NAMES, draw_all
     from synth.sweep.table import write_csv
 
     recs = [records[p.id] for p in points if p.id in records]
     table = out_dir / "table.csv"
-    write_csv(table, recs, list(sf.grid))
-    pictures = draw_all(recs, out_dir / "img")
+    if redraw:
+        write_csv(table, recs, list(sf.grid))
+        pictures = draw_all(recs, out_dir / "img")
+    else:
+        pictures = [p for p in (out_dir / "img" / n for n in NAMES) if p.exists()]
     status = Counter(r["status"] for r in recs)
     kinds = Counter(r.get("kind") for r in recs if r["status"] != "done")
     return {"tasks": len(points), "done": status["done"], "failed": status["failed"],

@@ -170,3 +170,93 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(tmp_path, capsy
     assert sorted((out / "maps").iterdir()) == sorted(out / "maps" / f"city_24_s{s}.txt"
                                                       for s in range(30))
     assert not os.path.exists(out / "results.jsonl.tmp")
+
+
+def test_overrides_follow_the_documented_readings() -> None:
+    """docs/sweeps.md, "The grid: what each key overrides"."""
+    import numpy as np
+
+    from synth.compile.spec import load_spec
+    from synth.sweep.params import ParameterError, apply
+
+    both = load_spec(SPECS / "city_blocks.surv")      # G p_40 & GF p_8
+    live = load_spec(SPECS / "tiny_corridor.surv")    # GF p_1 only
+    safe = load_spec(SPECS / "tiny_room.surv")        # G p_1 only
+
+    def bounds(spec, **params):
+        s = apply(spec, params)
+        return (None if s.safety_k is None else s.safety_k.value,
+                None if s.liveness_k is None else s.liveness_k.value)
+
+    assert bounds(both, k=3) == (3, 8)
+    assert bounds(both, k_live=2) == (40, 2)
+    assert bounds(live, k=5) == (None, 5)
+    assert bounds(safe, objective="GF") == (None, 1)
+    assert bounds(safe, objective="G+GF", k=4) == (4, 4)
+    assert bounds(both, objective="G") == (40, None)
+    assert bounds(both, objective="GF", k=9) == (None, 9)
+    assert bounds(both, objective="GF", k=9, k_live=3) == (None, 3)
+    for bad in ({"k_live": 2}, {"objective": "G", "k_live": 2}):
+        try:
+            apply(safe, bad)
+        except ParameterError:
+            continue
+        raise AssertionError(bad)
+    s = apply(both, {"block": "none", "partition": "3x2", "agent_speed": 3,
+                     "range": "none", "visibility": "los", "steps": 7})
+    assert s.block is None and s.partition.value == ("grid", 3, 2)
+    assert s.agent_speed.value == 3 and s.visibility.value == ("los", None)
+    assert s.planner_defaults["steps"] == 7 and s.planner_defaults["seed"] == 3
+    free = np.array([[False, True, True], [True, True, False]])
+    s = apply(safe, {"agent_start": "first free", "target_start": "last free"}, free=free)
+    cell = s.agent_start.single_cell()
+    assert (cell.row, cell.col) == (0, 1)
+    cell = s.target_start.single_cell()
+    assert (cell.row, cell.col) == (1, 1)
+    assert apply(safe, {"target_start": "anywhere"}).target_start.text == "anywhere"
+
+
+def test_an_override_gives_the_game_of_the_spec_that_says_it(tmp_path_factory) -> None:
+    """On random small maps: the point's overrides (k, block, agent speed) give exactly the
+    winning region of a spec file that writes the same values."""
+    import numpy as np
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+    from support import random_grid
+
+    from synth.compile.problem import build_problem
+    from synth.compile.spec import load_spec
+    from synth.model.grid import save_ascii
+    from synth.solve.explicit import solve_problem
+    from synth.sweep.params import apply
+
+    tmp = tmp_path_factory.mktemp("overrides")
+
+    @settings(max_examples=15)
+    @given(seed=st.integers(0, 10_000), h=st.integers(3, 6), w=st.integers(3, 6),
+           k=st.integers(1, 6), block=st.sampled_from(["none", 2]), speed=st.integers(1, 2))
+    def check(seed: int, h: int, w: int, k: int, block, speed: int) -> None:
+        grid = random_grid(seed, h, w)
+        map_path = tmp / f"m{seed}_{h}_{w}.txt"
+        save_ascii(grid, map_path)
+        if block == 2 and -(-h // 2) * -(-w // 2) < 2:
+            return
+        base = tmp / "base.surv"
+        base.write_text(f'map "{map_path}"\nagent speed 1 start (0, 0)\n'
+                        'target speed 1 start (0, 0)\nalways belief <= 1\n')
+        r, c = (int(x) for x in np.argwhere(grid.free)[0])
+        r2, c2 = (int(x) for x in np.argwhere(grid.free)[-1])
+        abstraction = "" if block == "none" else f"abstraction block {block}\n"
+        written = tmp / "written.surv"
+        written.write_text(f'map "{map_path}"\n{abstraction}agent speed {speed} start ({r}, {c})'
+                           f'\ntarget speed 1 start ({r2}, {c2})\nalways belief <= {k}\n')
+        params = {"k": k, "block": block, "agent_speed": speed, "agent_start": "first free",
+                  "target_start": "last free"}
+        over = build_problem(apply(load_spec(base), params, free=grid.free))
+        direct = build_problem(load_spec(written))
+        a, b = solve_problem(over), solve_problem(direct)
+        assert over.game.n_states == direct.game.n_states
+        assert np.array_equal(a.winning, b.winning)
+        assert a.realizable == b.realizable
+
+    check()
