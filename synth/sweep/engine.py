@@ -45,7 +45,7 @@ from synth.errors import SynthError
 TOPIC = "synth-sweep"
 SAMPLE_SECONDS = 0.05
 NANNY_MARGIN = 1.25  # the nanny's limit over the task's: the backstop for memory sampled too late
-MAX_REQUEUES = 3  # resubmissions of an attempt that never started (its worker died first)
+MAX_REQUEUES = 10  # resubmissions of an attempt that never started (its worker died first)
 HEAL_SECONDS = 2.0  # how often the local cluster's size is checked
 
 
@@ -287,9 +287,11 @@ class Engine:
                                worker=tr.worker))
 
         def stop(dk: str, kind: str, error: str) -> None:
+            # end the worker first: a cancelled task frees its slot on the scheduler at once,
+            # and a task sent there meanwhile would die with the worker
             tr = pending.pop(dk)
-            tr.future.cancel()
             self._restart(tr.worker)
+            tr.future.cancel()
             fail(tr, kind, error, time.monotonic() - (tr.started or time.monotonic()))
 
         submit([(k, it, 1, 0) for k, it in items])
@@ -338,8 +340,12 @@ class Engine:
         exc = fut.exception()
         fut.release()
         if isinstance(exc, KilledWorker):
-            if tr.started is None and tr.requeues < MAX_REQUEUES:
-                submit([(tr.item_key, tr.item, tr.number, tr.requeues + 1)])
+            if tr.started is None:
+                if tr.requeues < MAX_REQUEUES:
+                    submit([(tr.item_key, tr.item, tr.number, tr.requeues + 1)])
+                    return
+                fail(tr, "worker died", f"its worker died {tr.requeues + 1} times before it "
+                                        "started (crashes, or other tasks stopped at a limit)")
                 return
             mem = f"; memory limit {_mib(self.memory)}" if self.memory else ""
             fail(tr, "worker died", f"the worker died while running it (killed, crashed or "

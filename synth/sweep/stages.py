@@ -22,6 +22,8 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from synth.errors import SynthError
 from synth.sweep.params import ParameterError, apply, needs_map
 
@@ -80,8 +82,9 @@ def problem_figures(problem) -> dict:
 
 
 def _solve(problem, backend: str, with_check: bool) -> tuple[dict, object, object]:
-    """Figures of the solve stage, W (n, n_values) and the explicit solution when there is
-    one (for simulate)."""
+    """Figures of the solve stage, W (an (n, n_values) matrix, or the backend's
+    :class:`~synth.region.winning.WinningRegion` where no matrix was made) and the explicit
+    solution when there is one (for simulate)."""
     if with_check:
         from synth.check.agreement import solve_all
 
@@ -96,7 +99,8 @@ def _solve(problem, backend: str, with_check: bool) -> tuple[dict, object, objec
     res = winning_region(problem, backend)
     figures = {"realizable": res.realizable, "winning_states": int(res.info["winning_states"]),
                "solve_seconds": float(res.info["seconds"])}
-    return figures, res.winning, (res.solution, None) if res.solution is not None else None
+    region = res.region if res.winning is None else res.winning  # large games: W as a BDD
+    return figures, region, (res.solution, None) if res.solution is not None else None
 
 
 def _reach(problem, winning) -> dict:
@@ -106,8 +110,10 @@ def _reach(problem, winning) -> dict:
     agent, value = game.init_agent, int(game.init_values[0])
     t0 = time.perf_counter()
     R = maximal_reach_set(game, winning, agent, value)
+    start = winning[agent, value] if isinstance(winning, np.ndarray) \
+        else winning.contains(agent, value)
     return {"reach_locations": int(len(R.cells)), "reach_depth": int(R.depth),
-            "start_winning": bool(winning[agent, value]),
+            "start_winning": bool(start),
             "reach_seconds": time.perf_counter() - t0}
 
 
