@@ -4,7 +4,8 @@
     .venv/bin/python bench/bench_slugs.py --all --benchmarks --families small \\
         --surveillance 16,32,64 --case-study             # the tables of docs/native-solver.md
     .venv/bin/python bench/bench_slugs.py --no-corpus --families large --static-timeout 0
-    .venv/bin/python bench/bench_slugs.py --spec out/x/x.slugsin --options "--partitioned"
+    .venv/bin/python bench/bench_slugs.py --spec out/x/x.slugsin --config mono=--monolithic
+    .venv/bin/python bench/bench_slugs.py --benchmarks --repeat 5 --static-timeout 0
     SLUGS=/path/to/upstream/slugs .venv/bin/python bench/bench_slugs.py --upstream
 
 Sources: the shared corpus (``../shared/corpus/slugs-examples``, expected.json: verdicts,
@@ -14,11 +15,13 @@ of ``bench/families`` (``--families small|large`` or ``--families moving_obstacl
 compiled surveillance games and the case study.
 
 One row per spec: verdict, check against the expected verdict and counts, wall seconds of the
-solver process with the defaults and with ``--staticOrder`` (same machine, one after the
-other; ``>T`` when it ran past the time limit), the number of reorderings, upstream seconds
-(recorded, or measured with ``--upstream``) and the ratio default / upstream.  A last table
-gives per-family medians and the goal counts.  A benchmark, not a test: nothing here asserts
-times.
+solver process with the defaults, with ``--staticOrder`` and with every ``--config`` (same
+machine; with ``--repeat N`` each column runs N times, the columns interleaved so that a
+change of load hits them alike, and the median is shown; ``>T`` when it ran past the time
+limit), whether every column found the same verdict and counts, the number of reorderings,
+upstream seconds (recorded, or measured with ``--upstream``) and the ratio default /
+upstream.  A last table gives per-family medians and the goal counts.  Progress on stderr.
+A benchmark, not a test: nothing here asserts times.
 """
 
 from __future__ import annotations
@@ -167,6 +170,33 @@ def above_one(native: float, upstream: float) -> bool:
     return native > upstream
 
 
+def parse_configs(static_timeout: float, extra: list[str]) -> list[tuple[str, list[str], float]]:
+    """The comparison columns: ``static`` (``--staticOrder``) unless its time limit is 0, then
+    every ``--config NAME=OPTIONS``."""
+    out = []
+    if static_timeout > 0:
+        out.append(("static", ["--staticOrder"], static_timeout))
+    for c in extra:
+        name, sep, opts = c.partition("=")
+        if not sep or not name:
+            raise SystemExit(f"--config needs NAME=OPTIONS, got {c!r}")
+        out.append((name, shlex.split(opts), -1.0))
+    return out
+
+
+def median_run(runs: list[dict]) -> dict:
+    """The run of median wall time (a time-out or error if any run had one), with the list
+    of all wall times under ``walls``."""
+    bad = [r for r in runs if "wall" not in r]
+    if bad:
+        return bad[0]
+    ordered = sorted(runs, key=lambda r: r["wall"])
+    r = dict(ordered[(len(ordered) - 1) // 2])
+    r["wall"] = statistics.median(x["wall"] for x in runs)
+    r["walls"] = [x["wall"] for x in runs]
+    return r
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--all", action="store_true", help="include basicEvasion in the corpus")
@@ -180,6 +210,11 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=300, help="seconds per default run")
     ap.add_argument("--static-timeout", type=float, default=60,
                     help="seconds per --staticOrder run (0: skip that column)")
+    ap.add_argument("--config", action="append", default=[], metavar="NAME=OPTIONS",
+                    help="one more column: the solver with OPTIONS (time limit --timeout)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs per spec and column, interleaved; the median is shown")
+    ap.add_argument("--json-out", default="", help="also write every run's summary here")
     ap.add_argument("--upstream", action="store_true", help="also time $SLUGS")
     args = ap.parse_args()
     if not NATIVE.exists():
@@ -199,36 +234,51 @@ def main() -> int:
         items.append(case_study_item(tmp))
     items += [Item(Path(s), "extra") for s in args.spec]
     options = shlex.split(args.options)
+    configs = parse_configs(args.static_timeout, args.config)
+    names = [c[0] for c in configs]
 
-    head = ("| spec | family | verdict | check | default s | static s | same | reorders | "
-            "upstream s | ratio |")
+    head = ("| spec | family | verdict | check | default s | "
+            + "".join(f"{n} s | " for n in names)
+            + ("same | " if names else "") + "reorders | upstream s | ratio |")
     print(head)
-    print("|" + "---|" * 10)
+    print("|" + "---|" * (8 + len(names) + (1 if names else 0)))
     rows = []
-    for it in items:
-        r = run_native(it.path, options, args.timeout)
-        s = (run_native(it.path, ["--staticOrder"], args.static_timeout)
-             if args.static_timeout > 0 else {})
+    raw = []
+    for k, it in enumerate(items):
+        print(f"[{k + 1}/{len(items)}] {it.name}", file=sys.stderr, flush=True)
+        runs: dict[str, list[dict]] = {"default": []} | {n: [] for n in names}
+        for _ in range(max(1, args.repeat)):
+            runs["default"].append(run_native(it.path, options, args.timeout))
+            for n, opts, limit in configs:
+                runs[n].append(run_native(it.path, opts, args.timeout if limit < 0 else limit))
+        med = {n: median_run(rs) for n, rs in runs.items()}
+        raw.append({"spec": it.name, "family": it.family, "runs": runs})
+        r = med["default"]
         up = it.upstream
         if upstream:
             up = run_upstream(upstream, it.path, args.timeout)
         verdict = ("real" if r["realizable"] else "unreal") if "realizable" in r else "-"
         ratio = (r["wall"] / up) if ("wall" in r and up) else None
-        rows.append((it, r, s, up, ratio))
+        rows.append((it, r, med, up, ratio))
         reorders = r.get("reorder", {}).get("count", "-") if "realizable" in r else "-"
+        agree = [same(r, med[n]) for n in names]
+        agree_s = ("DIFF" if "DIFF" in agree else "same" if "same" in agree else "-")
         print(f"| {it.name} | {it.family} | {verdict} | {check(it, r)} | {seconds(r)} | "
-              f"{seconds(s) if s else '-'} | {same(r, s) if s else '-'} | {reorders} | "
-              f"{'-' if up is None else f'{up:.3f}'} | "
+              + "".join(f"{seconds(med[n])} | " for n in names)
+              + (f"{agree_s} | " if names else "")
+              + f"{reorders} | {'-' if up is None else f'{up:.3f}'} | "
               f"{'-' if ratio is None else f'{ratio:.2f}'} |", flush=True)
 
     print()
-    print("| family | specs | median default s | median static s | median ratio | "
-          "ratio > 1 | failed (default) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| family | specs | median default s | "
+          + "".join(f"median {n} s | " for n in names)
+          + "median ratio | ratio > 1 | failed (default) |")
+    print("|" + "---|" * (6 + len(names)))
 
     def wall(r: dict, limit: float) -> float:
         return r["wall"] if "wall" in r else limit  # a time-out counts as its limit
 
+    limits = {n: (args.timeout if lim < 0 else lim) for n, _, lim in configs}
     groups: dict[str, list] = {}
     for row in rows:
         groups.setdefault(row[0].family, []).append(row)
@@ -238,16 +288,20 @@ def main() -> int:
             r for r in rows if r[0].family == "corpus" or r[0].family.startswith("benchmarks")]
     for fam, rs in groups.items():
         d = statistics.median(wall(r[1], args.timeout) for r in rs)
-        st = (f"{statistics.median(wall(r[2], args.static_timeout) for r in rs):.3f}"
-              if args.static_timeout > 0 else "-")
+        cols = "".join(f"{statistics.median(wall(r[2][n], limits[n]) for r in rs):.3f} | "
+                       for n in names)
         ratios = [r[4] for r in rs if r[4] is not None]
         med_ratio = f"{statistics.median(ratios):.2f}" if ratios else "-"
         above = sum(1 for r in rs if r[4] is not None and above_one(r[1]["wall"], r[3]))
         failed = sum(1 for r in rs if "wall" not in r[1])
-        print(f"| {fam} | {len(rs)} | {d:.3f} | {st} | {med_ratio} | "
+        print(f"| {fam} | {len(rs)} | {d:.3f} | {cols}{med_ratio} | "
               f"{above if ratios else '-'} | {failed} |")
     print(f"\noptions of the default column: {args.options or '(none)'}; "
-          f"time limits {args.timeout:g} s (default), {args.static_timeout:g} s (static)")
+          + "".join(f"{n}: {' '.join(o)}; " for n, o, _ in configs)
+          + f"time limits {args.timeout:g} s (default), {args.static_timeout:g} s (static); "
+          f"median of {max(1, args.repeat)} run(s) each, interleaved")
+    if args.json_out:
+        Path(args.json_out).write_text(json.dumps(raw, indent=1))
     tmpdir.cleanup()
     return 0
 

@@ -1,12 +1,15 @@
-"""The native solver's default configuration (dynamic reordering) computes exactly what the
-static order computes: same verdict, same winning counts, the same winning region W.
+"""The native solver's default configuration (dynamic reordering, partitioned transition
+relations) computes exactly what the static order with monolithic relations computes: same
+verdict, same winning counts, the same winning region W.
 
-Three configurations of ``tools/slugs/build/slugs`` on every corpus spec (basicEvasion aside,
-for time) and on small members of the generated benchmark families (``bench/families``):
-``--staticOrder``; the defaults; and ``--reorderFirst 64``, which reorders early and often so
-that sifting runs on every spec, small ones included.  W is compared exactly: each run writes
-it as DDDMP (``--winning-region``) and both files are loaded into one dd.cudd manager by
-variable name, whatever order each was written in.
+Configurations of ``tools/slugs/build/slugs`` on every corpus spec (basicEvasion aside, for
+time) and on small members of the generated benchmark families (``bench/families``):
+``--staticOrder --monolithic`` (the reference: the pre-issue-13 defaults); the defaults;
+``--reorderFirst 64``, which reorders early and often so that sifting runs on every spec,
+small ones included; ``--monolithic`` (one BDD per relation); ``--clusterNodes 0`` (every
+TRANS line its own cluster, the longest quantification schedules).  W is compared exactly:
+each run writes it as DDDMP (``--winning-region``) and both files are loaded into one
+dd.cudd manager by variable name, whatever order each was written in.
 """
 
 from __future__ import annotations
@@ -21,10 +24,12 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 BINARY = ROOT / "tools" / "slugs" / "build" / "slugs"
 CORPUS = ROOT.parent / "shared" / "corpus" / "slugs-examples"
-CONFIGS = {"static": ["--staticOrder"], "default": [], "eager": ["--reorderFirst", "64"]}
+CONFIGS = {"static": ["--staticOrder", "--monolithic"], "default": [],
+           "eager": ["--reorderFirst", "64"], "monolithic": ["--monolithic"],
+           "singletons": ["--clusterNodes", "0"]}
 
 sys.path.insert(0, str(ROOT / "bench"))
-from families import cinderella, factory, moving_obstacle  # noqa: E402
+from families import cinderella, factory, moving_obstacle, pursuit  # noqa: E402
 
 FAMILY_MEMBERS = [
     (moving_obstacle, (8, 2)),
@@ -33,6 +38,7 @@ FAMILY_MEMBERS = [
     (cinderella, (5, 3, 12, 9)),
     (factory, (4, 3, 2, 0)),
     (factory, (4, 2, 2, 1)),
+    (pursuit, (16, 1, 2, 4, True)),
 ]
 
 
@@ -84,7 +90,9 @@ def same_region(a: Path, b: Path) -> bool:
 def check_all_configs(slugs: Path, spec: Path, tmp_path: Path) -> dict[str, dict]:
     runs = {c: solve(slugs, spec, flags, tmp_path / f"{c}.dddmp") for c, flags in CONFIGS.items()}
     keys = ("realizable", "winning_all_encodings", "winning_valid_range", "total_valid_range")
-    for c in ("default", "eager"):
+    for c in CONFIGS:
+        if c == "static":
+            continue
         for k in keys:
             assert runs[c][k] == runs["static"][k], (spec.name, c, k)
         assert same_region(tmp_path / "static.dddmp", tmp_path / f"{c}.dddmp"), (spec.name, c)

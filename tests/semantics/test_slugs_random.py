@@ -35,8 +35,13 @@ SECTION_ATOMS = {
     "SYS_LIVENESS": lambda i, o: i + o + [v + "'" for v in i + o],
 }
 
+# Solver levers: the defaults (partitioned relations, dynamic reordering) and each way off
+# them: no recycling, frontier sets, Jacobi rounds, the monolithic relations, clusters of
+# one conjunct each and one cluster of all, the static order and sifting from 64 nodes on.
 OPTION_SETS = [[], ["--noRecycling"], ["--frontier", "--jacobi"], ["--frontier"],
-               ["--partitioned", "--clusterNodes", "1"], ["--reorder"], ["--partitioned"]]
+               ["--monolithic"], ["--clusterNodes", "0"], ["--clusterNodes", "1000000"],
+               ["--staticOrder"], ["--reorderFirst", "64"],
+               ["--monolithic", "--staticOrder", "--frontier"]]
 
 
 @st.composite
@@ -83,7 +88,7 @@ def game_spec(draw, liveness: bool):
     ins = [f"i{k}" for k in range(ni)]
     outs = [f"o{k}" for k in range(no)]
     sections: dict[str, list[tuple[list[str], Eval]]] = {}
-    counts = {"ENV_INIT": (0, 1), "SYS_INIT": (0, 1), "ENV_TRANS": (0, 2), "SYS_TRANS": (0, 2),
+    counts = {"ENV_INIT": (0, 1), "SYS_INIT": (0, 1), "ENV_TRANS": (0, 3), "SYS_TRANS": (0, 4),
               "ENV_LIVENESS": (0, 2) if liveness else (0, 0),
               "SYS_LIVENESS": (0, 2) if liveness else (0, 0)}
     for sec, (lo, hi) in counts.items():

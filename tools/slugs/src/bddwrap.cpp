@@ -3,6 +3,7 @@
 #include "limits.hpp"
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 
@@ -107,8 +108,14 @@ void bddSafePoint() {
 
 const ReorderStats &bddReorderStats() { return g_stats; }
 
+static GcStats g_gc;
+
+const GcStats &bddGcStats() { return g_gc; }
+
 static void onGc(int pre, bddGbcStat *st) {
     if (pre) return;
+    g_gc.count = st->num;
+    g_gc.seconds = static_cast<double>(st->sumtime) / CLOCKS_PER_SEC;
     checkMemoryLimit();
     if (g_reorder) arm(st->nodes - st->freenodes);
     if (g_growTo > 0 && st->nodes >= g_growTo - g_growTo / 8) {

@@ -123,5 +123,10 @@ void bddEnablePairReordering(int numPairs, long firstLive = 0);
 // once the time spent reordering is again below the cap.
 void bddSafePoint();
 const ReorderStats &bddReorderStats();
+struct GcStats {
+    int count = 0;       // garbage collections (each clears BuDDy's operator caches)
+    double seconds = 0;  // CPU seconds spent in them
+};
+const GcStats &bddGcStats();
 // Nodes currently allocated in the node table (for the JSON summary).
 long bddAllocatedNodes();

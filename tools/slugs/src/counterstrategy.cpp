@@ -27,7 +27,7 @@ void writeCounterStrategy(const Run &run, std::FILE *out) {
     const VarManager &vm = run.spec.vars;
     const GR1Game &g = run.game;
     auto cex = [&](const BF &T) {
-        return g.transEnv.andExists(g.transSys.impliesForall(T, vm.cubePrimedOutputs), vm.cubePrimedInputs);
+        return g.existsEnvMove(g.forallSysMove(T));
     };
     size_t nj = g.sysLive.size(), ni = g.envLive.size();
     std::vector<BF> Zc{BF::f()};            // Zc[r]: positions of rank < r
@@ -119,14 +119,14 @@ void writeCounterStrategy(const Run &run, std::FILE *out) {
         while (l < L.X[i].size() && (L.X[i][l] & pc).isFalse()) ++l;
         BF target = ((!g.sysLive[j]) | vm.prime(Zc[r])) & vm.prime(L.Y) &
                     (g.envLive[i] | vm.prime(L.X[i][l - 1]));
-        BF good = (g.transEnv & pc & g.transSys.impliesForall(target, vm.cubePrimedOutputs))
+        BF good = (g.transEnv() & pc & g.transSys().impliesForall(target, vm.cubePrimedOutputs))
                       .exists(vm.cubeUnprimed);
         std::vector<long> next;
         if (!good.isFalse()) {
             std::vector<bool> x = firstAssignment(good, inP);
             BF m = BF::t();
             for (size_t k = 0; k < inP.size(); ++k) m &= x[k] ? BF::var(inP[k]) : !BF::var(inP[k]);
-            BF ys = (g.transSys & pc & m).exists(vm.cubeUnprimed & vm.cubePrimedInputs);
+            BF ys = (g.transSys() & pc & m).exists(vm.cubeUnprimed & vm.cubePrimedInputs);
             forEachAssignment(ys, outP, [&](const std::vector<bool> &y) {
                 std::vector<bool> q(vm.numPairs());
                 size_t xi = 0, yi = 0;

@@ -44,7 +44,7 @@ void writeExplicitStrategy(const Run &run, std::FILE *out) {
         std::vector<bool> p = states[id].first;
         int j = states[id].second;
         BF pc = positionCube(vm, p, false);
-        BF env = (g.transEnv & pc).exists(vm.cubeUnprimed);
+        BF env = (g.transEnv() & pc).exists(vm.cubeUnprimed);
         std::vector<long> next;
         forEachAssignment(env, inVarsP, [&](const std::vector<bool> &x) {
             BF m = BF::t();

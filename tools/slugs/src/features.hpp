@@ -3,6 +3,7 @@
 // counterstrategy.cpp.
 #pragma once
 #include "gr1.hpp"
+#include "limits.hpp"
 #include "parser.hpp"
 
 #include <chrono>
@@ -20,13 +21,18 @@ struct Options {
     long explicitStateLimit = 1000000;
 };
 
+// Wall and CPU seconds of each phase (CPU time is what a loaded machine distorts least).
 struct Phases {
-    std::vector<std::pair<std::string, double>> seconds;
+    std::vector<std::pair<std::string, double>> seconds, cpu;
     std::chrono::steady_clock::time_point mark = std::chrono::steady_clock::now();
+    double cpuMark = cpuSeconds();
     void lap(const std::string &name) {
         auto now = std::chrono::steady_clock::now();
+        double c = cpuSeconds();
         seconds.emplace_back(name, std::chrono::duration<double>(now - mark).count());
+        cpu.emplace_back(name, c - cpuMark);
         mark = now;
+        cpuMark = c;
     }
 };
 

@@ -1,70 +1,89 @@
 #include "gr1.hpp"
 
-#include <cstdlib>
-#include <set>
+#include <chrono>
+#include <cstdio>
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+}  // namespace
 
 GR1Game::GR1Game(const Spec &s, const GR1Options &o) : spec(s), vm(s.vars), opt(o), statsPtr_(&stats) {
     initEnv = spec.conjunction(S_ENV_INIT);
     initSys = spec.conjunction(S_SYS_INIT);
-    transEnv = spec.conjunction(S_ENV_TRANS);
-    if (opt.partitioned) buildPartition();
-    transSys = spec.conjunction(S_SYS_TRANS);
+    if (opt.partitioned) {
+        // Operands: E = exists y'. rho_s & T depends on everything but y'; T on the primed
+        // variables (Z', Y', X' and mostly primed goals).
+        std::vector<int> notY = vm.unprimedVars(), primed = vm.inputVars(true);
+        notY.insert(notY.end(), primed.begin(), primed.end());
+        std::vector<int> ys = vm.outputVars(true);
+        primed.insert(primed.end(), ys.begin(), ys.end());
+        envRel = PartitionedRelation(conjuncts(S_ENV_TRANS), vm.inputVars(true), notY, opt.clusterNodes,
+                                     lines(S_ENV_TRANS));
+        sysRel = PartitionedRelation(conjuncts(S_SYS_TRANS), ys, primed, opt.clusterNodes, lines(S_SYS_TRANS));
+    } else {
+        transEnv_ = spec.conjunction(S_ENV_TRANS);
+        transSys_ = spec.conjunction(S_SYS_TRANS);
+        haveEnv_ = haveSys_ = true;
+    }
     for (const auto &f : spec.formulas[S_ENV_LIVENESS]) envLive.push_back(spec.build(f));
     for (const auto &f : spec.formulas[S_SYS_LIVENESS]) sysLive.push_back(spec.build(f));
     if (envLive.empty()) envLive.push_back(BF::t());
     if (sysLive.empty()) sysLive.push_back(BF::t());
 }
 
-void GR1Game::buildPartition() {
-    // Cluster the SYS_TRANS conjuncts (file order) until a cluster exceeds clusterNodes.
-    std::vector<BF> clusters;
-    BF cur = BF::t();
-    for (const auto &f : spec.formulas[S_SYS_TRANS]) {
-        BF g = spec.build(f);
-        BF m = cur & g;
-        if (!cur.isTrue() && m.nodeCount() > opt.clusterNodes) {
-            clusters.push_back(cur);
-            cur = g;
-        } else {
-            cur = m;
-        }
+std::vector<int> GR1Game::lines(Section s) const {
+    std::vector<int> r;
+    for (const auto &f : spec.formulas[s]) r.push_back(f.line);
+    return r;
+}
+
+std::vector<BF> GR1Game::conjuncts(Section s) const {
+    std::vector<BF> r;
+    for (const auto &f : spec.formulas[s]) {
+        bddSafePoint();
+        r.push_back(spec.build(f));
     }
-    clusters.push_back(cur);
-    // Early quantification: clusters are applied in order, and each y' bit is quantified
-    // right after the last cluster that mentions it (bits in no cluster: before the first).
-    std::vector<int> ys = vm.outputVars(true);
-    std::vector<int> last(ys.size(), -1);
-    for (size_t c = 0; c < clusters.size(); ++c) {
-        BF sup(bdd_support(clusters[c].raw()));
-        int *vars = nullptr;
-        int n = 0;
-        bdd_scanset(sup.raw(), &vars, &n);
-        std::set<int> s(vars, vars + n);
-        free(vars);
-        for (size_t k = 0; k < ys.size(); ++k)
-            if (s.count(ys[k])) last[k] = static_cast<int>(c);
+    return r;
+}
+
+const BF &GR1Game::transEnv() const {
+    if (!haveEnv_) {
+        transEnv_ = envRel.conjunction();
+        haveEnv_ = true;
     }
-    parts_.clear();
-    std::vector<int> none;
-    for (size_t k = 0; k < ys.size(); ++k)
-        if (last[k] < 0) none.push_back(ys[k]);
-    quantifyFirst_ = makeCube(none);
-    for (size_t c = 0; c < clusters.size(); ++c) {
-        std::vector<int> q;
-        for (size_t k = 0; k < ys.size(); ++k)
-            if (last[k] == static_cast<int>(c)) q.push_back(ys[k]);
-        parts_.push_back({clusters[c], makeCube(q)});
+    return transEnv_;
+}
+
+const BF &GR1Game::transSys() const {
+    if (!haveSys_) {
+        transSys_ = sysRel.conjunction();
+        haveSys_ = true;
     }
+    return transSys_;
 }
 
 BF GR1Game::existsSysMove(const BF &T) const {
-    if (!opt.partitioned) return transSys.andExists(T, vm.cubePrimedOutputs);
-    BF acc = quantifyFirst_.isTrue() ? T : T.exists(quantifyFirst_);
-    for (const auto &p : parts_) acc = p.rel.andExists(acc, p.quantifyAfter);
-    return acc;
+    auto t0 = Clock::now();
+    BF r = opt.partitioned ? sysRel.andExists(T) : transSys_.andExists(T, vm.cubePrimedOutputs);
+    statsPtr_->sysSeconds += since(t0);
+    return r;
 }
 
-BF GR1Game::forallEnvMove(const BF &E) const { return transEnv.impliesForall(E, vm.cubePrimedInputs); }
+BF GR1Game::forallEnvMove(const BF &E) const {
+    auto t0 = Clock::now();
+    BF r = opt.partitioned ? envRel.impliesForall(E) : transEnv_.impliesForall(E, vm.cubePrimedInputs);
+    statsPtr_->envSeconds += since(t0);
+    return r;
+}
+
+BF GR1Game::existsEnvMove(const BF &T) const {
+    return opt.partitioned ? envRel.andExists(T) : transEnv_.andExists(T, vm.cubePrimedInputs);
+}
+
+BF GR1Game::forallSysMove(const BF &T) const {
+    return opt.partitioned ? sysRel.impliesForall(T) : transSys_.impliesForall(T, vm.cubePrimedOutputs);
+}
 
 BF GR1Game::goalFixpoint(int j, const BF &Z, std::vector<std::vector<BF>> *recycle,
                          GoalLayers *layers) const {
@@ -122,6 +141,7 @@ BF GR1Game::goalFixpoint(int j, const BF &Z, std::vector<std::vector<BF>> *recyc
 }
 
 BF GR1Game::winningRegion() {
+    auto t0 = Clock::now();
     BF Z = BF::t();
     std::vector<std::vector<std::vector<BF>>> recycle(sysLive.size());
     for (;;) {
@@ -134,6 +154,11 @@ BF GR1Game::winningRegion() {
             else Zjac &= Yj;
         }
         if (!opt.gaussSeidel) Z = Z & Zjac;
+        if (progress) {
+            std::fprintf(stderr, "progress: fixpoint round %d: Z has %d nodes; %d Y, %d X iterations so far; %.1f s\n",
+                         stats.zRounds, Z.nodeCount(), stats.yIterations, stats.xIterations, since(t0));
+            std::fflush(stderr);
+        }
         if (opt.earlyTermination && !realizable(Z)) {
             stats.stoppedEarly = true;
             return Z;

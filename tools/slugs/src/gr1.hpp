@@ -9,7 +9,8 @@
 //  * optional (--frontier): exists y' distributes over the disjunction in cox, so
 //    exists y'.rho_s&(G_j&Z') is computed once per goal and exists y'.rho_s&Y' from the frontier
 //    of Y (measured slower on basicEvasion than one relational product per cox, so off);
-//  * a conjunctively partitioned rho_s with early quantification of the y' bits;
+//  * conjunctively partitioned rho_e and rho_s (partition.hpp): the TRANS lines kept as
+//    clusters, the x' and y' bits quantified early;
 //  * Gauss-Seidel update of Z after each goal (Z := Z & Y_j), still the same greatest fixpoint;
 //  * fixpoint recycling: the nu X iterations of a Z round start from the previous round's X;
 //  * for a goal G_j = true (safety games), mu Y stops after one iteration once Y_1 <= Z;
@@ -17,14 +18,15 @@
 #pragma once
 #include "bddwrap.hpp"
 #include "parser.hpp"
+#include "partition.hpp"
 
 #include <vector>
 
 struct GR1Options {
     bool recycling = true;
     bool frontier = false;       // distribute exists y' over the cox disjunction (slower on basicEvasion)
-    bool partitioned = false;    // conjunctively partitioned rho_s
-    int clusterNodes = 2000;     // partition cluster size (BDD nodes)
+    bool partitioned = true;     // conjunctively partitioned rho_e and rho_s
+    long clusterNodes = 2000;    // partition cluster budget (BDD nodes)
     bool earlyTermination = false;
     bool gaussSeidel = true;
     bool robotics = false;       // --sysInitRoboticsSemantics
@@ -40,6 +42,7 @@ struct GoalLayers {
 struct GR1Stats {
     int zRounds = 0, yIterations = 0, xIterations = 0, yShortcuts = 0;
     bool stoppedEarly = false;
+    double sysSeconds = 0, envSeconds = 0;  // time in exists y' and in forall x'
 };
 
 class GR1Game {
@@ -49,7 +52,12 @@ public:
     const Spec &spec;
     const VarManager &vm;
     GR1Options opt;
-    BF initEnv, initSys, transEnv, transSys;
+    BF initEnv, initSys;
+    // rho_e and rho_s as single BDDs (strategies, counter-strategies); built on first use
+    // when the relations are partitioned, so that the fixpoint never needs them.
+    const BF &transEnv() const;
+    const BF &transSys() const;
+    PartitionedRelation envRel, sysRel;  // when opt.partitioned
     std::vector<BF> envLive, sysLive;  // assumptions A_i, guarantees G_j (never empty)
     GR1Stats stats;
 
@@ -57,6 +65,9 @@ public:
     BF existsSysMove(const BF &T) const;
     // forall x'. rho_e -> E
     BF forallEnvMove(const BF &E) const;
+    // The dual moves (counter-strategies): exists x'. rho_e & T and forall y'. (rho_s -> T).
+    BF existsEnvMove(const BF &T) const;
+    BF forallSysMove(const BF &T) const;
     BF cox(const BF &T) const {
         bddSafePoint();
         return forallEnvMove(existsSysMove(T));
@@ -67,14 +78,14 @@ public:
     // Recompute the layers of goal j relative to a fixed Z (normally W).
     GoalLayers goalLayers(int j, const BF &Z) const;
 
+    // Progress lines on stderr (--progress): one per Z round.
+    bool progress = false;
+
 private:
-    struct Part {
-        BF rel;
-        BF quantifyAfter;  // y' bits whose last occurrence is this part
-    };
-    std::vector<Part> parts_;
-    BF quantifyFirst_;  // y' bits in no part
-    void buildPartition();
+    mutable BF transEnv_, transSys_;
+    mutable bool haveEnv_ = false, haveSys_ = false;
+    std::vector<BF> conjuncts(Section s) const;
+    std::vector<int> lines(Section s) const;
     // mu Y for goal j at Z; if `layers` is non-null, records them.
     BF goalFixpoint(int j, const BF &Z, std::vector<std::vector<BF>> *recycle,
                     GoalLayers *layers) const;

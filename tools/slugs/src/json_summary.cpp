@@ -91,10 +91,38 @@ void printJsonSummary(const Run &run, std::FILE *out) {
     s += ", \"formula_nodes\": " + std::to_string(run.spec.nodes.size());
     s += ", \"env_liveness\": " + std::to_string(run.spec.formulas[S_ENV_LIVENESS].size());
     s += ", \"sys_liveness\": " + std::to_string(run.spec.formulas[S_SYS_LIVENESS].size());
+    // Transition relations as the fixpoint used them: the shared nodes of all clusters when
+    // partitioned (the monolithic relation is never built then), else the one BDD.
+    long envNodes = g.opt.partitioned ? g.envRel.sharedNodes() : g.transEnv().nodeCount();
+    long sysNodes = g.opt.partitioned ? g.sysRel.sharedNodes() : g.transSys().nodeCount();
     s += ", \"bdd_nodes\": {\"winning_region\": " + std::to_string(run.W.nodeCount()) +
-         ", \"env_trans\": " + std::to_string(g.transEnv.nodeCount()) +
-         ", \"sys_trans\": " + std::to_string(g.transSys.nodeCount()) +
+         ", \"env_trans\": " + std::to_string(envNodes) +
+         ", \"sys_trans\": " + std::to_string(sysNodes) +
          ", \"table_allocated\": " + std::to_string(bddAllocatedNodes()) + "}";
+    auto sizes = [](const std::vector<int> &v) {
+        std::string r = "[";
+        for (size_t i = 0; i < v.size(); ++i) r += (i ? ", " : "") + std::to_string(v[i]);
+        return r + "]";
+    };
+    auto nested = [&](const std::vector<std::vector<int>> &v) {
+        std::string r = "[";
+        for (size_t i = 0; i < v.size(); ++i) r += (i ? ", " : "") + sizes(v[i]);
+        return r + "]";
+    };
+    s += ", \"partition\": {\"enabled\": " + std::string(g.opt.partitioned ? "true" : "false");
+    if (g.opt.partitioned)
+        s += ", \"cluster_nodes\": " + std::to_string(g.opt.clusterNodes) +
+             ", \"env_conjuncts\": " + std::to_string(g.envRel.conjuncts()) +
+             ", \"sys_conjuncts\": " + std::to_string(g.sysRel.conjuncts()) +
+             ", \"env_clusters\": " + sizes(g.envRel.clusterSizes()) +
+             ", \"sys_clusters\": " + sizes(g.sysRel.clusterSizes()) +
+             ", \"env_lines\": " + nested(g.envRel.clusterLabels()) +
+             ", \"sys_lines\": " + nested(g.sysRel.clusterLabels());
+    s += "}";
+    char cbuf[128];
+    std::snprintf(cbuf, sizeof cbuf, ", \"cox_seconds\": {\"exists_sys\": %.6f, \"forall_env\": %.6f}",
+                  g.stats.sysSeconds, g.stats.envSeconds);
+    s += cbuf;
     s += ", \"iterations\": {\"z\": " + std::to_string(g.stats.zRounds) +
          ", \"y\": " + std::to_string(g.stats.yIterations) +
          ", \"x\": " + std::to_string(g.stats.xIterations) + "}";
@@ -103,12 +131,22 @@ void printJsonSummary(const Run &run, std::FILE *out) {
     std::snprintf(rbuf, sizeof rbuf, ", \"reorder\": {\"enabled\": %s, \"count\": %d, \"seconds\": %.6f, \"capped\": %s}",
                   run.reorder ? "true" : "false", rs.count, rs.seconds, rs.capped ? "true" : "false");
     s += rbuf;
+    char gbuf[96];
+    std::snprintf(gbuf, sizeof gbuf, ", \"gc\": {\"count\": %d, \"seconds\": %.6f}", bddGcStats().count,
+                  bddGcStats().seconds);
+    s += gbuf;
     s += ", \"stopped_early\": " + std::string(g.stats.stoppedEarly ? "true" : "false");
     s += ", \"phase_seconds\": {";
     for (size_t i = 0; i < run.phases.seconds.size(); ++i) {
         char buf[64];
         std::snprintf(buf, sizeof buf, "%.6f", run.phases.seconds[i].second);
         s += (i ? ", " : "") + jsonString(run.phases.seconds[i].first) + ": " + buf;
+    }
+    s += "}, \"phase_cpu_seconds\": {";
+    for (size_t i = 0; i < run.phases.cpu.size(); ++i) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%.6f", run.phases.cpu[i].second);
+        s += (i ? ", " : "") + jsonString(run.phases.cpu[i].first) + ": " + buf;
     }
     char buf[128];
     std::snprintf(buf, sizeof buf, "}, \"seconds\": %.6f, \"cpu_seconds\": %.6f, \"peak_memory_mb\": %.1f",

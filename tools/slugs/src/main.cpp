@@ -33,10 +33,13 @@ const char *kUsage =
     "  --distinctExitCodes         exit 10 realizable, 20 unrealizable, 1 error,\n"
     "                              3 time limit, 4 memory limit\n"
     "  --timeLimit SECONDS         stop with a message after SECONDS wall-clock time\n"
+    "  --progress                  progress lines on stderr (phases, fixpoint rounds)\n"
     "  --memoryLimit MB            stop with a message beyond MB of memory\n"
     "  --explicitStateLimit N      refuse explicit strategies with more than N states\n"
     "Tuning (for benchmarks):\n"
-    "  --noRecycling --frontier --jacobi --partitioned [--clusterNodes N]\n"
+    "  --noRecycling --frontier --jacobi\n"
+    "  --monolithic (one BDD per transition relation; default: the TRANS lines kept as\n"
+    "  clusters of at most --clusterNodes N nodes, default 2000, with early quantification)\n"
     "  --earlyTermination (W is then only an over-approximation when unrealizable)\n"
     "  --staticOrder / --noReorder (no dynamic reordering; default: sifting with each v/v'\n"
     "  pair kept adjacent) --reorderFirst NODES --reorderShare FRACTION --reorderVerbose\n"
@@ -70,7 +73,7 @@ int main(int argc, char **argv) {
     BddSettings bs;
     Limits lim;
     std::vector<std::string> positional;
-    bool nodesGiven = false, cacheGiven = false, firstGiven = false;
+    bool nodesGiven = false, cacheGiven = false, firstGiven = false, progress = false;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         auto value = [&]() -> const char * {
@@ -101,7 +104,9 @@ int main(int argc, char **argv) {
         else if (a == "--frontier") gopt.frontier = true;
         else if (a == "--jacobi") gopt.gaussSeidel = false;
         else if (a == "--partitioned") gopt.partitioned = true;
-        else if (a == "--clusterNodes") gopt.clusterNodes = static_cast<int>(parseNumber(a, value()));
+        else if (a == "--monolithic") gopt.partitioned = false;
+        else if (a == "--progress") progress = true;
+        else if (a == "--clusterNodes") gopt.clusterNodes = parseNumber(a, value());
         else if (a == "--earlyTermination") gopt.earlyTermination = true;
         else if (a == "--reorder") bs.reorder = true;
         else if (a == "--noReorder" || a == "--staticOrder") bs.reorder = false;
@@ -150,6 +155,9 @@ int main(int argc, char **argv) {
     try {
         Spec spec = parseSlugsin(opt.input);
         phases.lap("parse");
+        if (progress)
+            std::fprintf(stderr, "progress: parsed %zu formula nodes; %.1f s\n", spec.nodes.size(),
+                         phases.seconds.back().second);
         long formulaNodes = static_cast<long>(spec.nodes.size());
         long firstLive = 0;
         if (!cacheGiven) {
@@ -180,7 +188,11 @@ int main(int argc, char **argv) {
         spec.vars.setupBdd();
         if (bs.reorder) bddEnablePairReordering(spec.vars.numPairs(), firstLive);
         GR1Game game(spec, gopt);
+        game.progress = progress;
         phases.lap("build");
+        if (progress)
+            std::fprintf(stderr, "progress: built the game's BDDs; %.1f s\n",
+                         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         Run run{opt, spec, game, BF(), false, phases, bs.reorder, start};
         run.W = game.winningRegion();
         run.phases.lap("fixpoint");

@@ -278,21 +278,63 @@ Spec parseSlugsin(const std::string &path) {
     return spec;
 }
 
+// Bottom-up, one BDD operation per DAG node, with one shortcut: `| & v H & ! v L` (the
+// if-then-else of a BDD node as a compiler writes it, DESIGN section 4) is one bdd_ite when
+// its inner nodes have no other parent, instead of two conjunctions, a negation and a
+// disjunction (a constant-time step when v lies above H and L in the order).
 BF Spec::build(const Formula &f) const {
-    std::vector<BF> memo(f.root - f.first + 1);
-    for (int i = f.first; i <= f.root; ++i) {
+    const int n0 = f.first, size = f.root - f.first + 1;
+    std::vector<int> parents(size, 0);
+    for (int i = n0; i <= f.root; ++i) {
+        const FNode &n = nodes[i];
+        if (n.a >= n0) ++parents[n.a - n0];
+        if (n.b >= n0) ++parents[n.b - n0];
+    }
+    auto isVar = [&](int i) { return nodes[i].op == 'v'; };
+    // ite[i] = {v node, H node, L node} when node i is a fusable if-then-else.
+    std::vector<char> skip(size, 0), fused(size, 0);
+    for (int i = n0; i <= f.root; ++i) {
+        const FNode &n = nodes[i];
+        if (n.op != '|') continue;
+        const FNode &a = nodes[n.a], &b = nodes[n.b];
+        if (a.op != '&' || b.op != '&' || !isVar(a.a) || nodes[b.a].op != '!' || !isVar(nodes[b.a].a))
+            continue;
+        if (nodes[a.a].var != nodes[nodes[b.a].a].var) continue;
+        if (parents[n.a - n0] != 1 || parents[n.b - n0] != 1 || parents[b.a - n0] != 1) continue;
+        fused[i - n0] = 1;
+        skip[n.a - n0] = skip[n.b - n0] = skip[b.a - n0] = 1;
+    }
+    // A node's BDD is released once its last parent is built, so that only the frontier
+    // of the DAG stays referenced (garbage collections can then free the rest).
+    std::vector<BF> memo(size);
+    auto use = [&](int child) -> const BF & { return memo[child - n0]; };
+    auto done = [&](int child) {
+        if (child >= n0 && --parents[child - n0] == 0) memo[child - n0] = BF();
+    };
+    for (int i = n0; i <= f.root; ++i) {
+        if (skip[i - n0]) continue;
         const FNode &n = nodes[i];
         BF r;
+        if (fused[i - n0]) {
+            const FNode &a = nodes[n.a], &b = nodes[n.b];
+            r = BF(bdd_ite(bdd_ithvar(nodes[a.a].var), use(a.b).raw(), use(b.b).raw()));
+            done(a.b);
+            done(b.b);
+            memo[i - n0] = r;
+            continue;
+        }
         switch (n.op) {
         case '0': r = BF::f(); break;
         case '1': r = BF::t(); break;
         case 'v': r = BF::var(n.var); break;
-        case '!': r = !memo[n.a - f.first]; break;
-        case '&': r = memo[n.a - f.first] & memo[n.b - f.first]; break;
-        case '|': r = memo[n.a - f.first] | memo[n.b - f.first]; break;
-        default: r = memo[n.a - f.first] ^ memo[n.b - f.first]; break;
+        case '!': r = !memo[n.a - n0]; break;
+        case '&': r = memo[n.a - n0] & memo[n.b - n0]; break;
+        case '|': r = memo[n.a - n0] | memo[n.b - n0]; break;
+        default: r = memo[n.a - n0] ^ memo[n.b - n0]; break;
         }
-        memo[i - f.first] = r;
+        if (n.a >= 0) done(n.a);
+        if (n.b >= 0) done(n.b);
+        memo[i - n0] = r;
     }
     return memo.back();
 }

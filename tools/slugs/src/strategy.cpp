@@ -27,14 +27,14 @@ StrategyRelations buildStrategy(const Run &run) {
     BF Wp = vm.prime(run.W);
     for (int j = 0; j < s.goals; ++j) {
         GoalLayers L = g.goalLayers(j, run.W);
-        BF goal = g.transSys & g.sysLive[j] & Wp;
+        BF goal = g.transSys() & g.sysLive[j] & Wp;
         BF covered = goal.exists(vm.cubePrimedOutputs);
         BF rest = BF::f();
         for (size_t k = 0; k < L.X.size(); ++k) {
             BF Yprev = vm.prime(L.Y[k]);
             for (size_t i = 0; i < L.X[k].size(); ++i) {
                 BF target = Yprev | ((!g.envLive[i]) & vm.prime(L.X[k][i]));
-                BF cand = g.transSys & target & !covered;
+                BF cand = g.transSys() & target & !covered;
                 rest |= cand;
                 covered |= cand.exists(vm.cubePrimedOutputs);
             }

@@ -1,0 +1,161 @@
+#include "partition.hpp"
+
+#include <cstdlib>
+#include <unordered_map>
+
+namespace {
+
+std::vector<int> supportVars(const BF &f) {
+    BF sup(bdd_support(f.raw()));
+    int *vars = nullptr;
+    int n = 0;
+    bdd_scanset(sup.raw(), &vars, &n);
+    std::vector<int> out(vars, vars + n);
+    std::free(vars);
+    return out;
+}
+
+// The greedy schedule: indices of `conjuncts` in application order.  `sup[i]` is the support
+// of conjunct i, `isQ` marks the quantified variables, `present` the variables the operand
+// (T or E) is assumed to depend on.
+std::vector<size_t> schedule(const std::vector<std::vector<int>> &sup, const std::vector<bool> &isQ,
+                             std::vector<bool> present) {
+    size_t m = sup.size();
+    auto q = [&](int v) { return v < static_cast<int>(isQ.size()) && isQ[v]; };
+    std::unordered_map<int, int> left;  // Q variable -> remaining conjuncts using it
+    for (const auto &s : sup)
+        for (int v : s)
+            if (q(v)) ++left[v];
+    std::vector<bool> done(m, false);
+    std::vector<size_t> order;
+    for (size_t step = 0; step < m; ++step) {
+        size_t best = m;
+        int bestFreed = -1, bestNew = 0;
+        for (size_t i = 0; i < m; ++i) {
+            if (done[i]) continue;
+            int freed = 0, fresh = 0;
+            for (int v : sup[i]) {
+                if (q(v) && left[v] == 1) ++freed;
+                if (!q(v) && (v >= static_cast<int>(present.size()) || !present[v])) ++fresh;
+            }
+            if (freed > bestFreed || (freed == bestFreed && fresh < bestNew)) {
+                best = i;
+                bestFreed = freed;
+                bestNew = fresh;
+            }
+        }
+        done[best] = true;
+        order.push_back(best);
+        for (int v : sup[best]) {
+            if (q(v)) --left[v];
+            if (v >= static_cast<int>(present.size())) present.resize(v + 1, false);
+            present[v] = true;
+        }
+    }
+    return order;
+}
+
+}  // namespace
+
+PartitionedRelation::PartitionedRelation(const std::vector<BF> &conjuncts,
+                                         const std::vector<int> &quantified,
+                                         const std::vector<int> &operand, long clusterNodes,
+                                         const std::vector<int> &labels)
+    : conjuncts_(static_cast<int>(conjuncts.size())) {
+    std::vector<bool> isQ, present;
+    for (int v : operand) {
+        if (v >= static_cast<int>(present.size())) present.resize(v + 1, false);
+        present[v] = true;
+    }
+    for (int v : quantified) {
+        if (v >= static_cast<int>(isQ.size())) isQ.resize(v + 1, false);
+        isQ[v] = true;
+    }
+    auto qOnly = [&](const std::vector<int> &vars) {
+        std::vector<int> r;
+        for (int v : vars)
+            if (v < static_cast<int>(isQ.size()) && isQ[v]) r.push_back(v);
+        return r;
+    };
+    std::vector<std::vector<int>> sup;
+    for (const auto &c : conjuncts) sup.push_back(supportVars(c));
+
+    // Clusters: consecutive conjuncts of the schedule within the node budget.
+    std::vector<BF> clusters;
+    bool open = false;
+    BF cur;
+    std::vector<int> curLabels;
+    for (size_t i : schedule(sup, isQ, present)) {
+        bddSafePoint();
+        const BF &g = conjuncts[i];
+        int label = i < labels.size() ? labels[i] : static_cast<int>(i);
+        if (g.isTrue()) continue;
+        if (!open) {
+            cur = g;
+            curLabels = {label};
+            open = true;
+            continue;
+        }
+        // Conjoin only what fits: a part already over the budget stays alone (its
+        // conjunction with the next one could be as large as the product of both).
+        bool fits = cur.nodeCount() <= clusterNodes && g.nodeCount() <= clusterNodes;
+        BF merged = fits ? (cur & g) : BF();
+        if (fits && merged.nodeCount() <= clusterNodes) {
+            cur = merged;
+            curLabels.push_back(label);
+        } else {
+            clusters.push_back(cur);
+            labels_.push_back(curLabels);
+            cur = g;
+            curLabels = {label};
+        }
+    }
+    if (open) {
+        clusters.push_back(cur);
+        labels_.push_back(curLabels);
+    }
+
+    // Quantification schedule: each variable of Q right after its last cluster.
+    std::vector<int> last(isQ.size(), -1);
+    for (size_t k = 0; k < clusters.size(); ++k)
+        for (int v : qOnly(supportVars(clusters[k]))) last[v] = static_cast<int>(k);
+    std::vector<std::vector<int>> q(clusters.size());
+    std::vector<int> first;
+    for (int v : quantified) (last[v] < 0 ? first : q[last[v]]).push_back(v);
+    quantifyFirst_ = makeCube(first);
+    for (size_t k = 0; k < clusters.size(); ++k) clusters_.push_back({clusters[k], makeCube(q[k])});
+}
+
+BF PartitionedRelation::andExists(const BF &T) const {
+    BF acc = quantifyFirst_.isTrue() ? T : T.exists(quantifyFirst_);
+    for (const auto &c : clusters_) acc = c.rel.andExists(acc, c.quantifyAfter);
+    return acc;
+}
+
+BF PartitionedRelation::impliesForall(const BF &E) const {
+    BF acc = quantifyFirst_.isTrue() ? E : E.forall(quantifyFirst_);
+    for (const auto &c : clusters_) acc = c.rel.impliesForall(acc, c.quantifyAfter);
+    return acc;
+}
+
+BF PartitionedRelation::conjunction() const {
+    BF r = BF::t();
+    for (const auto &c : clusters_) {
+        bddSafePoint();
+        r &= c.rel;
+    }
+    return r;
+}
+
+std::vector<int> PartitionedRelation::clusterSizes() const {
+    std::vector<int> r;
+    for (const auto &c : clusters_) r.push_back(c.rel.nodeCount());
+    return r;
+}
+
+long PartitionedRelation::sharedNodes() const {
+    if (clusters_.empty()) return 1;
+    std::vector<BDD> roots;
+    for (const auto &c : clusters_) roots.push_back(c.rel.raw());
+    return bdd_anodecount(roots.data(), static_cast<int>(roots.size()));
+}
