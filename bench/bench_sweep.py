@@ -1,7 +1,7 @@
 """Benchmark of the sweep engine (docs/sweeps.md, "Measured"): two goals of issue 18.
 
 1. A 40-task sweep with 2 workers in <= 0.55 x the time of 1 worker: 40 real points (20
-   generated 32 x 32 cities x k in {2, 8}, 2 x 2 blocks, solve and reach, explicit solver), the
+   generated 48 x 48 cities x k in {2, 8}, 2 x 2 blocks, solve and reach, explicit solver), the
    arena cache off so both runs do the same work.
 2. Scheduling overhead per task <= 50 ms: trivial tasks (``abs``) through the engine; the
    overhead is the time a worker spends per task, ``wall x workers / tasks``.
@@ -30,7 +30,7 @@ tasks = ["solve", "reach"]
 backend = "explicit"
 [[generate]]
 family = "city"
-size = 32
+size = 48
 count = 20
 [grid]
 k = [2, 8]

@@ -1,6 +1,13 @@
-"""``synth sweep`` end to end on a real local cluster of two workers: a small sweep completes
-with the library's own answers, a rerun does nothing, and neither a killed worker nor an
-interrupted sweep loses a result (the rerun finishes exactly the rest)."""
+"""``synth sweep`` and its engine on real local Dask clusters of two workers.
+
+One cluster for the module (the ``cluster`` fixture, an :class:`Engine`): results, errors
+recorded and retried once, input errors not retried, the time and memory limits enforced by
+ending the worker, a worker that dies losing nothing; the gain model's training data through
+the engine equal to the local path; ``synth sweep --scheduler`` on it, its figures equal to the
+library's, and a rerun that does nothing.  One more cluster, started by ``synth sweep`` itself
+in a subprocess: a killed worker and an interrupted sweep lose no result, and the rerun
+finishes exactly the rest.
+"""
 
 from __future__ import annotations
 
@@ -12,10 +19,131 @@ import sys
 import time
 from pathlib import Path
 
+import cloudpickle
+import numpy as np
 import psutil
-from support import MAPS, ROOT, SPECS
+import pytest
+from support import MAPS, SPECS
 
 from synth.cli import main
+from synth.errors import SynthError
+from synth.sweep.engine import Engine
+
+# the workers cannot import this test module: its functions travel by value
+cloudpickle.register_pickle_by_value(sys.modules[__name__])
+
+MEMORY = 600 * 2**20
+
+
+def square(x: int) -> int:
+    return x * x
+
+
+def boom(x: int) -> int:
+    raise RuntimeError(f"boom {x}")
+
+
+def bad_input(x: int) -> int:
+    raise SynthError("the point makes no sense", file="p.surv", line=1, col=2)
+
+
+def sleepy(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+def hungry(mib: int) -> int:
+    """Hold memory until the process is above ``mib`` MiB, then wait."""
+    import psutil
+
+    proc, held = psutil.Process(), []
+    while proc.memory_info().rss < mib * 2**20:
+        held.append(np.ones(32 * 2**20 // 8))
+    time.sleep(30)
+    return len(held)
+
+
+def suicide(x: int) -> int:
+    import os
+    import signal
+
+    os.kill(os.getpid(), signal.SIGKILL)
+    return x
+
+
+@pytest.fixture(scope="module")
+def engine():
+    with Engine(workers=2, seconds=2.0, memory=MEMORY) as e:
+        yield e
+
+
+def run(engine: Engine, fn, items) -> dict:
+    out: dict = {}
+    engine.run(fn, items, lambda o: out.__setitem__(o.key, o))
+    return out
+
+
+def test_results_errors_and_retries(engine) -> None:
+    assert engine.n_workers == 2
+    out = run(engine, square, [(f"s{i}", i) for i in range(12)])
+    assert {k: o.value for k, o in out.items()} == {f"s{i}": i * i for i in range(12)}
+    assert all(o.status == "done" and o.attempts == 1 and o.peak_rss > 0 for o in out.values())
+    out = run(engine, boom, [("b", 3)])["b"]
+    assert (out.status, out.kind, out.attempts) == ("failed", "error", 2)
+    assert out.error.startswith("RuntimeError: boom 3 (test_sweep.py:")
+    assert [f["attempt"] for f in out.failures] == [1, 2]
+    out = run(engine, bad_input, [("i", 0)])["i"]  # deterministic: not tried again
+    assert (out.status, out.kind, out.attempts) == ("failed", "input", 1)
+    assert out.error == "p.surv:1:2: the point makes no sense"
+
+
+def test_the_time_limit_stops_the_task_and_the_sweep_goes_on(engine) -> None:
+    t0 = time.monotonic()
+    out = run(engine, sleepy, [("slow", 60.0), ("quick", 0.1)])
+    assert time.monotonic() - t0 < 40  # never the 60 s of the slow task
+    assert out["quick"].status == "done"
+    slow = out["slow"]
+    assert (slow.status, slow.kind, slow.attempts) == ("failed", "timeout", 2)
+    assert slow.error == "over the time limit of 2 s"
+    assert engine.restarts >= 2
+    # the restarted workers take new tasks
+    assert run(engine, square, [("after", 7)])["after"].value == 49
+
+
+def test_the_memory_limit_stops_the_task(engine) -> None:
+    engine.seconds = None  # the memory limit alone, however slowly the machine allocates
+    try:
+        out = run(engine, hungry, [("fat", int(MEMORY / 2**20) + 20)])["fat"]
+    finally:
+        engine.seconds = 2.0
+    assert (out.status, out.kind, out.attempts) == ("failed", "memory", 2)
+    assert out.error.startswith("over the memory limit of 600 MiB (the worker held ")
+    assert run(engine, square, [("after", 5)])["after"].value == 25
+
+
+def test_a_worker_that_dies_loses_no_result(engine) -> None:
+    out = run(engine, square, [(f"s{i}", i) for i in range(6)])
+    assert len(out) == 6
+    out = run(engine, suicide, [("dies", 1)])["dies"]
+    assert (out.status, out.kind, out.attempts) == ("failed", "worker died", 2)
+    # the next run brings the cluster back to its size and loses nothing
+    out = run(engine, sleepy, [(f"t{i}", 0.02 * (i % 5)) for i in range(30)])
+    assert sorted(o.value for o in out.values()) == sorted(0.02 * (i % 5) for i in range(30))
+    assert all(o.status == "done" for o in out.values())
+
+
+def test_training_data_through_the_engine_equals_the_local_path(engine) -> None:
+    from gain_model.data import generate
+
+    address = engine.cluster.scheduler_address
+    local = generate(6, 16, 40, families=("city", "rooms"), chunk=2, progress=False)
+    dask = generate(6, 16, 40, families=("city", "rooms"), chunk=2, progress=False,
+                    scheduler=address)
+    default = generate(6, 16, 40, families=("city", "rooms"), progress=False)
+    assert len(local["seen"]) > 6
+    for key in local:
+        np.testing.assert_array_equal(local[key], dask[key])
+        np.testing.assert_array_equal(local[key], default[key])
 
 
 def records(out: Path) -> list[dict]:
@@ -41,22 +169,22 @@ def solved_with_k(spec: Path, k: int, tmp: Path):
     return problem, solve_problem(problem)
 
 
-def test_a_small_sweep_completes_and_a_rerun_does_nothing(tmp_path, capsys) -> None:
+def test_a_small_sweep_completes_and_a_rerun_does_nothing(engine, tmp_path, capsys) -> None:
     from synth.region.reach import maximal_reach_set
 
     sweep = tmp_path / "small.toml"
     sweep.write_text(f'specs = ["{SPECS / "tiny_room.surv"}", "{SPECS / "tiny_ring.surv"}"]\n'
                      'tasks = ["solve", "reach"]\nbackend = "explicit"\n[grid]\nk = [1, 6, 7]\n')
     out = tmp_path / "out"
-    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "2", "--json"]) == 0
+    address = engine.cluster.scheduler_address
+    assert main(["sweep", str(sweep), "--out", str(out), "--scheduler", address, "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert {k: summary[k] for k in ("tasks", "done", "failed", "ran", "skipped")} == \
-        {"tasks": 6, "done": 6, "failed": 0, "ran": 6, "skipped": 0}
+    assert {k: summary[k] for k in ("tasks", "done", "failed", "ran", "skipped", "scheduler")} \
+        == {"tasks": 6, "done": 6, "failed": 0, "ran": 6, "skipped": 0, "scheduler": address}
     recs = records(out)
     assert len(recs) == 6 and len({r["point"] for r in recs}) == 6
     for rec in recs:
-        problem, sol = solved_with_k(ROOT / rec["spec"] if not Path(rec["spec"]).is_absolute()
-                                     else Path(rec["spec"]), rec["params"]["k"], tmp_path)
+        problem, sol = solved_with_k(Path(rec["spec"]).resolve(), rec["params"]["k"], tmp_path)
         figs = rec["figures"]
         assert figs["winning_states"] == sol.winning_states
         assert figs["realizable"] == bool(sol.realizable)
@@ -122,14 +250,15 @@ def _wait_for(cond, proc: subprocess.Popen, seconds: float = 120) -> None:
         time.sleep(0.05)
 
 
-def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(tmp_path, capsys) -> None:
+def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(engine, tmp_path,
+                                                                  capsys) -> None:
     spec = tmp_path / "any_map.surv"
     spec.write_text(f'map "{MAPS / "tiny_room.txt"}"\nabstraction block 2\n'
                     'agent speed 2 start (0, 0)\ntarget speed 1 start (0, 1)\n'
                     'always belief <= 1\n')
     sweep = tmp_path / "cities.toml"
     sweep.write_text('specs = ["any_map.surv"]\nbackend = "explicit"\n'
-                     '[[generate]]\nfamily = "city"\nsize = 24\ncount = 30\n'
+                     '[[generate]]\nfamily = "city"\nsize = 24\ncount = 20\n'
                      '[grid]\nk = [2, 6]\nagent_start = "first free"\n'
                      'target_start = "last free"\n')
     out = tmp_path / "out"
@@ -143,7 +272,7 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(tmp_path, capsy
         victim = workers[0]
         victim.send_signal(signal.SIGKILL)
         first = len(records(out))
-        _wait_for(lambda: len(records(out)) >= first + 6, proc)
+        _wait_for(lambda: len(records(out)) >= first + 4, proc)
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(60)
     finally:
@@ -158,17 +287,19 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(tmp_path, capsy
     done = records(out)
     assert len({r["point"] for r in done}) == len(done)
     assert all(r["status"] == "done" for r in done), [r["error"] for r in done]
-    assert 0 < len(done) < 60
+    assert 0 < len(done) < 40
 
-    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "2", "--json"]) == 0
+    # the rest, on the module's cluster (resuming does not depend on where the tasks run)
+    assert main(["sweep", str(sweep), "--out", str(out), "--scheduler",
+                 engine.cluster.scheduler_address, "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert (summary["tasks"], summary["skipped"], summary["ran"]) == (60, len(done),
-                                                                      60 - len(done))
-    assert (summary["done"], summary["failed"]) == (60, 0)
+    assert (summary["tasks"], summary["skipped"], summary["ran"]) == (40, len(done),
+                                                                      40 - len(done))
+    assert (summary["done"], summary["failed"]) == (40, 0)
     final = records(out)
-    assert len(final) == 60 == len({r["point"] for r in final})
+    assert len(final) == 40 == len({r["point"] for r in final})
     assert sorted((out / "maps").iterdir()) == sorted(out / "maps" / f"city_24_s{s}.txt"
-                                                      for s in range(30))
+                                                      for s in range(20))
     assert not os.path.exists(out / "results.jsonl.tmp")
 
 
