@@ -57,9 +57,10 @@ bench: setup
 # replace the shipped weights.
 GAIN_DATA := out/gain_data/train.npz
 GAIN_DATA_128 := out/gain_data/train128.npz
+# SCHEDULER=tcp://host:port (or local) runs the chunks on Dask through the sweep engine (same data)
 gain-data: venv
-	$(PY) -m gain_model.data --maps 4500 --size 64 --seed 0 --families city,rooms,clutter --workers $(JOBS) --out $(GAIN_DATA)
-	$(PY) -m gain_model.data --maps 2400 --size 128 --seed 10000 --families city,rooms,clutter,oblique --workers $(JOBS) --out $(GAIN_DATA_128)
+	$(PY) -m gain_model.data --maps 4500 --size 64 --seed 0 --families city,rooms,clutter --workers $(JOBS) $(if $(SCHEDULER),--scheduler $(SCHEDULER),) --out $(GAIN_DATA)
+	$(PY) -m gain_model.data --maps 2400 --size 128 --seed 10000 --families city,rooms,clutter,oblique --workers $(JOBS) $(if $(SCHEDULER),--scheduler $(SCHEDULER),) --out $(GAIN_DATA_128)
 
 gain-train: venv
 	@for f in $(GAIN_DATA) $(GAIN_DATA_128); do test -f $$f || { echo "$$f: missing; run make gain-data first"; exit 2; }; done
