@@ -30,21 +30,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the target's map cell, known to the agent (default: spec start)")
     p.add_argument("--mode", choices=("paper", "path"), default="paper",
                    help="R* reading: the paper's (default) or the tighter per-path version")
-    p.add_argument("--backend", choices=("explicit", "native", "slugs"), default="explicit")
+    p.add_argument("--backend", choices=("auto", "explicit", "native", "slugs"), default="auto",
+                   help="auto (default): explicit up to 5 million states, else native")
     p.add_argument("-o", "--out", metavar="DIR", type=folder_path,
                    help="write reach.json and reach.png here")
 
 
 def run(args: argparse.Namespace) -> int:
     from synth.region.reach import maximal_reach_set
-    from synth.solve.backends import winning_region
+    from synth.solve.backends import choose_backend, winning_region
 
     t0 = time.perf_counter()
     if args.out:
         check_output(Path(args.out), "-o")
     problem = load(args)
     game = problem.game
-    W = winning_region(problem, args.backend).winning
+    backend = choose_backend(problem, args.backend)
+    W = winning_region(problem, backend).region
     if args.agent:
         agent = location_of_cell(problem, parse_cell(args.agent, "--agent"), "--agent")
     else:
@@ -56,9 +58,9 @@ def run(args: argparse.Namespace) -> int:
     t1 = time.perf_counter()
     R = maximal_reach_set(game, W, agent, value, mode=args.mode)
     reach_s = time.perf_counter() - t1
-    out = reach_json(problem, R, agent, value, bool(W[agent, value]))
+    out = reach_json(problem, R, agent, value, W.contains(agent, value))
     out.update(seconds=time.perf_counter() - t0, reach_seconds=reach_s, mode=args.mode,
-               backend=args.backend)
+               backend=backend)
     if args.out:
         from synth.render import render_reach
 

@@ -32,6 +32,7 @@ from synth.region.winning import DenseRegion, SymbolicRegion, WinningRegion
 from synth.slugs.decode import Codes
 from synth.solve.explicit import Solution, solve_problem
 from synth.solve.slugs_backend import NATIVE_BINARY, SlugsError, solve_slugsin
+from synth.solve.strategy import RegionSolution
 
 BACKENDS = ("native", "explicit", "slugs")
 DENSE_LIMIT = 20_000_000  # states up to which a slugs backend's W is also decoded to a matrix
@@ -40,6 +41,20 @@ DENSE_LIMIT = 20_000_000  # states up to which a slugs backend's W is also decod
 def default_backend() -> str:
     """``native`` when the solver is built, else ``explicit``."""
     return "native" if NATIVE_BINARY.exists() else "explicit"
+
+
+EXPLICIT_PREFERRED = 5_000_000  # states up to which ``auto`` picks the explicit solver
+
+
+def choose_backend(problem: Problem, requested: str | None = None) -> str:
+    """``requested``, or for ``None``/``"auto"``: the explicit solver on games of at most
+    :data:`EXPLICIT_PREFERRED` states (no compile, strategies at hand), else the native solver
+    when it is built."""
+    if requested not in (None, "auto"):
+        return requested
+    if problem.game.n_states <= EXPLICIT_PREFERRED:
+        return "explicit"
+    return default_backend()
 
 
 @dataclass
@@ -53,14 +68,15 @@ class BackendResult:
     ``winning_all_encodings``, ``total_all_encodings``, ``binary``, ``compile_seconds``,
     ``import_seconds`` (W & S and the counts as BDDs), ``decode_seconds`` (the matrix, where
     made) and ``slugsin_bytes``.  ``solution`` is the explicit solution (strategies, ranks) for
-    the explicit backend, else ``None``.
+    the explicit backend, and for slugs backends a
+    :class:`~synth.solve.strategy.RegionSolution` (the strategy W alone determines).
     """
 
     backend: str
     winning: np.ndarray | None
     region: WinningRegion
     info: dict = field(default_factory=dict)
-    solution: Solution | None = None
+    solution: Solution | RegionSolution | None = None
 
     @property
     def realizable(self) -> bool:
@@ -122,6 +138,7 @@ def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
         "binary": res.binary,
         "compile_seconds": compile_seconds,
         "import_seconds": time.perf_counter() - t1,
+        "solver_peak_mb": res.summary.get("peak_memory_mb"),
         "slugsin_bytes": len(compiled.slugsin.encode()),
     }
     matrix = None
@@ -129,4 +146,6 @@ def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
         t2 = time.perf_counter()
         matrix = region.to_matrix()
         info["decode_seconds"] = time.perf_counter() - t2
-    return BackendResult(backend, matrix, region, info)
+    solution = RegionSolution(problem.game, region, problem.objective, bool(problem.goals),
+                              float(res.seconds))
+    return BackendResult(backend, matrix, region, info, solution)
