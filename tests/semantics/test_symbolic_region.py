@@ -57,16 +57,17 @@ def test_symbolic_queries_equal_the_explicit_matrix(seed, h, w, va, partition, o
         assert np.array_equal(sym.winning_for_all(values, among),
                               dense.winning_for_all(values, among))
     states = np.argwhere(explicit.winning)
-    for i in rng.choice(len(states), size=min(4, len(states)), replace=False) if len(states) else []:
-        l, v = (int(x) for x in states[i])
-        assert sym.contains(l, v)
-        r1 = maximal_reach_set(game, sym, l, v)
-        r2 = maximal_reach_set(game, dense, l, v)
+    picks = rng.choice(len(states), size=min(4, len(states)), replace=False) if len(states) else []
+    for i in picks:
+        loc, v = (int(x) for x in states[i])
+        assert sym.contains(loc, v)
+        r1 = maximal_reach_set(game, sym, loc, v)
+        r2 = maximal_reach_set(game, dense, loc, v)
         assert np.array_equal(r1.cells, r2.cells)
     sol, rsol = explicit.solution, native.solution
     assert rsol.realizable == sol.realizable and rsol.winning_states == sol.winning_states
     assert rsol.has_strategy == (objective == "G")
     if rsol.has_strategy:
-        for l in range(game.n):
+        for loc in range(game.n):
             for v2 in range(game.n_values):
-                assert np.array_equal(rsol.safe_moves(l, v2), sol.safe_moves(l, v2))
+                assert np.array_equal(rsol.safe_moves(loc, v2), sol.safe_moves(loc, v2))
