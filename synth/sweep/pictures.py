@@ -108,7 +108,10 @@ def conservatism(records: list[dict], path: Path) -> Path | None:
     done = [r for r in records if r["status"] == "done"]
     if not done:
         return None
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.5))
+    colors = plt.get_cmap("tab20").colors
+    for ax in (left, right):
+        ax.set_prop_cycle(color=colors)
     blocks = sorted({_value(r, "block") for r in done}, key=_block_order)
     x = {b: i for i, b in enumerate(blocks)}
     top = 2 * max((_value(r, "k") or 1) for r in done)  # where "no k realizable" is drawn
@@ -123,7 +126,7 @@ def conservatism(records: list[dict], path: Path) -> Path | None:
                 none.append(b)
         pts = sorted(least.items(), key=lambda kv: _block_order(kv[0]))
         (line,) = left.plot([x[b] for b, _ in pts], [k for _, k in pts], marker="o",
-                            label=_title(spec, map_label))
+                            label=_title(spec, map_label), alpha=0.8)
         if none:
             left.plot([x[b] for b in none], [top] * len(none), marker="x", linestyle="",
                       color=line.get_color())
@@ -133,8 +136,10 @@ def conservatism(records: list[dict], path: Path) -> Path | None:
     left.set_yscale("log", base=2)
     left.set_title("the abstraction's cost: least k with a realizable point\n(x at the top: "
                    "no k of the sweep realizable)", fontsize=9)
-    if left.lines:
-        left.legend(fontsize=6, ncol=2)
+    handles = [ln for ln in left.lines if not ln.get_label().startswith("_")]
+    if handles:
+        fig.legend(handles=handles, fontsize=6, ncol=1, loc="center left",
+                   bbox_to_anchor=(1.0, 0.5))
     measured = [r for r in done if r["figures"].get("check_conservatism") is not None]
     if measured:
         for (spec, map_label), recs in _panels(measured).items():
@@ -146,11 +151,18 @@ def conservatism(records: list[dict], path: Path) -> Path | None:
         right.set_xlabel("block size")
         right.set_ylabel("conservatism (synth check)")
         right.set_title("share of concrete winning states not certified", fontsize=9)
-        right.legend(fontsize=6)
     else:
-        right.axis("off")
-        right.text(0.5, 0.5, "conservatism not measured:\nadd \"check\" to tasks (it needs the "
-                   "concrete game\nsolved exhaustively)", ha="center", va="center", fontsize=9)
+        k_top = max((_value(r, "k") or 0) for r in done)
+        for (spec, map_label), recs in list(_panels(done).items())[:MAX_PANELS]:
+            pts = sorted(((x[_value(r, "block")], r["figures"]["winning_share"]) for r in recs
+                          if _value(r, "k") == k_top), key=lambda p: p[0])
+            xs, ys = zip(*pts, strict=True) if pts else ((), ())
+            right.plot(xs, ys, marker="s", label=_title(spec, map_label))  # colours as left
+        right.set_xticks(range(len(blocks)), [str(b) for b in blocks])
+        right.set_xlabel("block size")
+        right.set_ylabel(f"share of the game's states in W (k = {k_top})")
+        right.set_title("conservatism not measured (add \"check\" to tasks);\nthe winning "
+                        "share of the abstract game instead", fontsize=9)
     fig.tight_layout()
     out = _save(fig, path)
     plt.close(fig)
@@ -166,6 +178,7 @@ def solve_time(records: list[dict], path: Path) -> Path | None:
     if not done:
         return None
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ax.set_prop_cycle(color=plt.get_cmap("tab20").colors)
     by_map: dict[str, list] = defaultdict(list)
     for r in done:
         by_map[_title(str(r.get("spec")), str(r.get("map")))].append(r)
