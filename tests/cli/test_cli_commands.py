@@ -126,8 +126,8 @@ def test_simulate_with_the_hybrid_gain(arena_spec, tmp_path):
     from synth.cli.gains import gain_function
     from synth.model.gain import exact_gain
 
-    r = synth("simulate", str(arena_spec), "--json", "--gain", "hybrid", "--no-pictures",
-              "--out", str(tmp_path))
+    r = synth("simulate", str(arena_spec), "--json", "--gain", "hybrid", "--planner", "paper",
+              "--no-pictures", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["gain"] == "hybrid" and out["guard_violations"] == 0
