@@ -41,7 +41,9 @@ def run(args: argparse.Namespace) -> int:
     from synth.play.session import PlaySession
     from synth.solve.explicit import solve_problem
 
+    say(f"building the game of {args.spec}")
     problem = load(args)
+    say(f"solving ({problem.game.n_states:,} states)")
     sol = solve_problem(problem)
     if not sol.realizable:
         raise SynthError("the spec is unrealizable from its initial state: nothing to play",
