@@ -174,7 +174,9 @@ def test_play_command_rejects_bad_input(tmp_path, capsys):
             code = main(["play", *args])
         except SystemExit as exc:  # argparse's usage errors
             code = int(exc.code)
-        return code, capsys.readouterr().err
+        err = capsys.readouterr().err  # progress lines, then the one error line
+        return code, "\n".join(line for line in err.splitlines()
+                               if not line.startswith(("building the game", "solving (")))
 
     code, err = play(str(SPEC), "--port", "70000")
     assert code == 2 and "--port" in err and "Traceback" not in err
