@@ -6,6 +6,10 @@
 2. Scheduling overhead per task <= 50 ms: trivial tasks (``abs``) through the engine; the
    overhead is the time a worker spends per task, ``wall x workers / tasks``.
 
+"workers busy" is the tasks' own seconds summed over ``wall x workers``: how much of the
+workers' time the engine kept filled (on a shared machine the tasks themselves run slower with
+two workers, which this separates from the engine's cost).
+
 Times are of :meth:`Engine.run` alone (the cluster's start-up is its own row), medians over
 ``--repeat`` runs alternating the worker counts, with the load average before and after::
 
@@ -50,15 +54,17 @@ def points(folder: Path) -> list:
     return expand(sf, write_generated(sf.generate, folder / "maps"))
 
 
-def timed_run(engine, fn, items) -> tuple[float, int]:
-    failed = [0]
+def timed_run(engine, fn, items) -> tuple[float, int, float]:
+    """Wall seconds of the run, failed tasks, and the tasks' own seconds summed."""
+    failed, busy = [0], [0.0]
 
     def count(o) -> None:
         failed[0] += o.status != "done"
+        busy[0] += o.seconds or 0.0
 
     t0 = time.perf_counter()
     engine.run(fn, items, count)
-    return time.perf_counter() - t0, failed[0]
+    return time.perf_counter() - t0, failed[0], busy[0]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -74,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         pts = points(Path(tmp))
         items = [(p.id, p.task) for p in pts]
         sweep_t: dict[int, list[float]] = {1: [], 2: []}
+        busy_t: dict[int, list[float]] = {1: [], 2: []}
         start_t: dict[int, list[float]] = {1: [], 2: []}
         trivial_t: dict[int, list[float]] = {1: [], 2: []}
         failures = 0
@@ -83,8 +90,9 @@ def main(argv: list[str] | None = None) -> int:
                 with Engine(workers=w, seconds=600) as engine:
                     start_t[w].append(time.perf_counter() - t0)
                     timed_run(engine, run_point, items[:2 * w])  # imports on every worker
-                    seconds, failed = timed_run(engine, run_point, items)
+                    seconds, failed, busy = timed_run(engine, run_point, items)
                     sweep_t[w].append(seconds)
+                    busy_t[w].append(busy)
                     failures += failed
                     timed_run(engine, abs, [(f"warm{i}", -i) for i in range(4 * w)])
                     trivial = [(f"t{i}", -i) for i in range(args.trivial)]
@@ -95,13 +103,16 @@ def main(argv: list[str] | None = None) -> int:
     med = {w: statistics.median(v) for w, v in sweep_t.items()}
     print(f"\nload average before {load0[0]:.2f} / {load0[1]:.2f}, after {load1[0]:.2f} / "
           f"{load1[1]:.2f} (1 / 5 min), {os.cpu_count()} cores; medians of {args.repeat} runs\n")
-    print("| workers | cluster start s | 40-task sweep s | ratio to 1 worker | trivial tasks s "
-          "| per task ms (wall / tasks) | overhead per task ms (wall x workers / tasks) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| workers | cluster start s | 40-task sweep s | ratio to 1 worker | task seconds "
+          "summed | workers busy | trivial tasks s | per task ms (wall / tasks) | overhead per "
+          "task ms (wall x workers / tasks) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for w in (1, 2):
         triv = statistics.median(trivial_t[w])
+        busy = statistics.median(busy_t[w])
         print(f"| {w} | {statistics.median(start_t[w]):.2f} | {med[w]:.2f} | "
-              f"{med[w] / med[1]:.2f} | {triv:.2f} | {1000 * triv / args.trivial:.1f} | "
+              f"{med[w] / med[1]:.2f} | {busy:.2f} | {100 * busy / (w * med[w]):.0f} % | "
+              f"{triv:.2f} | {1000 * triv / args.trivial:.1f} | "
               f"{1000 * triv * w / args.trivial:.1f} |")
     print(f"\n{len(items)} points per sweep ({failures} failed in all runs); {args.trivial} "
           "trivial tasks; goals: ratio <= 0.55, overhead <= 50 ms")

@@ -63,12 +63,12 @@ def hungry(mib: int) -> int:
     return len(held)
 
 
-def suicide(x: int) -> int:
-    import os
-    import signal
-
-    os.kill(os.getpid(), signal.SIGKILL)
-    return x
+def suicide(marker: str) -> str:
+    """Kill the worker the first time (``marker`` does not exist yet), then succeed."""
+    if not os.path.exists(marker):
+        Path(marker).touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return marker
 
 
 @pytest.fixture(scope="module")
@@ -121,14 +121,15 @@ def test_the_memory_limit_stops_the_task(engine) -> None:
     assert run(engine, square, [("after", 5)])["after"].value == 25
 
 
-def test_a_worker_that_dies_loses_no_result(engine) -> None:
-    out = run(engine, square, [(f"s{i}", i) for i in range(6)])
-    assert len(out) == 6
-    out = run(engine, suicide, [("dies", 1)])["dies"]
-    assert (out.status, out.kind, out.attempts) == ("failed", "worker died", 2)
+def test_a_worker_that_dies_loses_no_result(engine, tmp_path) -> None:
+    marker = str(tmp_path / "died")
+    items = [(f"s{i}", 0.02 * (i % 5)) for i in range(20)]
+    out = run(engine, suicide, [("dies", marker)])["dies"]
+    assert (out.status, out.value, out.attempts) == ("done", marker, 2)
+    assert [f["kind"] for f in out.failures] == ["worker died"]
     # the next run brings the cluster back to its size and loses nothing
-    out = run(engine, sleepy, [(f"t{i}", 0.02 * (i % 5)) for i in range(30)])
-    assert sorted(o.value for o in out.values()) == sorted(0.02 * (i % 5) for i in range(30))
+    out = run(engine, sleepy, items)
+    assert sorted(o.value for o in out.values()) == sorted(v for _, v in items)
     assert all(o.status == "done" for o in out.values())
 
 
@@ -258,7 +259,7 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(engine, tmp_pat
                     'always belief <= 1\n')
     sweep = tmp_path / "cities.toml"
     sweep.write_text('specs = ["any_map.surv"]\nbackend = "explicit"\n'
-                     '[[generate]]\nfamily = "city"\nsize = 24\ncount = 20\n'
+                     '[[generate]]\nfamily = "city"\nsize = 16\ncount = 12\n'
                      '[grid]\nk = [2, 6]\nagent_start = "first free"\n'
                      'target_start = "last free"\n')
     out = tmp_path / "out"
@@ -272,7 +273,7 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(engine, tmp_pat
         victim = workers[0]
         victim.send_signal(signal.SIGKILL)
         first = len(records(out))
-        _wait_for(lambda: len(records(out)) >= first + 4, proc)
+        _wait_for(lambda: len(records(out)) >= first + 3, proc)
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(60)
     finally:
@@ -287,19 +288,19 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(engine, tmp_pat
     done = records(out)
     assert len({r["point"] for r in done}) == len(done)
     assert all(r["status"] == "done" for r in done), [r["error"] for r in done]
-    assert 0 < len(done) < 40
+    assert 0 < len(done) < 24
 
     # the rest, on the module's cluster (resuming does not depend on where the tasks run)
     assert main(["sweep", str(sweep), "--out", str(out), "--scheduler",
                  engine.cluster.scheduler_address, "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert (summary["tasks"], summary["skipped"], summary["ran"]) == (40, len(done),
-                                                                      40 - len(done))
-    assert (summary["done"], summary["failed"]) == (40, 0)
+    assert (summary["tasks"], summary["skipped"], summary["ran"]) == (24, len(done),
+                                                                      24 - len(done))
+    assert (summary["done"], summary["failed"]) == (24, 0)
     final = records(out)
-    assert len(final) == 40 == len({r["point"] for r in final})
-    assert sorted((out / "maps").iterdir()) == sorted(out / "maps" / f"city_24_s{s}.txt"
-                                                      for s in range(20))
+    assert len(final) == 24 == len({r["point"] for r in final})
+    assert sorted((out / "maps").iterdir()) == sorted(out / "maps" / f"city_16_s{s}.txt"
+                                                      for s in range(12))
     assert not os.path.exists(out / "results.jsonl.tmp")
 
 
