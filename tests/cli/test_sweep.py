@@ -392,3 +392,33 @@ def test_an_override_gives_the_game_of_the_spec_that_says_it(tmp_path_factory) -
         assert a.realizable == b.realizable
 
     check()
+
+
+def test_check_and_simulate_tasks_say_what_the_commands_say(engine, tmp_path, capsys) -> None:
+    """The check and simulate stages are the code of ``synth check`` and ``synth simulate``:
+    the same verdict and the same run; an unrealizable point is not simulated, and says so."""
+    sweep = tmp_path / "all.toml"
+    sweep.write_text(f'specs = ["{SPECS / "tiny_ring.surv"}"]\nbackend = "explicit"\n'
+                     'tasks = ["solve", "reach", "check", "simulate"]\n'
+                     '[grid]\nk = [6, 7]\nsteps = 5\n[check]\nplays = 2\nsteps = 5\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(sweep), "--out", str(out), "--scheduler",
+                 engine.cluster.scheduler_address, "--json"]) == 0
+    capsys.readouterr()
+    figs = {r["params"]["k"]: r["figures"] for r in records(out)}
+    assert figs[6]["sim_skipped"].startswith("unrealizable from the start")
+    assert "sim_receding_gain_sum" not in figs[6]
+    solved_with_k(SPECS / "tiny_ring.surv", 7, tmp_path)  # writes tiny_ring_k7.surv
+    spec7 = tmp_path / "tiny_ring_k7.surv"
+    assert main(["check", str(spec7), "--backend", "native", "--plays", "2", "--steps", "5",
+                 "--json"]) in (0, 1)
+    check = json.loads(capsys.readouterr().out)
+    assert figs[7]["check_sound"] == check["sound"]
+    assert figs[7]["check_exhaustive"] == check["claims_exhaustive"]
+    assert main(["simulate", str(spec7), "--steps", "5", "--no-pictures", "--json", "--out",
+                 str(tmp_path / "sim")]) == 0
+    sim = json.loads(capsys.readouterr().out)
+    for key in ("steps", "guard_violations", "receding_gain_sum", "decisions",
+                "target_lost_steps"):
+        assert figs[7][f"sim_{key}"] == sim[key], key
+    assert figs[7]["sim_gain"] == sim["gain"] == "exact"
