@@ -14,29 +14,47 @@ from synth.compile.problem import Problem
 from synth.solve.backends import winning_region
 from synth.solve.explicit import Solution, solve_problem
 from synth.solve.slugs_backend import NATIVE_BINARY
+from synth.solve.strategy import RegionSolution
 
 REPORTED = ("realizable", "winning_states", "seconds", "decode_seconds")
+EXPLICIT_LIMIT = 30_000_000  # states up to which the explicit solver runs (about 3 GB)
 
 
 def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | None = None
-              ) -> tuple[Solution, dict]:
-    """The explicit solution (always: the oracle) and, for ``backend`` (default: native when
-    built), its W compared with the explicit one.  Returns ``(solution, report)``, the report
-    keyed by backend name, each slugs entry with ``agrees_with_explicit``, ``compared_states``
-    and, when they differ, ``disagreeing_states`` and ``first_disagreement``."""
-    sol = solve_problem(problem)
-    report: dict = {"explicit": {"realizable": bool(sol.realizable),
-                                 "winning_states": sol.winning_states,
-                                 "seconds": sol.seconds}}
+              ) -> tuple[Solution | RegionSolution, dict]:
+    """The explicit solution (the oracle, on games of at most :data:`EXPLICIT_LIMIT` states)
+    and, for ``backend`` (default: native when built), its W compared with the explicit one.
+    Returns ``(solution, report)``: the explicit solution, or the slugs backend's
+    :class:`~synth.solve.strategy.RegionSolution` where the explicit solver does not fit; the
+    report is keyed by backend name, each slugs entry with ``agrees_with_explicit``,
+    ``compared_states`` and, when they differ, ``disagreeing_states`` and
+    ``first_disagreement`` (or, with no explicit solution, ``compared_states: 0`` and
+    ``not_compared``: why)."""
+    game = problem.game
     wanted = [backend] if backend and backend != "explicit" else []
     if backend is None and NATIVE_BINARY.exists():
         wanted = ["native"]
-    game = problem.game
+    if game.n_states > EXPLICIT_LIMIT and wanted:
+        why = (f"the explicit solver does not fit: {game.n_states:,} states (it runs up to "
+               f"{EXPLICIT_LIMIT:,})")
+        report: dict = {"explicit": {"ran": False, "reason": why}}
+        primary = None
+        for b in wanted:
+            res = winning_region(problem, b, slugs_path)
+            report[b] = {**{k: res.info[k] for k in REPORTED if k in res.info},
+                         "compared_states": 0, "not_compared": why}
+            primary = primary or res.solution
+        return primary, report
+    sol = solve_problem(problem)
+    report = {"explicit": {"realizable": bool(sol.realizable),
+                           "winning_states": sol.winning_states,
+                           "seconds": sol.seconds}}
     for b in wanted:
         res = winning_region(problem, b, slugs_path)
         differ = res.winning != sol.winning
         agree = not differ.any()
-        report[b] = {**{k: res.info[k] for k in REPORTED}, "agrees_with_explicit": bool(agree),
+        report[b] = {**{k: res.info[k] for k in REPORTED if k in res.info},
+                     "agrees_with_explicit": bool(agree),
                      "compared_states": int(differ.size)}
         if not agree:
             a, v = (int(x) for x in np.argwhere(differ)[0])

@@ -270,6 +270,10 @@ def agreement_claims(backends: dict) -> list[ClaimResult]:
     for b, r in backends.items():
         if b == "explicit":
             continue
+        if "not_compared" in r:
+            out.append(ClaimResult(f"backend agreement ({b} vs explicit)", NOT_CHECKED,
+                                   reason=r["not_compared"]))
+            continue
         res = ClaimResult(f"backend agreement ({b} vs explicit)", EXHAUSTIVE,
                           held=bool(r["agrees_with_explicit"]),
                           method="winning regions compared state by state",

@@ -59,6 +59,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     from synth.compile import compile_problem
     from synth.model.grid import atomic_write_bytes
     from synth.region.reach import maximal_reach_set
+    from synth.region.winning import as_region
     from synth.render import render_map, render_reach, render_winning_region
 
     out_dir = out.path
@@ -76,7 +77,8 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
                           "files": {k: str(out.final(v)) for k, v in files.items()},
                           "bytes": {k: v.stat().st_size for k, v in files.items()}}
 
-    say("[3/6] solving (explicit oracle and native solver, compared state by state)")
+    say("[3/6] solving (explicit oracle and native solver, compared state by state, where "
+        "the explicit solver fits)")
     sol, backends = solve_all(problem, None)
     summary["solve"] = backends
     summary["realizable"] = bool(sol.realizable)
@@ -89,7 +91,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     say("[4/6] maximal reach set R* from the initial state")
     a0, v0 = game.initial_states()[0]
     R = maximal_reach_set(game, sol.winning, a0, v0)
-    reach = reach_json(problem, R, a0, v0, bool(sol.winning[a0, v0]))
+    reach = reach_json(problem, R, a0, v0, as_region(sol.winning).contains(a0, v0))
     write_json(out_dir / "reach.json", reach)
     render_reach(game, R, a0, v0, out_dir / "reach.png")
     summary["reach"] = {"size": len(R.cells), "depth": R.depth}

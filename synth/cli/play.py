@@ -39,12 +39,12 @@ def run(args: argparse.Namespace) -> int:
     from synth.plan.views import ViewTable
     from synth.play.server import PlayServer
     from synth.play.session import PlaySession
-    from synth.solve.explicit import solve_problem
+    from synth.solve.backends import choose_backend, winning_region
 
     say(f"building the game of {args.spec}")
     problem = load(args)
     say(f"solving ({problem.game.n_states:,} states)")
-    sol = solve_problem(problem)
+    sol = winning_region(problem, choose_backend(problem)).solution
     if not sol.realizable:
         raise SynthError("the spec is unrealizable from its initial state: nothing to play",
                          file=problem.spec.file)

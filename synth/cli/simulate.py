@@ -92,6 +92,11 @@ def simulate_problem(problem, sol, *, steps: int, target: str, gain: str | None,
     if not sol.realizable:
         raise SynthError("the spec is unrealizable from its initial state: nothing to simulate",
                          file=problem.spec.file)
+    if not getattr(sol, "has_strategy", True):
+        raise SynthError(f"the {problem.objective} objective with goals needs the explicit "
+                         "solver's ranks to play, and this game is too large for it: simulate "
+                         "G objectives without agent goals on games this large",
+                         file=problem.spec.file)
     views = ViewTable(problem.grid, vantage_cells(problem.game, problem.grid),
                       problem.visibility)
     views.fill(progress=progress("visible sets"))
@@ -122,7 +127,7 @@ def render_simulation(problem, res, out_dir: Path, name: str) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from synth.solve.explicit import solve_problem
+    from synth.solve.backends import choose_backend, winning_region
 
     problem = load(args)
     check_output(Path(args.out) if args.out else Path("out") / problem.name,
@@ -132,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     target = args.target or str(defaults.get("target", "random"))
     seed = args.seed if args.seed is not None else int(defaults.get("seed", 0))
     gain = args.gain or str(defaults.get("gain", "auto"))
-    sol = solve_problem(problem)
+    sol = winning_region(problem, choose_backend(problem)).solution
     res, gain_used = simulate_problem(problem, sol, steps=steps, target=target, gain=gain,
                                       baseline=args.baseline is not None, seed=seed,
                                       mode=args.mode, planner=args.planner)

@@ -86,7 +86,8 @@ class EvasiveTarget:
         game = s.game
         moves = target_moves(game, s.target)
         values = np.array([observe(game, s.agent, s.value, int(t)) for t in moves])
-        if self.shield.contains(s.agent, s.value):
+        if self.shield.contains(s.agent, s.value) or not getattr(self.solution, "has_ranks",
+                                                                   True):
             keys = self._patrol_keys(s, values)
         else:
             keys = self._counter_keys(s, values)

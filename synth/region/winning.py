@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from synth.slugs.decode import Codes, Evaluator
+from synth.slugs.decode import Codes, Evaluator, column_cofactors, columns_on_top, rows_of
 
 
 @runtime_checkable
@@ -81,6 +81,7 @@ class SymbolicRegion:
         self.bdd, self.f, self.codes, self.valid = bdd, f, codes, valid
         self.n, self.n_values = codes.shape
         self._ev = Evaluator(bdd, f, list(codes.row_vars) + list(codes.col_vars))
+        self._on_top = columns_on_top(bdd, codes)
         self._columns: dict[int, np.ndarray] = {}
 
     def _points(self, agents: np.ndarray, values: np.ndarray) -> list[np.ndarray]:
@@ -94,8 +95,12 @@ class SymbolicRegion:
     def column(self, value: int) -> np.ndarray:
         col = self._columns.get(value)
         if col is None:
-            agents = np.arange(self.n)
-            col = self._ev(self._points(agents, np.full(self.n, value)))
+            if self._on_top:
+                col = rows_of(self._ev, self.codes,
+                              int(column_cofactors(self._ev, self.codes, np.array([value]))[0]))
+            else:
+                agents = np.arange(self.n)
+                col = self._ev(self._points(agents, np.full(self.n, value)))
             if len(self._columns) < 4096:
                 self._columns[value] = col
         return col.copy()
@@ -116,7 +121,18 @@ class SymbolicRegion:
         return int(self.bdd.count(g, nvars=nvars))
 
     def share_seen(self) -> np.ndarray:
+        """With the target's bits on top: one cofactor per seen value, each distinct one
+        evaluated at every location and weighted by how many values share it; otherwise every
+        state of the seen values is evaluated."""
         n = self.n
+        if columns_on_top(self.bdd, self.codes):
+            node = column_cofactors(self._ev, self.codes, np.arange(n))
+            uniq, counts = np.unique(node, return_counts=True)
+            total = np.zeros(n)
+            for u, c in zip(uniq.tolist(), counts.tolist(), strict=True):
+                if u != 1:  # FALSE adds nothing
+                    total += c * rows_of(self._ev, self.codes, u)
+            return total / n
         out = np.zeros(n)
         step = max(1, (1 << 22) // max(1, n))
         for a0 in range(0, n, step):

@@ -118,25 +118,48 @@ def decode_winning(bdd, winning, codes: Codes) -> np.ndarray:
     are walked once per distinct cofactor; otherwise every state walks the whole diagram."""
     ev = Evaluator(bdd, winning, list(codes.row_vars) + list(codes.col_vars))
     n, nv = codes.shape
+    if columns_on_top(bdd, codes):
+        return _decode_by_columns(ev, codes, sum(v.nbits for v in codes.row_vars))
+    return _decode_by_states(ev, codes)
+
+
+def columns_on_top(bdd, codes: Codes) -> bool:
+    """Whether every column bit lies above every row bit in ``bdd``'s order."""
     row_bits = [v.bit(j) for v in codes.row_vars for j in range(v.nbits)]
     col_bits = [v.bit(j) for v in codes.col_vars for j in range(v.nbits)]
-    if max(bdd.level_of_var(x) for x in col_bits) < min(bdd.level_of_var(x) for x in row_bits):
-        return _decode_by_columns(ev, codes, len(row_bits))
-    return _decode_by_states(ev, codes)
+    return max(bdd.level_of_var(x) for x in col_bits) < min(bdd.level_of_var(x)
+                                                            for x in row_bits)
+
+
+def column_cofactors(ev: Evaluator, codes: Codes, columns: np.ndarray | None = None
+                     ) -> np.ndarray:
+    """With the column bits on top: the node each column's code leads to (its cofactor, a
+    function of the row bits), for ``columns`` (default all)."""
+    cc = np.asarray(codes.col_codes)
+    if columns is not None:
+        cc = cc[np.asarray(columns, dtype=np.int64)]
+    m = len(cc)
+    zeros_r = [np.zeros(m, dtype=np.int64)] * len(codes.row_vars)
+    n_row_bits = sum(v.nbits for v in codes.row_vars)
+    only = np.zeros(ev.depth, dtype=bool)
+    only[n_row_bits:] = True  # the column bits come after the row bits in the evaluator
+    return ev._walk(zeros_r + [cc[:, g] for g in range(cc.shape[1])], only=only)
+
+
+def rows_of(ev: Evaluator, codes: Codes, node: int) -> np.ndarray:
+    """A cofactor (a node over the row bits) evaluated at every row."""
+    rc = np.asarray(codes.row_codes)
+    n = len(rc)
+    zeros_c = [np.zeros(n, dtype=np.int64)] * len(codes.col_vars)
+    return ev._walk([rc[:, g] for g in range(rc.shape[1])] + zeros_c, start=node) == 0
 
 
 def _decode_by_columns(ev: Evaluator, codes: Codes, n_row_bits: int) -> np.ndarray:
     n, nv = codes.shape
-    rc, cc = np.asarray(codes.row_codes), np.asarray(codes.col_codes)
-    zeros_r = [np.zeros(nv, dtype=np.int64)] * rc.shape[1]
-    only = np.zeros(ev.depth, dtype=bool)
-    only[n_row_bits:] = True  # the column bits come after the row bits in the evaluator
-    node = ev._walk(zeros_r + [cc[:, g] for g in range(cc.shape[1])], only=only)
+    node = column_cofactors(ev, codes)
     out = np.empty((n, nv), dtype=bool)
-    rows = [rc[:, g] for g in range(rc.shape[1])]
-    zeros_c = [np.zeros(n, dtype=np.int64)] * cc.shape[1]
     for u in np.unique(node).tolist():
-        out[:, node == u] = (ev._walk(rows + zeros_c, start=u) == 0)[:, None]
+        out[:, node == u] = rows_of(ev, codes, u)[:, None]
     return out
 
 

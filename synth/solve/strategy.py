@@ -27,6 +27,7 @@ class RegionSolution:
 
     goal_ranks: list = []
     removed_at = None
+    has_ranks = False  # no counter-strategy ranks: the target's adversary plays inside W only
 
     def __init__(self, game: BeliefGame, region: WinningRegion, objective: str,
                  has_goals: bool, seconds: float = 0.0) -> None:
@@ -35,6 +36,11 @@ class RegionSolution:
         self.objective = objective
         self.seconds = seconds
         self.has_strategy = objective == "G" and not has_goals
+
+    @property
+    def winning(self) -> WinningRegion:
+        """W itself (a region, not a matrix: every consumer asks through it)."""
+        return self.region
 
     @cached_property
     def realizable(self) -> bool:

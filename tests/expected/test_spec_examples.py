@@ -21,7 +21,19 @@ VERDICTS = {
 
 def test_every_shipped_spec_has_a_verdict() -> None:
     shipped = {p.name for p in SPECS.glob("*.surv")}
-    assert shipped == set(VERDICTS) | {"case_study.surv"}
+    # the case studies are solved in tests/expected/test_compile_native.py and
+    # docs/symbolic-scale.md (the concrete one takes minutes on the native solver)
+    assert shipped == set(VERDICTS) | {"case_study.surv", "case_study_concrete.surv"}
+
+
+def test_the_concrete_case_study_is_the_block_case_study_in_cells() -> None:
+    block = load_problem(SPECS / "case_study.surv")
+    spec = parse_spec((SPECS / "case_study_concrete.surv").read_text(),
+                      str(SPECS / "case_study_concrete.surv"))
+    assert spec.block is None or spec.block.value is None
+    assert int(spec.agent_speed.value) == 4 * int(block.spec.agent_speed.value)
+    assert int(spec.target_speed.value) == 4 * int(block.spec.target_speed.value)
+    assert spec.map_path.value == block.spec.map_path.value and spec.k == block.k
 
 
 @pytest.mark.parametrize("name", sorted(VERDICTS))
