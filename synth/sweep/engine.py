@@ -46,6 +46,7 @@ TOPIC = "synth-sweep"
 SAMPLE_SECONDS = 0.05
 NANNY_MARGIN = 1.25  # the nanny's limit over the task's: the backstop for memory sampled too late
 MAX_REQUEUES = 10  # resubmissions of an attempt that never started (its worker died first)
+CONNECT_SECONDS = 10.0  # how long to try to reach a scheduler
 HEAL_SECONDS = 2.0  # how often the local cluster's size is checked
 
 
@@ -202,7 +203,7 @@ class Engine:
         self._quiet()
         if self.scheduler:
             try:
-                self.client = Client(self.scheduler, timeout=30)
+                self.client = Client(self.scheduler, timeout=CONNECT_SECONDS)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise SynthError(f"--scheduler {self.scheduler}: cannot connect: "
                                  f"{exc}") from None

@@ -51,7 +51,6 @@ def run_sweep(path: str | os.PathLike, out: str | os.PathLike | None = None,
               log: Callable[[str], None] | None = None, progress: bool = True) -> dict:
     """Run the sweep of ``path``; the summary (the JSON of ``synth sweep``)."""
     from synth.sweep.engine import Engine
-    from synth.sweep.stages import run_point
 
     log = log or (lambda msg: None)
     t0 = time.perf_counter()
@@ -60,6 +59,22 @@ def run_sweep(path: str | os.PathLike, out: str | os.PathLike | None = None,
     if out_dir.exists() and not out_dir.is_dir():
         raise SynthError(f"--out {out_dir}: exists and is not a folder")
     expand(sf, [], extras)  # every input checked before anything is written
+    engine = Engine(scheduler, workers or 1, seconds=sf.limits.seconds,
+                    memory=sf.limits.memory, log=log)
+    if scheduler:
+        engine.start()  # an unreachable scheduler is an error before anything is written
+    try:
+        return _run(sf, out_dir, engine, workers, retry_failed, extras, log, progress, t0)
+    finally:
+        engine.close()
+
+
+def _run(sf, out_dir: Path, engine, workers: int | None, retry_failed: bool,
+         extras: dict[str, Callable] | None, log: Callable[[str], None], progress: bool,
+         t0: float) -> dict:
+    from synth.sweep.stages import run_point
+
+    scheduler = engine.scheduler
     with ResultLog(out_dir) as rlog:
         generated = write_generated(sf.generate, out_dir / "maps")
         points = expand(sf, generated, extras)
@@ -88,11 +103,12 @@ def run_sweep(path: str | os.PathLike, out: str | os.PathLike | None = None,
                         bar.update(1)
 
                 try:
-                    with Engine(scheduler, n_workers, seconds=sf.limits.seconds,
-                                memory=sf.limits.memory, log=log) as engine:
-                        engine.run(run_point, [(p.id, p.task) for p in todo], done)
-                        restarts = engine.restarts
+                    if engine.client is None:
+                        engine.workers = n_workers
+                        engine.start()
+                    engine.run(run_point, [(p.id, p.task) for p in todo], done)
                 finally:
+                    restarts = engine.restarts
                     if bar is not None:
                         bar.close()
         finally:

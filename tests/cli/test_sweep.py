@@ -64,9 +64,12 @@ def hungry(mib: int) -> int:
 
 
 def suicide(marker: str) -> str:
-    """Kill the worker the first time (``marker`` does not exist yet), then succeed."""
+    """Kill the worker the first time (``marker`` does not exist yet), then succeed.  It dies
+    after a moment: the start event travels ahead of it (a worker that dies within
+    milliseconds of the start may take its event with it, and the try is not counted)."""
     if not os.path.exists(marker):
         Path(marker).touch()
+        time.sleep(0.3)
         os.kill(os.getpid(), signal.SIGKILL)
     return marker
 

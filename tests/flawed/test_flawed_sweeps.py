@@ -70,3 +70,18 @@ def test_usage_errors(tmp_path, capsys) -> None:
     good.write_text(f'specs = ["{FLAWED.parent.parent / "specs" / "tiny_room.surv"}"]\n')
     assert main(["sweep", str(good), "--out", str(f)]) == 2
     assert capsys.readouterr().err == f"--out {f}: exists and is not a folder\n"
+
+
+def test_an_unreachable_scheduler_is_one_line_and_nothing_is_written(tmp_path, monkeypatch,
+                                                                      capsys) -> None:
+    import synth.sweep.engine as engine
+
+    monkeypatch.setattr(engine, "CONNECT_SECONDS", 1.0)
+    tiny = FLAWED.parent.parent / "specs" / "sweeps" / "tiny.toml"
+    out = tmp_path / "out"
+    assert main(["sweep", str(tiny), "--scheduler", "tcp://127.0.0.1:9", "--out",
+                 str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("--scheduler tcp://127.0.0.1:9: cannot connect: ") and \
+        err.count("\n") == 1, err
+    assert not out.exists()
