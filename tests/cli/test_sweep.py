@@ -277,6 +277,7 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(engine, tmp_pat
         victim.send_signal(signal.SIGKILL)
         first = len(records(out))
         _wait_for(lambda: len(records(out)) >= first + 3, proc)
+        kids = psutil.Process(proc.pid).children(recursive=True)  # the replacement included
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(60)
     finally:
@@ -286,8 +287,8 @@ def test_a_killed_worker_and_an_interrupted_sweep_lose_no_result(engine, tmp_pat
     assert rc == 130, (tmp_path / "stderr.txt").read_text()[-2000:]
     assert "Traceback" not in (tmp_path / "stderr.txt").read_text()
     # every worker process ended with the sweep (the killed one and its replacement too)
-    gone, alive = psutil.wait_procs(workers, timeout=30)
-    assert not alive
+    gone, alive = psutil.wait_procs([*workers, *kids], timeout=30)
+    assert not alive, alive
     done = records(out)
     assert len({r["point"] for r in done}) == len(done)
     assert all(r["status"] == "done" for r in done), [r["error"] for r in done]
