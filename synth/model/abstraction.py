@@ -5,11 +5,14 @@ Surveillance-Evasion Games with Learning-Enabled Visibility Optimization", CDC 2
 section VI; the belief abstraction it builds on: S. Bharadwaj, R. Dimitrova, U. Topcu, "Synthesis
 of Surveillance Strategies via Belief Abstraction", CDC 2018.
 
-Reading fixed here (docs/semantics.md, "Spatial abstraction"): a block size s partitions the fine
-map into s x s blocks; every block with at least one free cell is an abstract location.  Speeds are
-given in blocks per step, so one abstract step stands for one concrete step in which the agent
-moves up to ``s * v_a`` fine cells and the target up to ``s * v_t``.  With fine relations
-succ_a, succ_t (at those speeds) and fine visibility vis:
+A *partition* psi of the fine map's free cells into blocks (docs/semantics.md, "Spatial
+abstraction"): every block is an abstract location.  The paper's uniform partition cuts the map
+into s x s squares (:func:`block_partition`, :func:`block_arena`: speeds in blocks per step, so
+one abstract step stands for one concrete step in which the agent moves up to ``s * v_a`` fine
+cells and the target up to ``s * v_t``); a non-uniform partition (a label image, the quadtree of
+:mod:`synth.refine`) has blocks of any shape and size (:func:`label_partition`,
+:func:`partition_arena`: speeds in fine cells per step).  With fine relations succ_a, succ_t (at
+the fine speeds) and fine visibility vis, for any partition:
 
 * agent ("for all"):   A -> A'  iff  for every free a in A there is a' in A' with a' in succ_a(a);
 * target ("exists"):   T -> T'  iff  some free t in T has some t' in T' with t' in succ_t(t);
@@ -18,9 +21,16 @@ succ_a, succ_t (at those speeds) and fine visibility vis:
 These are the theorem's rules with the agent's "either A' or A" folded in (staying is a move).  The
 abstract game under-approximates the agent and over-approximates the target and its hiding, so an
 abstract win is a concrete win; :mod:`synth.check.soundness` states and checks the exact claim.
+
+Game grid.  A uniform arena's locations sit on the block grid (block (R, C) at game cell (R, C)).
+A non-uniform arena's game grid is the fine map itself: location i stands at its *representative*
+cell, the free cell of the block nearest the centre of its bounding box (ties: the lowest flat
+index), and every cell of the block is found through the arena's ``members``.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -31,6 +41,40 @@ from synth.model.arena import Arena, check_speeds
 from synth.model.grid import GridMap
 from synth.model.pool import process_pool, resolve_workers
 from synth.model.visibility import VisibilityModel, permissive_fov, visible_from
+
+
+@dataclass(frozen=True, eq=False)
+class Partition:
+    """A partition psi of a fine map's free cells into blocks.
+
+    ``block_of_free[i]``: the block of the i-th free cell (``grid.free_cells()`` order);
+    ``coords[b]``: block b's cell on the game grid of shape ``shape``; ``unit``: the side of a
+    uniform block (1 for a non-uniform partition, whose game grid is the map)."""
+
+    block_of_free: np.ndarray
+    coords: np.ndarray
+    shape: tuple[int, int]
+    unit: int = 1
+
+    @property
+    def n(self) -> int:
+        return len(self.coords)
+
+    def sizes(self) -> np.ndarray:
+        return np.bincount(self.block_of_free, minlength=self.n)
+
+    def label_grid(self, grid: GridMap) -> np.ndarray:
+        """The block of every map cell as an (h, w) grid, -1 on obstacles."""
+        out = -np.ones(grid.height * grid.width, dtype=np.int64)
+        out[grid.free_cells()] = self.block_of_free
+        return out.reshape(grid.shape)
+
+    def members(self, grid: GridMap) -> tuple[np.ndarray, ...]:
+        """The flat fine indices of every block's free cells, ascending."""
+        cells = grid.free_cells()
+        order = np.argsort(self.block_of_free, kind="stable")
+        bounds = np.searchsorted(self.block_of_free[order], np.arange(self.n + 1))
+        return tuple(cells[order[bounds[b]:bounds[b + 1]]] for b in range(self.n))
 
 
 def block_partition(grid: GridMap, block: int) -> tuple[np.ndarray, np.ndarray]:
@@ -50,6 +94,59 @@ def block_partition(grid: GridMap, block: int) -> tuple[np.ndarray, np.ndarray]:
     return block_of_free, coords
 
 
+def uniform_partition(grid: GridMap, block: int) -> Partition:
+    """The paper's s x s blocks (:func:`block_partition`) on the block grid."""
+    block_of_free, coords = block_partition(grid, block)
+    shape = (-(-grid.height // block), -(-grid.width // block))
+    return Partition(block_of_free, coords, shape, unit=block)
+
+
+def label_partition(grid: GridMap, labels: np.ndarray) -> Partition:
+    """The partition whose blocks are the label values of ``labels`` (an (h, w) integer grid) on
+    the free cells: one block per distinct label, whether or not its cells are connected.
+
+    Blocks are numbered by their representative cells (module docstring) in row-major order, so
+    the numbering depends only on the partition, not on the label values."""
+    labels = np.asarray(labels)
+    if labels.shape != grid.shape:
+        raise GameError(f"a block label grid must have the map's shape {grid.shape}, "
+                        f"got {labels.shape}")
+    cells = grid.free_cells()
+    _, raw = np.unique(labels.ravel()[cells], return_inverse=True)
+    reps = representative_cells(grid, raw)
+    order = np.argsort(reps, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    block_of_free = rank[raw]
+    coords = np.stack(np.divmod(reps[order], grid.width), axis=1).astype(np.int64)
+    return Partition(block_of_free, coords, grid.shape, unit=1)
+
+
+def representative_cells(grid: GridMap, block_of_free: np.ndarray) -> np.ndarray:
+    """For every block, the flat index of its free cell nearest the centre of its bounding box
+    (squared Euclidean distance; ties: the lowest flat index)."""
+    cells = grid.free_cells()
+    n = int(block_of_free.max()) + 1 if len(block_of_free) else 0
+    r, c = np.divmod(cells, grid.width)
+    big = np.iinfo(np.int64).max
+    r0 = np.full(n, big)
+    np.minimum.at(r0, block_of_free, r)
+    c0 = np.full(n, big)
+    np.minimum.at(c0, block_of_free, c)
+    r1 = np.full(n, -1)
+    np.maximum.at(r1, block_of_free, r)
+    c1 = np.full(n, -1)
+    np.maximum.at(c1, block_of_free, c)
+    # doubled coordinates keep the centre integral
+    d = ((2 * r - (r0 + r1)[block_of_free]) ** 2 + (2 * c - (c0 + c1)[block_of_free]) ** 2)
+    order = np.lexsort((cells, d, block_of_free))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = block_of_free[order][1:] != block_of_free[order][:-1]
+    out = np.empty(n, dtype=np.int64)
+    out[block_of_free[order][first]] = cells[order][first]
+    return out
+
+
 def block_arena(
     grid: GridMap,
     block: int,
@@ -57,61 +154,90 @@ def block_arena(
     target_speed: int,
     visibility: VisibilityModel | None = None,
 ) -> Arena:
-    """The abstract arena over ``block`` x ``block`` blocks of ``grid`` (rules in module doc)."""
+    """The abstract arena over ``block`` x ``block`` blocks of ``grid`` (rules in module doc);
+    speeds in blocks per step."""
     check_speeds(agent_speed, target_speed)
-    block_of_free, coords = block_partition(grid, block)
-    nf, nb = len(block_of_free), len(coords)
+    part = uniform_partition(grid, block)
+    return partition_arena(grid, part, agent_speed * block, target_speed * block, visibility,
+                           name=f"{grid.name}/{block}")
 
-    agent_moves = _block_moves(grid, block_of_free, coords, block, agent_speed * block, "all")
-    target_moves = _block_moves(grid, block_of_free, coords, block, target_speed * block, "any")
 
-    vis = _block_visibility(grid, block_of_free, nb, visibility)
-
-    cells = grid.free_cells()
-    order = np.argsort(block_of_free, kind="stable")
-    starts = np.searchsorted(block_of_free[order], np.arange(nb))
-    members = tuple(cells[order[starts[b] : (starts[b + 1] if b + 1 < nb else nf)]]
-                    for b in range(nb))
-    shape = (-(-grid.height // block), -(-grid.width // block))
+def partition_arena(
+    grid: GridMap,
+    part: Partition,
+    agent_reach: int,
+    target_reach: int,
+    visibility: VisibilityModel | None = None,
+    name: str | None = None,
+) -> Arena:
+    """The abstract arena of any partition (rules in module doc); ``agent_reach`` and
+    ``target_reach`` are the fine speeds (cells per step)."""
+    check_speeds(agent_reach, target_reach)
+    members = part.members(grid)
+    agent_moves = partition_moves(grid, part, agent_reach, "all")
+    target_moves = partition_moves(grid, part, target_reach, "any")
+    vis = partition_visibility(grid, part.block_of_free, part.n, visibility)
     return Arena(
-        shape=shape,
-        coords=coords,
+        shape=part.shape,
+        coords=part.coords.copy(),
         agent_moves=agent_moves,
         target_moves=target_moves,
         vis=vis,
-        name=f"{grid.name}/{block}",
-        block=block,
+        name=name or f"{grid.name}/blocks",
+        block=part.unit,
         fine_shape=grid.shape,
         members=members,
     )
 
 
-def _block_moves(grid: GridMap, block_of_free: np.ndarray, coords: np.ndarray, block: int,
-                 reach: int, quantifier: str) -> sp.csr_matrix:
+def block_boxes(grid: GridMap, block_of_free: np.ndarray, n: int) -> np.ndarray:
+    """The bounding box (r0, r1, c0, c1), inclusive, of every block's free cells, (n, 4)."""
+    r, c = np.divmod(grid.free_cells(), grid.width)
+    box = np.empty((n, 4), dtype=np.int64)
+    box[:, 0] = np.iinfo(np.int64).max
+    box[:, 2] = np.iinfo(np.int64).max
+    box[:, 1] = -1
+    box[:, 3] = -1
+    np.minimum.at(box[:, 0], block_of_free, r)
+    np.maximum.at(box[:, 1], block_of_free, r)
+    np.minimum.at(box[:, 2], block_of_free, c)
+    np.maximum.at(box[:, 3], block_of_free, c)
+    return box
+
+
+def move_zone(free: np.ndarray, label: np.ndarray, box: np.ndarray, b: int, reach: int
+              ) -> tuple[np.ndarray, tuple[int, int]]:
+    """The free cells within ``reach`` steps (through free cells) of block ``b``, as a mask over
+    the window of ``b``'s bounding box grown by ``reach``, and the window's top-left corner.
+    Moves are symmetric, so these are exactly the cells with a move into ``b``."""
+    h, w = free.shape
+    r0, r1 = max(0, box[0] - reach), min(h, box[1] + 1 + reach)
+    c0, c1 = max(0, box[2] - reach), min(w, box[3] + 1 + reach)
+    win = label[r0:r1, c0:c1]
+    zone = ndimage.binary_dilation(win == b, _CROSS, iterations=reach, mask=win >= 0)
+    return zone, (r0, c0)
+
+
+_CROSS = ndimage.generate_binary_structure(2, 1)
+
+
+def partition_moves(grid: GridMap, part: Partition, reach: int, quantifier: str
+                    ) -> sp.csr_matrix:
     """Abstract moves B -> B' under the "all" (agent) or "any" (target) rule.
 
     Moves are symmetric on the fine grid, so a fine cell a reaches some cell of B' within
     ``reach`` steps iff a lies in the ``reach``-step dilation of B' through free cells.  One
     masked dilation per target block B' (inside a window around it) gives a whole column of the
-    abstract relation.
-    """
-    nb = len(coords)
-    h, w = grid.shape
-    block_grid = -np.ones(h * w, dtype=np.int64)
-    block_grid[grid.free_cells()] = block_of_free
-    block_grid = block_grid.reshape(h, w)
-    size = np.bincount(block_of_free, minlength=nb)
-    cross = ndimage.generate_binary_structure(2, 1)
+    abstract relation."""
+    nb = part.n
+    label = part.label_grid(grid)
+    size = part.sizes()
+    boxes = block_boxes(grid, part.block_of_free, nb)
     rows, cols = [], []
     for b2 in range(nb):
-        br, bc = coords[b2]
-        r0, r1 = max(0, br * block - reach), min(h, (br + 1) * block + reach)
-        c0, c1 = max(0, bc * block - reach), min(w, (bc + 1) * block + reach)
-        win_blocks = block_grid[r0:r1, c0:c1]
-        seed = win_blocks == b2
-        zone = ndimage.binary_dilation(seed, cross, iterations=reach, mask=win_blocks >= 0)
-        hit = win_blocks[zone]
-        counts = np.bincount(hit, minlength=nb)
+        zone, (r0, c0) = move_zone(grid.free, label, boxes[b2], b2, reach)
+        h0, w0 = zone.shape
+        counts = np.bincount(label[r0:r0 + h0, c0:c0 + w0][zone], minlength=nb)
         src = np.flatnonzero(counts == size) if quantifier == "all" else np.flatnonzero(counts)
         rows.append(src)
         cols.append(np.full(len(src), b2))
@@ -121,8 +247,8 @@ def _block_moves(grid: GridMap, block_of_free: np.ndarray, coords: np.ndarray, b
     return out
 
 
-def _block_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
-                      visibility: VisibilityModel | None) -> np.ndarray:
+def partition_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
+                         visibility: VisibilityModel | None) -> np.ndarray:
     """vis_psi(A, T) iff every free a in A sees every free t in T ("for all" rule).
 
     Per block A the visible sets V(a) of its cells are intersected on the grid; T is then fully
@@ -135,19 +261,19 @@ def _block_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
         jobs = [(grid, block_of_free, nb, visibility, int(lo), int(hi))
                 for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
         with process_pool(workers) as pool:
-            vis = np.concatenate(pool.map(_block_visibility_job, jobs))
+            vis = np.concatenate(pool.map(_visibility_job, jobs))
     else:
-        vis = _block_visibility_rows(grid, block_of_free, nb, visibility, 0, nb)
+        vis = _visibility_rows(grid, block_of_free, nb, visibility, 0, nb)
     return vis & vis.T
 
 
-def _block_visibility_job(args: tuple) -> np.ndarray:
-    return _block_visibility_rows(*args)
+def _visibility_job(args: tuple) -> np.ndarray:
+    return _visibility_rows(*args)
 
 
-def _block_visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
-                           visibility: VisibilityModel | None, lo: int, hi: int) -> np.ndarray:
-    """Rows ``lo:hi`` of vis_psi (see :func:`_block_visibility`)."""
+def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
+                     visibility: VisibilityModel | None, lo: int, hi: int) -> np.ndarray:
+    """Rows ``lo:hi`` of vis_psi (see :func:`partition_visibility`)."""
     cells = grid.free_cells()
     order = np.argsort(block_of_free, kind="stable")
     starts = np.searchsorted(block_of_free[order], np.arange(nb))
@@ -169,3 +295,17 @@ def _block_visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
             acc &= seen(i)
         vis[b - lo] = np.logical_and.reduceat(acc.ravel()[ordered_cells], starts)
     return vis
+
+
+def block_of_free_cells(arena: Arena, grid: GridMap) -> np.ndarray:
+    """The block (location) of every free cell of ``grid`` from an abstract arena's members
+    (any partition), in ``grid.free_cells()`` order."""
+    if arena.members is None:
+        raise GameError("the arena is not an abstraction (it has no members)")
+    cells = grid.free_cells()
+    out = -np.ones(len(cells), dtype=np.int64)
+    for b, m in enumerate(arena.members):
+        out[np.searchsorted(cells, m)] = b
+    if (out < 0).any():
+        raise GameError("the abstraction's blocks do not cover the map's free cells")
+    return out
