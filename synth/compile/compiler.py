@@ -50,15 +50,17 @@ class Compiled:
         return paths
 
 
-def compile_problem(problem: Problem, structured: bool = True, order: str = "target-first"
-                    ) -> Compiled:
+def compile_problem(problem: Problem, structured: bool = True, order: str = "target-first",
+                    labels: list | None = None) -> Compiled:
     """Lower ``problem`` to both slugs formats and the manifest (the factors are built once,
-    :mod:`synth.compile.relations`)."""
+    :mod:`synth.compile.relations`); ``labels`` replace the objective
+    (:func:`~synth.compile.relations.factors`; only the ``.slugsin`` is then written)."""
     enc = Encoding.of(problem, order)
     seconds = dict(problem.seconds)
     t0 = time.perf_counter()
     rel = Relations(problem, enc)
-    fac = factors(problem, rel)
+    fac = factors(problem, rel, labels)
+    structured = structured and labels is None
     seconds["relations"] = time.perf_counter() - t0
     low = lower_slugsin(problem, enc, fac, rel)
     seconds["slugsin"] = low.seconds

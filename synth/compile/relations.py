@@ -272,6 +272,26 @@ class Relations:
     def agent_goal(self, mask: np.ndarray) -> cudd.Function:
         return self.locations(False, np.flatnonzero(mask))
 
+    def label(self, table: np.ndarray, primed: bool) -> cudd.Function:
+        """A label given as an (n, n_values) boolean matrix over the states (the soundness
+        check's concrete labels), as an implication on states like the other factors: a
+        label constant over the values is a set of locations; one true on every seen value is
+        a condition on beliefs; anything else is its false states, excluded one by one."""
+        game, enc = self.game, self.enc
+        A, T = (self.Ap, self.Tp) if primed else (self.A, self.T)
+        n = game.n
+        table = np.asarray(table, dtype=bool)
+        states = self.cells(A, enc.agent_code) & self.values(primed)
+        if (table == table[:, :1]).all():
+            where = self.locations(primed, np.flatnonzero(table[:, 0]))
+            return ~states | where
+        if table[:, :n].all():
+            li, bi = np.nonzero(table[:, n:])
+            good = self.pairs(A, T, enc.agent_code[li], enc.value_code[n + bi])
+            return ~self.values(primed, np.arange(n, game.n_values)) | good
+        li, vi = np.nonzero(~table)
+        return ~self.pairs(A, T, enc.agent_code[li], enc.value_code[vi])
+
 
 @dataclass
 class Factors:
@@ -289,8 +309,11 @@ class Factors:
                 "SYS_LIVENESS": self.sys_liveness}
 
 
-def factors(problem: Problem, rel: Relations) -> Factors:
-    """The game's sections (module docstring) as BDDs."""
+def factors(problem: Problem, rel: Relations,
+            labels: list[tuple[str, str, np.ndarray]] | None = None) -> Factors:
+    """The game's sections (module docstring) as BDDs.  ``labels``: instead of the problem's
+    objective, the conjunction of ``(kind, name, table)`` with kind ``"G"`` or ``"GF"`` and
+    table an (n, n_values) label (:meth:`Relations.label`)."""
     game = problem.game
     k = problem.k
     safe = problem.objective in ("G", "G+GF")
@@ -298,16 +321,11 @@ def factors(problem: Problem, rel: Relations) -> Factors:
     sys_init = [(f"the agent starts at location {game.init_agent} = "
                  f"{problem.describe_location(game.init_agent)}",
                  rel.locations(False, np.array([game.init_agent])))]
+    if labels is not None:
+        return _labelled(problem, rel, vis, sys_init, labels)
     if safe:
         sys_init.append((f"p_{k} holds initially", rel.surveillance(k, False)))
-    env_trans = [
-        ("target moves: a seen t' is a target successor of gamma(t)", rel.target_moves()),
-        ("observation: a seen t' is visible from the agent's current location a",
-         rel.observation(vis)),
-        ("hidden successors: a belief t' is alpha(succ_t(gamma(t)) minus V(a))",
-         rel.belief_successor(vis)),
-        ("t' is a value (a free cell of the game grid, or a belief)", rel.values(True)),
-    ]
+    env_trans = _environment(rel, vis)
     sys_trans = [("agent moves", rel.agent_moves())]
     if safe:
         sys_trans.append((f"G p_{k}: the next state satisfies p_{k}", rel.surveillance(k, True)))
@@ -316,6 +334,36 @@ def factors(problem: Problem, rel: Relations) -> Factors:
         live.append((f"GF p_{problem.k_live}", rel.surveillance(int(problem.k_live), False)))
     for g in problem.goals:
         live.append((f"GF agent in {g.text}", rel.agent_goal(g.mask)))
+    return _assemble(game, rel, sys_init, env_trans, sys_trans, live)
+
+
+def _environment(rel: Relations, vis: cudd.Function) -> list[tuple[str, cudd.Function]]:
+    return [
+        ("target moves: a seen t' is a target successor of gamma(t)", rel.target_moves()),
+        ("observation: a seen t' is visible from the agent's current location a",
+         rel.observation(vis)),
+        ("hidden successors: a belief t' is alpha(succ_t(gamma(t)) minus V(a))",
+         rel.belief_successor(vis)),
+        ("t' is a value (a free cell of the game grid, or a belief)", rel.values(True)),
+    ]
+
+
+def _labelled(problem: Problem, rel: Relations, vis: cudd.Function, sys_init: list,
+              labels: list[tuple[str, str, np.ndarray]]) -> Factors:
+    safety = [t for kind, _, t in labels if kind == "G"]
+    sys_trans = [("agent moves", rel.agent_moves())]
+    if safety:
+        table = np.logical_and.reduce(safety)
+        names = " & ".join(name for kind, name, _ in labels if kind == "G")
+        sys_init.append((f"{names} holds initially", rel.label(table, False)))
+        sys_trans.append((f"G {names}: the next state satisfies it", rel.label(table, True)))
+    live = [(f"GF {name}", rel.label(t, False)) for kind, name, t in labels if kind == "GF"]
+    return _assemble(problem.game, rel, sys_init, _environment(rel, vis), sys_trans, live)
+
+
+def _assemble(game, rel: Relations, sys_init: list, env_trans: list, sys_trans: list,
+              live: list) -> Factors:
+    """The sections with the initial knowledge and upstream's range constraints."""
     tv = ", ".join(str(int(v)) for v in game.init_values[:8])
     more = " ..." if len(game.init_values) > 8 else ""
     ranges = [

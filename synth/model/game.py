@@ -130,13 +130,21 @@ class BeliefGame:
         return np.append(seen, self.value_of_mask(mask)).astype(np.int64)
 
     def target_successors(self, value: int) -> np.ndarray:
-        """succ_t(gamma(value)) as a boolean mask over locations."""
-        tm = self.arena.target_moves
-        cells = np.flatnonzero(self.gamma(value))
+        """succ_t(gamma(value)) as a boolean mask over locations (a belief's is computed
+        once)."""
         out = np.zeros(self.n, dtype=bool)
-        for c in cells.tolist():
-            out[tm.indices[tm.indptr[c] : tm.indptr[c + 1]]] = True
-        return out
+        tm = self.arena.target_moves
+        if value < self.n:
+            out[tm.indices[tm.indptr[value] : tm.indptr[value + 1]]] = True
+            return out
+        cache = self.__dict__.setdefault("_belief_successors", {})
+        hit = cache.get(value)
+        if hit is None:
+            cells = np.flatnonzero(self.gamma(value))
+            out[tm[cells].indices] = True
+            out.setflags(write=False)
+            hit = cache[value] = out
+        return hit
 
     # arrays that grow with the states, built on first use -----------------------------------
     @cached_property

@@ -126,7 +126,10 @@ def maximal_reach_set(game: BeliefGame, winning: WinningRegion | np.ndarray, age
     max_depth = max_depth or game.n + 1
     for _ in range(max_depth):
         S_next = env_image(game, R, S)
-        ok_for_all = winning.winning_for_all(S_next)
+        cand = np.unique(np.concatenate([am.indices[am.indptr[x] : am.indptr[x + 1]]
+                                         for x in R.tolist()]))
+        ok_for_all = np.zeros(game.n, dtype=bool)
+        ok_for_all[cand] = winning.winning_for_all(S_next, among=cand)
         parent: dict[int, int] = {}
         for loc in R.tolist():  # one pass over R^(j-1): the first parent found is kept
             succ = am.indices[am.indptr[loc] : am.indptr[loc + 1]]

@@ -22,7 +22,14 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from synth.slugs.decode import Codes, Evaluator, column_cofactors, columns_on_top, rows_of
+from synth.slugs.decode import (
+    Codes,
+    Evaluator,
+    column_cofactors,
+    columns_on_top,
+    rows_at,
+    rows_of,
+)
 
 
 @runtime_checkable
@@ -107,8 +114,21 @@ class SymbolicRegion:
 
     def winning_for_all(self, values: np.ndarray, among: np.ndarray | None = None
                         ) -> np.ndarray:
-        out = np.ones(self.n if among is None else len(among), dtype=bool)
-        for v in np.asarray(values, dtype=np.int64).tolist():
+        values = np.asarray(values, dtype=np.int64)
+        rows = np.arange(self.n) if among is None else np.asarray(among, dtype=np.int64)
+        if self._on_top:  # each distinct cofactor once, at the rows asked for only
+            nodes = np.unique(column_cofactors(self._ev, self.codes, values))
+            if (nodes == 1).any():  # some value's column is FALSE
+                return np.zeros(len(rows), dtype=bool)
+            nodes = nodes[nodes != 0]
+            out = np.ones(len(rows), dtype=bool)
+            for i in range(0, len(nodes), 256):
+                out &= rows_at(self._ev, self.codes, nodes[i:i + 256], rows).all(axis=0)
+                if not out.any():
+                    break
+            return out
+        out = np.ones(len(rows), dtype=bool)
+        for v in values.tolist():
             col = self.column(int(v))
             out &= col if among is None else col[np.asarray(among, dtype=np.int64)]
         return out
