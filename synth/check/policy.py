@@ -16,16 +16,16 @@ Claims (:mod:`synth.check.claims`):
      budget (:func:`memory_budget`; ``full="yes"`` forces it, ``"no"`` skips it);
   2. :func:`vacuous`: the abstract winning region of PHI is empty, so the claim holds on every
      (no) case: exhaustive;
-  3. :func:`sampled_plays`: concrete plays copying the abstract strategy
+  3. :func:`~synth.check.symbolic.symbolic_concrete_game`: the concrete game solved by the
+     native BDD solver, every related pair checked: exhaustive, where the explicit solver does
+     not fit;
+  4. :func:`sampled_plays`: concrete plays copying the abstract strategy
      (:mod:`synth.check.concrete_play`): sampled.
-
-  A symbolic check of the concrete game is one more exhaustive method, placed before the plays.
   The ``forbidden`` collision rule is outside the theorem: its claims are not checked.
 """
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -44,6 +44,7 @@ from synth.check.claims import (
     verdict,
     verdict_word,
 )
+from synth.check.memory import BASE_BYTES, BYTES_PER_EDGE, memory_budget
 from synth.check.objective import (
     Conjunct,
     abstract_label,
@@ -52,34 +53,9 @@ from synth.check.objective import (
     objective_name,
     solve_objective,
 )
+from synth.check.symbolic import symbolic_concrete_game
 from synth.compile.problem import Problem
 from synth.solve.explicit import Solution
-
-# measured peak of the explicit concrete check (build + solve): bytes per environment edge, and a
-# fixed part (docs/semantics.md, "What the check covers")
-BYTES_PER_EDGE = 18
-BASE_BYTES = 300 * 2**20
-MAX_BUDGET = 8 * 2**30
-
-
-def available_memory() -> int:
-    """MemAvailable of /proc/meminfo, else total physical memory."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-
-
-def memory_budget(gib: float | None = None) -> int:
-    """Bytes the explicit concrete game may take: ``gib`` GiB when given, else half of the
-    available memory, at most :data:`MAX_BUDGET`."""
-    if gib is not None:
-        return int(gib * 2**30)
-    return min(MAX_BUDGET, available_memory() // 2)
 
 
 @dataclass
@@ -260,7 +236,7 @@ def sampled_plays(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResu
         seconds=time.perf_counter() - t0)
 
 
-SOUNDNESS_METHODS = (explicit_concrete_game, vacuous, sampled_plays)
+SOUNDNESS_METHODS = (explicit_concrete_game, vacuous, symbolic_concrete_game, sampled_plays)
 
 
 # the claims ---------------------------------------------------------------------------------
