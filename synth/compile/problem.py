@@ -13,6 +13,10 @@ locations in the direction that keeps an abstract win a concrete win:
   every cell of its block, paper section VI).
 
 Without an abstraction locations are the free cells and both directions coincide.
+
+With ``abstraction blocks "FILE"`` (non-uniform blocks, docs/spec-language.md) the game grid is
+the map itself: ``block (r, c)`` names the whole block holding map cell (r, c), speeds are in map
+cells per step, and k counts blocks.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import numpy as np
 
 from synth.compile.spec import (
     Anywhere,
+    BlocksFile,
     Cell,
     CellList,
     CellSet,
@@ -35,7 +40,7 @@ from synth.compile.spec import (
     load_spec,
 )
 from synth.errors import MapError, SpecError
-from synth.model.abstraction import block_arena
+from synth.model.abstraction import block_arena, label_partition, partition_arena
 from synth.model.arena import Arena, grid_arena
 from synth.model.cache import cached_arena
 from synth.model.game import MAX_REGIONS, BeliefGame, block_regions, build_game
@@ -86,8 +91,23 @@ class Problem:
 
     @property
     def block(self) -> int | None:
-        return None if self.spec.block is None or self.spec.block.value is None \
-            else int(self.spec.block.value)  # type: ignore[arg-type]
+        """The block size S of ``abstraction block S``; 1 for ``abstraction blocks "FILE"``
+        (speeds in map cells, the game grid is the map); None without an abstraction."""
+        return spec_block(self.spec)
+
+    @property
+    def blocks_file(self) -> Path | None:
+        """The label image of ``abstraction blocks "FILE"`` (None for the other abstractions)."""
+        v = None if self.spec.block is None else self.spec.block.value
+        return self.spec.base_dir / v.path if isinstance(v, BlocksFile) else None
+
+    @property
+    def abstraction(self) -> str:
+        """The abstraction in words, for reports."""
+        if self.blocks_file is not None:
+            return f"{self.arena.n} non-uniform blocks ({self.blocks_file.name})"
+        b = self.block
+        return "none" if b is None else f"{b} x {b} blocks"
 
     def safety(self) -> np.ndarray | None:
         """The safety predicate S as an (n, n_values) matrix: p_k for G, G+GF; None for GF."""
@@ -110,6 +130,10 @@ class Problem:
         b = self.block
         if b is None:
             return f"({r}, {c})"
+        if self.blocks_file is not None:
+            rr, cc = np.divmod(np.asarray(self.arena.members[loc]), self.grid.width)
+            return (f"block at ({r}, {c}) = {len(rr)} cells in rows {rr.min()}..{rr.max()}, "
+                    f"cols {cc.min()}..{cc.max()}")
         h, w = self.grid.shape
         return (f"block ({r}, {c}) = rows {r * b}..{min(h, (r + 1) * b) - 1}, "
                 f"cols {c * b}..{min(w, (c + 1) * b) - 1}")
@@ -143,6 +167,9 @@ class _Resolver:
             raise self.spec.error(f"block ({c.row}, {c.col}) is outside the game grid "
                                   f"({gh} x {gw})", c.pos)
         loc = self.arena.location_of(c.row, c.col)
+        if loc < 0 and self.arena.fine_shape == self.arena.shape:
+            raise self.spec.error(f"block ({c.row}, {c.col}): map cell ({c.row}, {c.col}) is an "
+                                  "obstacle, so it names no block", c.pos)
         if loc < 0:
             raise self.spec.error(f"block ({c.row}, {c.col}) has no free cell", c.pos)
         return self.cells_of_location(loc)
@@ -214,18 +241,19 @@ class _Resolver:
 
 
 # belief partition ------------------------------------------------------------------------------
-def _load_labels(path: Path, spec: Spec, pos: Pos) -> np.ndarray:
+def _load_labels(path: Path, spec: Spec, pos: Pos | None, what: str = "region image"
+                 ) -> np.ndarray:
     if not path.exists():
-        raise spec.error(f"region image not found: {path}", pos)
+        raise spec.error(f"{what} not found: {path}", pos)
     if path.is_dir():
-        raise spec.error(f"region image is a folder: {path}", pos)
+        raise spec.error(f"{what} is a folder: {path}", pos)
     if path.suffix.lower() == ".png":
         from synth.model.grid import read_png_array
 
         try:
             arr = read_png_array(path, grey=False)
         except MapError as exc:
-            raise spec.error(f"region image {path}: {exc.message}", pos) from None
+            raise spec.error(f"{what} {path}: {exc.message}", pos) from None
         if arr.ndim == 3:
             flat = arr.reshape(-1, arr.shape[2])
             _, labels = np.unique(flat, axis=0, return_inverse=True)
@@ -236,11 +264,10 @@ def _load_labels(path: Path, spec: Spec, pos: Pos) -> np.ndarray:
 
         text = read_text_map(path)
     except MapError as exc:
-        raise spec.error(f"region image {path}: {exc.message}", pos) from None
+        raise spec.error(f"{what} {path}: {exc.message}", pos) from None
     rows = [ln.rstrip() for ln in text.splitlines() if ln.strip() and not ln.startswith(";")]
     if not rows or len({len(r) for r in rows}) != 1:
-        raise spec.error(f"region image {path}: rows must be non-empty and of equal length",
-                         pos)
+        raise spec.error(f"{what} {path}: rows must be non-empty and of equal length", pos)
     return np.array([[ord(ch) for ch in r] for r in rows], dtype=np.int64)
 
 
@@ -311,6 +338,38 @@ def _load_grid(spec: Spec) -> GridMap:
     return load_map(map_path)
 
 
+def spec_block(spec: Spec) -> int | None:
+    """The unit of a spec's speeds and game grid: S for ``abstraction block S``, 1 for
+    ``abstraction blocks "FILE"`` and None without an abstraction."""
+    v = None if spec.block is None else spec.block.value
+    if v is None:
+        return None
+    return 1 if isinstance(v, BlocksFile) else int(v)  # type: ignore[arg-type]
+
+
+def spec_visibility(spec: Spec) -> VisibilityModel:
+    vis_model, radius = spec.visibility.value if spec.visibility else ("permissive", None)
+    return VisibilityModel(vis_model, radius)  # type: ignore[arg-type]
+
+
+def load_blocks(spec: Spec, grid: GridMap) -> np.ndarray:
+    """The label image of ``abstraction blocks "FILE"``, one label per map cell."""
+    bf = spec.block.value  # type: ignore[union-attr]
+    assert isinstance(bf, BlocksFile)
+    labels = _load_labels(spec.base_dir / bf.path, spec, bf.pos, what="block image")
+    if labels.shape != grid.shape:
+        lh, lw = labels.shape
+        raise spec.error(f"block image is {lh} x {lw}, but the map is {grid.height} x "
+                         f"{grid.width} (one label per map cell)", bf.pos)
+    return labels
+
+
+def _digest(arr: np.ndarray) -> str:
+    import hashlib
+
+    return hashlib.sha256(np.ascontiguousarray(arr, dtype=np.int64).tobytes()).hexdigest()
+
+
 def build_problem(spec: Spec) -> Problem:
     """Load the map, build the arena and the belief game, resolve starts and goals."""
     seconds: dict[str, float] = {}
@@ -318,11 +377,10 @@ def build_problem(spec: Spec) -> Problem:
     grid = _load_grid(spec)
     seconds["map"] = time.perf_counter() - t0
 
-    vis_model, radius = spec.visibility.value if spec.visibility else ("permissive", None)
-    visibility = VisibilityModel(vis_model, radius)  # type: ignore[arg-type]
-    block = None if spec.block is None or spec.block.value is None \
-        else int(spec.block.value)  # type: ignore[arg-type]
-    if block is not None:
+    visibility = spec_visibility(spec)
+    block = spec_block(spec)
+    blocks_file = spec.block is not None and isinstance(spec.block.value, BlocksFile)
+    if block is not None and not blocks_file:
         gh, gw = -(-grid.height // block), -(-grid.width // block)
         if gh * gw < 2:
             raise spec.error(f"block size {block} leaves a single block on the "
@@ -331,7 +389,13 @@ def build_problem(spec: Spec) -> Problem:
     va = effective_speed(int(spec.agent_speed.value), grid.n_free, block)  # type: ignore
     vt = effective_speed(int(spec.target_speed.value), grid.n_free, block)  # type: ignore
     t0 = time.perf_counter()
-    if block is None:
+    if blocks_file:
+        labels = load_blocks(spec, grid)
+        part = label_partition(grid, labels)
+        arena = cached_arena(grid, lambda: partition_arena(grid, part, va, vt, visibility),
+                             "blocks", _digest(part.block_of_free), va, vt, visibility,
+                             name=f"{grid.name}/blocks")
+    elif block is None:
         arena = cached_arena(grid, lambda: grid_arena(grid, va, vt, visibility),
                              "grid", va, vt, visibility, name=grid.name)
     else:
@@ -339,6 +403,16 @@ def build_problem(spec: Spec) -> Problem:
                              "block", block, va, vt, visibility,
                              name=f"{grid.name}/{block}")
     seconds["arena"] = time.perf_counter() - t0
+    return assemble_problem(spec, grid, arena, visibility, seconds)
+
+
+def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: VisibilityModel,
+                     seconds: dict[str, float] | None = None,
+                     regions: np.ndarray | None = None) -> Problem:
+    """The problem of ``spec`` on a given ``arena`` of ``grid`` (starts, goals, the belief
+    game); ``regions`` (a region per location) replaces the spec's belief partition."""
+    seconds = dict(seconds or {})
+    block = spec_block(spec)
     if arena.n < 2:
         pos = spec.block.pos if spec.block is not None else spec.map_path.pos
         if pos is None:
@@ -358,11 +432,13 @@ def build_problem(spec: Spec) -> Problem:
     for g in spec.goals:
         mask = res.inside(res.cell_mask(g.cells))
         if not mask.any():
-            what = f"whole block of size {block}" if block is not None else "free cell"
+            what = ("free cell" if block is None else "whole block"
+                    if arena.fine_shape == arena.shape else f"whole block of size {block}")
             raise spec.error(f"the goal region contains no {what}: the goal could never hold",
                              g.cells.pos)
         goals.append(AgentGoal(g.cells.text, mask, g.pos))
-    regions = _regions(spec, grid, arena, res)
+    if regions is None:
+        regions = _regions(spec, grid, arena, res)
     collision = str(spec.collision.value) if spec.collision else "allowed"
 
     t0 = time.perf_counter()
@@ -390,5 +466,6 @@ def load_problem(path: str | Path) -> Problem:
     return build_problem(load_spec(path))
 
 
-__all__ = ["AgentGoal", "Problem", "SpecError", "build_problem", "effective_speed",
-           "effective_speeds", "load_problem"]
+__all__ = ["AgentGoal", "Problem", "SpecError", "assemble_problem", "build_problem",
+           "effective_speed", "effective_speeds", "load_blocks", "load_problem", "spec_block",
+           "spec_visibility"]

@@ -4,6 +4,7 @@ A spec declares one surveillance game and what to synthesise on it (docs/spec-la
 
     map "maps/arena_128.txt"          # path relative to the spec file
     abstraction block 4               # optional spatial abstraction (paper section VI)
+    abstraction blocks "psi.png"      # or any blocks, one label per map cell (speeds in cells)
     agent speed 4 start (0, 0)        # speeds in game-grid cells (blocks) per step
     target speed 1 start (0, 4)       # or a set: "start anywhere", "start rect (0,0) to (9,9)"
     visibility permissive range 20    # permissive | los, optional range
@@ -132,6 +133,15 @@ class CellSet:
 
 
 @dataclass(frozen=True)
+class BlocksFile:
+    """``abstraction blocks "FILE"``: a label image of the map, one block per label (the path as
+    written, relative to the spec's folder, and its position)."""
+
+    path: str
+    pos: Pos | None
+
+
+@dataclass(frozen=True)
 class Value:
     """A scalar with the position it came from."""
 
@@ -157,7 +167,7 @@ class Spec:
     agent_start: CellSet
     target_speed: Value
     target_start: CellSet
-    block: Value | None = None
+    block: Value | None = None               # block size S, a BlocksFile, or value None (none)
     visibility: Value | None = None          # ("permissive" | "los", radius | None)
     partition: Value | None = None           # ("one",) | ("grid", r, c) | ("image", path)
     safety_k: Value | None = None            # G p_k
@@ -518,6 +528,11 @@ class _Collector:
         v = Value(int(ch[0]), _pos(ch[0]))
         self.at_least(v, 1, "block size")
         self.once("block", "abstraction", v, pos)
+
+    def abstraction_blocks(self, ch: list, pos: Pos) -> None:
+        tok = ch[0]
+        self.once("block", "abstraction", Value(BlocksFile(str(tok)[1:-1], _pos(tok)), pos),
+                  pos)
 
     def abstraction_none(self, ch: list, pos: Pos) -> None:
         self.once("block", "abstraction", None, pos)

@@ -63,7 +63,8 @@ class Arena:
         return len(self.coords)
 
     def location_of(self, row: int, col: int) -> int:
-        """Index of the location at game-grid cell (row, col); -1 if none (obstacle/outside)."""
+        """Index of the location at game-grid cell (row, col); -1 if none (obstacle/outside).
+        For non-uniform blocks (the game grid is the map) every free cell names its block."""
         lookup = self._lookup()
         if not (0 <= row < self.shape[0] and 0 <= col < self.shape[1]):
             return -1
@@ -74,6 +75,10 @@ class Arena:
         if cached is None:
             cached = -np.ones(self.shape[0] * self.shape[1], dtype=np.int64)
             cached[self.coords[:, 0] * self.shape[1] + self.coords[:, 1]] = np.arange(self.n)
+            if self.members is not None and self.fine_shape == self.shape:
+                # non-uniform blocks: the game grid is the map, every cell names its block
+                for i, m in enumerate(self.members):
+                    cached[m] = i
             object.__setattr__(self, "_lookup_cache", cached)
         return cached
 
