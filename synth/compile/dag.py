@@ -12,9 +12,16 @@ with h, l the references of H and L (``0``, ``1``, a variable literal, or ``? i`
 single literals are written inline and take no element.  The line evaluates to its last
 element, the root; there are no forward references and never ``$ 0``.  Written in the order in
 which the solver declares its variables, each element is one constant-time ``ite`` for it.
+
+The nodes are read from CUDD's own DDDMP dump of ``f`` (dd.cudd's ``dump``: node lines
+``id variable index then else``, children first, a complemented else edge negative), which
+walks the diagram in C: no Python object per node.
 """
 
 from __future__ import annotations
+
+import os
+import tempfile
 
 from dd import cudd
 
@@ -25,69 +32,52 @@ def bdd_line(bdd: cudd.BDD, f: cudd.Function) -> str:
         return "1"
     if f == bdd.false:
         return "0"
-    index: dict[int, int] = {}
+    fd, path = tempfile.mkstemp(suffix=".dddmp", prefix="synth-dag-")
+    os.close(fd)
+    try:
+        bdd.dump(path, [f])
+        with open(path) as fh:
+            text = fh.read()
+    finally:
+        os.unlink(path)
+    head, _, body = text.partition(".nodes\n")
+    root = int(head.split(".rootids", 1)[1].split()[0])
+    rows = [line.split() for line in body.split(".end", 1)[0].splitlines() if line]
     literal: dict[int, str] = {}
+    index: dict[int, int] = {}
     elements: list[str] = []
-    true = bdd.true
-    false = bdd.false
 
-    def regular(u: cudd.Function) -> cudd.Function:
-        return ~u if u.negated else u
-
-    def ref(u: cudd.Function) -> str:
-        if u == true:
-            return "1"
-        if u == false:
-            return "0"
-        r = regular(u)
-        key = int(r)
-        tok = literal.get(key)
+    def ref(e: int) -> str:
+        node = abs(e)
+        if node == 1:  # the terminal: TRUE, complemented FALSE
+            return "1" if e > 0 else "0"
+        tok = literal.get(node)
         if tok is None:
-            tok = f"? {index[key]}"
-        return ("! " + tok) if u.negated else tok
+            tok = f"? {index[node]}"
+        return tok if e > 0 else "! " + tok
 
-    # iterative post-order over regular nodes
-    root = regular(f)
-    stack: list[tuple[cudd.Function, bool]] = [(root, False)]
-    seen: set[int] = set()
-    while stack:
-        node, expanded = stack.pop()
-        key = int(node)
-        if not expanded:
-            if key in seen:
-                continue
-            seen.add(key)
-            stack.append((node, True))
-            for child in (node.low, node.high):
-                if child != true and child != false:
-                    c = regular(child)
-                    if int(c) not in seen:
-                        stack.append((c, False))
+    for row in rows:
+        node = int(row[0])
+        if row[1] == "T":
             continue
-        x = node.var
-        hi, lo = node.high, node.low
-        if hi == true and lo == false:
-            literal[key] = x
-            continue
-        if hi == false and lo == true:  # only reachable for complemented regular forms
-            literal[key] = f"! {x}"
+        x, hi, lo = row[1], int(row[3]), int(row[4])
+        if hi == 1 and lo == -1:
+            literal[node] = x
             continue
         h, ell = ref(hi), ref(lo)
-        if hi == true:
+        if hi == 1:
             el = f"| {x} {ell}"
-        elif lo == false:
+        elif lo == -1:
             el = f"& {x} {h}"
-        elif hi == false:
-            el = f"& ! {x} {ell}"
-        elif lo == true:
+        elif lo == 1:
             el = f"| ! {x} {h}"
-        elif hi == ~lo:
+        elif hi == -lo:
             el = f"^ {x} {ell}"
         else:
             el = f"| & {x} {h} & ! {x} {ell}"
-        index[key] = len(elements)
+        index[node] = len(elements)
         elements.append(el)
-    top = ref(f)
+    top = ref(root)
     if not elements:
         return top
     if top != f"? {len(elements) - 1}":
