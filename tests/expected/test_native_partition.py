@@ -117,3 +117,21 @@ def test_partition_and_run_reports(slugs, tmp_path):
     assert r["bdd_nodes"]["sys_trans"] <= sum(p["sys_clusters"])
     quiet, err = run(slugs, spec, [])
     assert "progress" not in err and quiet["winning_all_encodings"] == r["winning_all_encodings"]
+
+
+def test_recluster_after_reordering(slugs, tmp_path):
+    """Clusters formed in the declaration order are merged once sifting has shrunk them; W
+    stays the monolithic W."""
+    from families import cinderella
+
+    spec = tmp_path / "c.slugsin"
+    spec.write_text(cinderella.generate(5, 3, 12, 9))
+    ref, _ = run(slugs, spec, ["--monolithic", "--staticOrder"], tmp_path / "ref.dddmp")
+    r, _ = run(slugs, spec, [], tmp_path / "w.dddmp")  # sifts once, after the clusters formed
+    p = r["partition"]
+    assert r["reorder"]["count"] > 0 and p["reclusters"] >= 1
+    assert sorted(x for c in p["sys_lines"] for x in c) == lines_of(spec, "SYS_TRANS")
+    assert r["winning_all_encodings"] == ref["winning_all_encodings"]
+    assert same_region(tmp_path / "ref.dddmp", tmp_path / "w.dddmp")
+    s, _ = run(slugs, spec, ["--staticOrder"])
+    assert s["partition"]["reclusters"] == 0

@@ -21,6 +21,7 @@ GR1Game::GR1Game(const Spec &s, const GR1Options &o) : spec(s), vm(s.vars), opt(
         envRel = PartitionedRelation(conjuncts(S_ENV_TRANS), vm.inputVars(true), notY, opt.clusterNodes,
                                      lines(S_ENV_TRANS));
         sysRel = PartitionedRelation(conjuncts(S_SYS_TRANS), ys, primed, opt.clusterNodes, lines(S_SYS_TRANS));
+        clusteredAt_ = bddReorderStats().count;
     } else {
         transEnv_ = spec.conjunction(S_ENV_TRANS);
         transSys_ = spec.conjunction(S_SYS_TRANS);
@@ -146,6 +147,13 @@ BF GR1Game::winningRegion() {
     std::vector<std::vector<std::vector<BF>>> recycle(sysLive.size());
     for (;;) {
         ++stats.zRounds;
+        if (opt.partitioned && bddReorderStats().count != clusteredAt_) {
+            // Sifting shrinks the clusters (they were formed in the declaration order):
+            // neighbours that now fit the budget together become one.
+            clusteredAt_ = bddReorderStats().count;
+            if (envRel.recluster()) ++stats.reclusters;
+            if (sysRel.recluster()) ++stats.reclusters;
+        }
         BF Zold = Z;
         BF Zjac = BF::t();
         for (size_t j = 0; j < sysLive.size(); ++j) {

@@ -43,6 +43,7 @@ struct GR1Stats {
     int zRounds = 0, yIterations = 0, xIterations = 0, yShortcuts = 0;
     bool stoppedEarly = false;
     double sysSeconds = 0, envSeconds = 0;  // time in exists y' and in forall x'
+    int reclusters = 0;                     // relations re-clustered after a reordering
 };
 
 class GR1Game {
@@ -83,6 +84,7 @@ public:
 
 private:
     mutable BF transEnv_, transSys_;
+    int clusteredAt_ = 0;  // reorderings before the clusters were (re)formed
     mutable bool haveEnv_ = false, haveSys_ = false;
     std::vector<BF> conjuncts(Section s) const;
     std::vector<int> lines(Section s) const;

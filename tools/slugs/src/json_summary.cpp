@@ -117,7 +117,8 @@ void printJsonSummary(const Run &run, std::FILE *out) {
              ", \"env_clusters\": " + sizes(g.envRel.clusterSizes()) +
              ", \"sys_clusters\": " + sizes(g.sysRel.clusterSizes()) +
              ", \"env_lines\": " + nested(g.envRel.clusterLabels()) +
-             ", \"sys_lines\": " + nested(g.sysRel.clusterLabels());
+             ", \"sys_lines\": " + nested(g.sysRel.clusterLabels()) +
+             ", \"reclusters\": " + std::to_string(g.stats.reclusters);
     s += "}";
     char cbuf[128];
     std::snprintf(cbuf, sizeof cbuf, ", \"cox_seconds\": {\"exists_sys\": %.6f, \"forall_env\": %.6f}",

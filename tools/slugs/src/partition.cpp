@@ -1,5 +1,6 @@
 #include "partition.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <unordered_map>
 
@@ -61,7 +62,7 @@ PartitionedRelation::PartitionedRelation(const std::vector<BF> &conjuncts,
                                          const std::vector<int> &quantified,
                                          const std::vector<int> &operand, long clusterNodes,
                                          const std::vector<int> &labels)
-    : conjuncts_(static_cast<int>(conjuncts.size())) {
+    : quantified_(quantified), budget_(clusterNodes), conjuncts_(static_cast<int>(conjuncts.size())) {
     std::vector<bool> isQ, present;
     for (int v : operand) {
         if (v >= static_cast<int>(present.size())) present.resize(v + 1, false);
@@ -71,59 +72,68 @@ PartitionedRelation::PartitionedRelation(const std::vector<BF> &conjuncts,
         if (v >= static_cast<int>(isQ.size())) isQ.resize(v + 1, false);
         isQ[v] = true;
     }
-    auto qOnly = [&](const std::vector<int> &vars) {
-        std::vector<int> r;
-        for (int v : vars)
-            if (v < static_cast<int>(isQ.size()) && isQ[v]) r.push_back(v);
-        return r;
-    };
     std::vector<std::vector<int>> sup;
     for (const auto &c : conjuncts) sup.push_back(supportVars(c));
-
-    // Clusters: consecutive conjuncts of the schedule within the node budget.
-    std::vector<BF> clusters;
-    bool open = false;
-    BF cur;
-    std::vector<int> curLabels;
+    std::vector<BF> parts;
+    std::vector<std::vector<int>> partLabels;
     for (size_t i : schedule(sup, isQ, present)) {
+        if (conjuncts[i].isTrue()) continue;
+        parts.push_back(conjuncts[i]);
+        partLabels.push_back({i < labels.size() ? labels[i] : static_cast<int>(i)});
+    }
+    merge(parts, partLabels);
+}
+
+void PartitionedRelation::merge(const std::vector<BF> &parts, const std::vector<std::vector<int>> &partLabels) {
+    // Clusters: consecutive parts within the node budget.  Conjoin only what fits: a part
+    // already over the budget stays alone (its conjunction with the next one could be as
+    // large as the product of both).
+    std::vector<BF> clusters;
+    labels_.clear();
+    for (size_t i = 0; i < parts.size(); ++i) {
         bddSafePoint();
-        const BF &g = conjuncts[i];
-        int label = i < labels.size() ? labels[i] : static_cast<int>(i);
-        if (g.isTrue()) continue;
-        if (!open) {
-            cur = g;
-            curLabels = {label};
-            open = true;
+        const BF &g = parts[i];
+        if (clusters.empty()) {
+            clusters.push_back(g);
+            labels_.push_back(partLabels[i]);
             continue;
         }
-        // Conjoin only what fits: a part already over the budget stays alone (its
-        // conjunction with the next one could be as large as the product of both).
-        bool fits = cur.nodeCount() <= clusterNodes && g.nodeCount() <= clusterNodes;
+        BF &cur = clusters.back();
+        bool fits = cur.nodeCount() <= budget_ && g.nodeCount() <= budget_;
         BF merged = fits ? (cur & g) : BF();
-        if (fits && merged.nodeCount() <= clusterNodes) {
+        if (fits && merged.nodeCount() <= budget_) {
             cur = merged;
-            curLabels.push_back(label);
+            labels_.back().insert(labels_.back().end(), partLabels[i].begin(), partLabels[i].end());
         } else {
-            clusters.push_back(cur);
-            labels_.push_back(curLabels);
-            cur = g;
-            curLabels = {label};
+            clusters.push_back(g);
+            labels_.push_back(partLabels[i]);
         }
     }
-    if (open) {
-        clusters.push_back(cur);
-        labels_.push_back(curLabels);
-    }
-
     // Quantification schedule: each variable of Q right after its last cluster.
-    std::vector<int> last(isQ.size(), -1);
+    int maxVar = 0;
+    for (int v : quantified_) maxVar = std::max(maxVar, v);
+    std::vector<bool> isQ(maxVar + 1, false);
+    for (int v : quantified_) isQ[v] = true;
+    std::vector<int> last(maxVar + 1, -1);
     for (size_t k = 0; k < clusters.size(); ++k)
-        for (int v : qOnly(supportVars(clusters[k]))) last[v] = static_cast<int>(k);
+        for (int v : supportVars(clusters[k]))
+            if (v <= maxVar && isQ[v]) last[v] = static_cast<int>(k);
     std::vector<std::vector<int>> q(clusters.size());
     std::vector<int> first;
-    for (int v : quantified) (last[v] < 0 ? first : q[last[v]]).push_back(v);
+    for (int v : quantified_) (last[v] < 0 ? first : q[last[v]]).push_back(v);
     quantifyFirst_ = makeCube(first);
+    clusters_.clear();
     for (size_t k = 0; k < clusters.size(); ++k) clusters_.push_back({clusters[k], makeCube(q[k])});
+}
+
+bool PartitionedRelation::recluster() {
+    if (clusters_.size() < 2) return false;
+    std::vector<BF> parts;
+    for (const auto &c : clusters_) parts.push_back(c.rel);
+    std::vector<std::vector<int>> partLabels = labels_;
+    size_t before = clusters_.size();
+    merge(parts, partLabels);
+    return clusters_.size() < before;
 }
 
 BF PartitionedRelation::andExists(const BF &T) const {

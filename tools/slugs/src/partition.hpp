@@ -44,6 +44,10 @@ public:
     BF impliesForall(const BF &E) const;   // forall Q. (R -> E)
     BF conjunction() const;                // R itself
 
+    // Merge neighbouring clusters that now fit the budget together (after a reordering
+    // has shrunk them); true when the clusters changed.
+    bool recluster();
+
     std::vector<int> clusterSizes() const;  // node count of each cluster, schedule order
     // Labels of the conjuncts in each cluster, schedule order.
     const std::vector<std::vector<int>> &clusterLabels() const { return labels_; }
@@ -55,6 +59,9 @@ private:
         BF rel;
         BF quantifyAfter;  // Q_k
     };
+    void merge(const std::vector<BF> &parts, const std::vector<std::vector<int>> &partLabels);
+    std::vector<int> quantified_;
+    long budget_ = 0;
     std::vector<Cluster> clusters_;
     std::vector<std::vector<int>> labels_;
     BF quantifyFirst_ = BF::t();  // Q_0
