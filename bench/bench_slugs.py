@@ -112,8 +112,12 @@ def case_study_item(tmp: Path) -> Item:
     return Item(tmp / "cs" / "case_study.slugsin", "case study")
 
 
+METRIC = {"name": "wall"}  # "cpu": the solver's own CPU seconds stand in for wall seconds
+
+
 def run_native(spec: Path, options: list[str], timeout: float) -> dict:
-    """Run the solver with --json; adds ``wall`` (process wall seconds)."""
+    """Run the solver with --json; adds ``wall`` (process wall seconds, or its CPU seconds
+    with ``--metric cpu``; the measured wall seconds stay under ``wall_measured``)."""
     cmd = [str(NATIVE), "--json", *options, str(spec)]
     t0 = time.perf_counter()
     try:
@@ -124,7 +128,8 @@ def run_native(spec: Path, options: list[str], timeout: float) -> dict:
     if p.returncode != 0:
         return {"error": p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"}
     r = json.loads(p.stdout.strip().splitlines()[-1])
-    r["wall"] = wall
+    r["wall_measured"] = wall
+    r["wall"] = r["cpu_seconds"] if METRIC["name"] == "cpu" else wall
     return r
 
 
@@ -215,8 +220,12 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per spec and column, interleaved; the median is shown")
     ap.add_argument("--json-out", default="", help="also write every run's summary here")
+    ap.add_argument("--metric", choices=("wall", "cpu"), default="wall",
+                    help="time shown: process wall seconds, or the solver's CPU seconds (less "
+                         "sensitive to a loaded machine; no upstream ratio then)")
     ap.add_argument("--upstream", action="store_true", help="also time $SLUGS")
     args = ap.parse_args()
+    METRIC["name"] = args.metric
     if not NATIVE.exists():
         subprocess.run(["make", "-s", "-C", str(ROOT / "tools" / "slugs")], check=True)
     upstream = os.environ.get("SLUGS") if args.upstream else None
@@ -254,8 +263,8 @@ def main() -> int:
         med = {n: median_run(rs) for n, rs in runs.items()}
         raw.append({"spec": it.name, "family": it.family, "runs": runs})
         r = med["default"]
-        up = it.upstream
-        if upstream:
+        up = it.upstream if args.metric == "wall" else None
+        if upstream and args.metric == "wall":
             up = run_upstream(upstream, it.path, args.timeout)
         verdict = ("real" if r["realizable"] else "unreal") if "realizable" in r else "-"
         ratio = (r["wall"] / up) if ("wall" in r and up) else None
@@ -299,7 +308,8 @@ def main() -> int:
     print(f"\noptions of the default column: {args.options or '(none)'}; "
           + "".join(f"{n}: {' '.join(o)}; " for n, o, _ in configs)
           + f"time limits {args.timeout:g} s (default), {args.static_timeout:g} s (static); "
-          f"median of {max(1, args.repeat)} run(s) each, interleaved")
+          f"median of {max(1, args.repeat)} run(s) each, interleaved; "
+          f"{'CPU' if args.metric == 'cpu' else 'wall'} seconds")
     if args.json_out:
         Path(args.json_out).write_text(json.dumps(raw, indent=1))
     tmpdir.cleanup()

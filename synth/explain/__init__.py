@@ -1,0 +1,1 @@
+"""Why a surveillance spec is unrealizable, on the map (``synth explain``, docs/refinement.md)."""
