@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from synth.model.abstraction import block_partition
+from synth.model.arena import Arena
 from synth.model.game import BeliefGame
 from synth.model.grid import GridMap
 from synth.model.visibility import VisibilityModel, visible_from
@@ -70,11 +70,14 @@ class FineView:
     """The fine map as the plays see it: free cells, the block of every cell (-1 off free
     cells), and fields of view computed once per cell (shared by every claim's plays)."""
 
-    def __init__(self, fine: GridMap, block: int, visibility: VisibilityModel | None) -> None:
+    def __init__(self, fine: GridMap, abstract: Arena, visibility: VisibilityModel | None
+                 ) -> None:
+        from synth.check.rules import blocks_of_cells
+
         self.free = fine.free
         self.width = fine.width
         self.visibility = visibility
-        block_of_free, _ = block_partition(fine, block)
+        block_of_free = blocks_of_cells(abstract, fine)
         grid = -np.ones(self.free.size, dtype=np.int64)
         grid[fine.free_cells()] = block_of_free
         self.block_of = grid.reshape(self.free.shape)
@@ -241,7 +244,7 @@ def concrete_plays(fine: GridMap, game: BeliefGame, solution: Solution, agent_sp
     """Run ``plays`` concrete plays of ``steps`` steps (module docstring) copying the abstract
     strategy of ``solution`` and checking the relation and every label of ``labels``."""
     s = game.arena.block
-    fv = fine_view or FineView(fine, s, visibility)
+    fv = fine_view or FineView(fine, game.arena, visibility)
     W = solution.winning
     rng = np.random.default_rng(seed)
     report = PlayReport(plays, 0, 0)

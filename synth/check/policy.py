@@ -148,7 +148,7 @@ class _Context:
             from synth.check.concrete_play import FineView
 
             p = self.problem
-            self._cache["view"] = FineView(p.grid, p.block, p.visibility)
+            self._cache["view"] = FineView(p.grid, p.arena, p.visibility)
         return self._cache["view"]
 
 
@@ -303,7 +303,7 @@ def check_problem(problem: Problem, options: CheckOptions | None = None,
     ctx = _Context(problem, sol, options, log or (lambda msg: None), progress)
     if problem.block is not None:
         claims += soundness_claims(ctx)
-        abstraction = f"{problem.block} x {problem.block} blocks"
+        abstraction = problem.abstraction
     else:
         abstraction = "none (the game is played on the map itself)"
     sound = verdict(claims)

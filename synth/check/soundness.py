@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from synth.errors import GameError
-from synth.model.abstraction import block_arena, block_partition
+from synth.model.abstraction import block_arena
 from synth.model.arena import Arena, grid_arena
 from synth.model.cache import cached_arena
 from synth.model.game import BeliefGame, build_game
@@ -74,8 +74,9 @@ def concrete_counterpart(fine: GridMap, abstract_game: BeliefGame, arena: Arena,
     on the fine location ``agent_start`` (default: the first cell of the abstract start block)
     and the target anywhere in ``target_cells`` (fine locations; default: the cells of the
     abstract start blocks).  Both defaults relate the concrete initial states to abstract ones."""
-    s = abstract_game.arena.block
-    block_of, _ = block_partition(fine, s)
+    from synth.check.rules import blocks_of_cells
+
+    block_of = blocks_of_cells(abstract_game.arena, fine)
     if agent_start is None:
         agent_start = int(np.flatnonzero(block_of == abstract_game.init_agent)[0])
     if target_cells is None:

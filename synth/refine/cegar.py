@@ -93,6 +93,7 @@ class Refinement:
     seconds: float
     fine_speeds: tuple[int, int]
     unit: int | None
+    history: list[list] = field(default_factory=list)  # the leaves of every round's quadtree
 
     def block_labels(self) -> np.ndarray:
         """The leaf of every map cell (-1 on obstacles)."""
@@ -165,15 +166,16 @@ def refine(problem: Problem, options: RefineOptions | None = None,
     tree = _start_tree(problem)
     leaf_regions = _leaf_regions(problem, tree)
     spatial = problem.block is not None
-    spec_r, _ = refined_spec(spec, grid, problem.block if problem.blocks_file is None else 1,
-                             speeds, "refined.blocks.png" if spatial else None, None,
+    spec_r, _ = refined_spec(problem, speeds, "refined.blocks.png" if spatial else None, None,
                              spec.base_dir)
     max_locations = options.max_locations or grid.n_free
     rounds: list[RoundReport] = []
+    history: list[list] = []
     prev: tuple | None = None
     for i in range(options.max_rounds):
         t0 = time.perf_counter()
         arena, block_of_leaf = builder.arena(tree, f"{grid.name}/refined{i}")
+        history.append(list(tree.leaves))
         leaf_of_block = np.empty(arena.n, dtype=np.int64)
         leaf_of_block[block_of_leaf] = np.arange(tree.n)
         regions = leaf_regions[leaf_of_block]
@@ -187,7 +189,7 @@ def refine(problem: Problem, options: RefineOptions | None = None,
             if prev is None:
                 raise SynthError(f"synth refine: {stopped}", file=spec.file)
             rounds.append(rep)
-            return _done(False, prev, rounds, stopped, t_start, speeds, problem)
+            return _done(False, prev, rounds, stopped, t_start, speeds, problem, history)
         sol = solve_problem(p_i)
         t2 = time.perf_counter()
         rep = RoundReport(i, arena.n, p_i.game.n_regions, p_i.game.n_states,
@@ -199,12 +201,12 @@ def refine(problem: Problem, options: RefineOptions | None = None,
                 f"{'s' if p_i.game.n_regions > 1 else ''}, {p_i.game.n_states:,} states: ")
         if sol.realizable:
             log(head + f"realizable ({sol.winning_states:,} winning states)")
-            return _done(True, prev, rounds, "realizable", t_start, speeds, problem)
+            return _done(True, prev, rounds, "realizable", t_start, speeds, problem, history)
         elapsed = time.perf_counter() - t_start
         if options.seconds is not None and elapsed > options.seconds:
             log(head + "unrealizable; out of time")
             return _done(False, prev, rounds, f"out of time ({options.seconds:g} s)", t_start,
-                         speeds, problem)
+                         speeds, problem, history)
         strategy = TargetStrategy(sol)
         start = losing_initial_state(strategy)
         assert start is not None
@@ -229,14 +231,14 @@ def refine(problem: Problem, options: RefineOptions | None = None,
             log(head + "unrealizable; nothing left to refine along the counterexample")
             return _done(False, prev, rounds, "the counterexample relies on no block that can "
                          "be split and no region that can be split: it is concrete at this "
-                         "resolution", t_start, speeds, problem)
+                         "resolution", t_start, speeds, problem, history)
         if leaves:
             new_tree, _ = tree.split(leaves)
             if new_tree.n > max_locations:
                 log(head + f"unrealizable; the next round would have {new_tree.n:,} blocks")
                 return _done(False, prev, rounds, f"the next refinement would have "
                              f"{new_tree.n:,} blocks, over the limit of {max_locations:,}",
-                             t_start, speeds, problem)
+                             t_start, speeds, problem, history)
             leaf_regions = _inherit(tree, new_tree, leaf_regions)
             tree = new_tree
             rep.split_blocks = len(leaves)
@@ -246,7 +248,7 @@ def refine(problem: Problem, options: RefineOptions | None = None,
         builder.forget(tree.leaves)
     assert prev is not None
     return _done(False, prev, rounds, f"{options.max_rounds} rounds", t_start, speeds,
-                 problem)
+                 problem, history)
 
 
 def _labels(p: Problem) -> list[tuple[np.ndarray, int]]:
@@ -289,11 +291,13 @@ def _split_regions(leaf_regions: np.ndarray, leaf_of_block: np.ndarray,
 
 
 def _done(realizable: bool, prev: tuple, rounds: list[RoundReport], stopped: str,
-          t_start: float, speeds: tuple[int, int], problem: Problem) -> Refinement:
+          t_start: float, speeds: tuple[int, int], problem: Problem,
+          history: list[list]) -> Refinement:
     p_i, sol, tree, leaf_regions = prev
     return Refinement(realizable, p_i, sol, tree, leaf_regions, rounds, stopped,
                       time.perf_counter() - t_start, speeds,
-                      None if problem.block is None else (problem.block or 1))
+                      None if problem.block is None else (problem.block or 1),
+                      history[:len(rounds)])
 
 
 __all__ = ["RefineOptions", "Refinement", "RoundReport", "refine"]

@@ -39,6 +39,7 @@ from synth.compile.spec import (
     Value,
     parse_spec,
 )
+from synth.compile.problem import Problem
 from synth.model.grid import GridMap, atomic_write_bytes
 
 
@@ -175,23 +176,52 @@ def _rel(path: Path, folder: Path) -> str:
     return os.path.relpath(Path(path).resolve(), Path(folder).resolve())
 
 
-def refined_spec(spec: Spec, grid: GridMap, block: int | None, speeds: tuple[int, int],
-                 blocks_name: str | None, regions_name: str | None, final_dir: Path) -> tuple[
-                     Spec, list[str]]:
-    """The refined spec (module docstring) as it will read from ``final_dir``: ``speeds`` are
-    the fine speeds, ``blocks_name`` the blocks image (None: no spatial abstraction),
-    ``regions_name`` the regions image (None: one region)."""
+def _member_cells(c: Cell, problem: Problem) -> CellList:
+    """The map cells of the block ``block (r, c)`` names in ``problem`` (a blocks file)."""
+    loc = problem.arena.location_of(c.row, c.col)
+    rr, cc = np.divmod(np.asarray(problem.arena.members[loc]), problem.grid.width)
+    return CellList(tuple(Cell(int(r), int(k), c.pos) for r, k in zip(rr, cc, strict=True)),
+                    c.pos)
+
+
+def cells_of_problem_set(cs: CellSet, problem: Problem) -> CellSet:
+    """``cs`` with every ``block (r, c)`` term replaced by the map cells it stands for in
+    ``problem``: the rect of the s x s block under ``abstraction block s``, the block's cells
+    under ``abstraction blocks "FILE"``; unchanged without an abstraction."""
+    if problem.block is None:
+        return cs
+    if problem.blocks_file is None:
+        return map_cell_set(cs, problem.block, problem.grid)
+
+    def term(t):
+        if isinstance(t, Cell) and t.block:
+            return _member_cells(t, problem)
+        if isinstance(t, CellList) and any(c.block for c in t.cells):
+            cells = []
+            for c in t.cells:
+                cells.extend(_member_cells(c, problem).cells if c.block else [c])
+            return CellList(tuple(cells), t.pos)
+        return t
+
+    terms = tuple(term(t) for t in cs.terms)
+    return dataclasses.replace(cs, terms=terms, text=cell_set_text(terms))
+
+
+def refined_spec(problem: Problem, speeds: tuple[int, int], blocks_name: str | None,
+                 regions_name: str | None, final_dir: Path) -> tuple[Spec, list[str]]:
+    """The refined spec of ``problem``'s spec (module docstring) as it will read from
+    ``final_dir``: ``speeds`` are the fine speeds, ``blocks_name`` the blocks image (None: no
+    spatial abstraction), ``regions_name`` the regions image (None: one region).  The agent
+    starts on ``problem.agent_start_cell``, the map cell the concrete game starts it on."""
+    spec, grid = problem.spec, problem.grid
     notes: list[str] = []
-    start = spec.agent_start.single_cell()
-    assert start is not None
-    if start.block and block is not None:
-        start = first_free_cell(start, block, grid)
-    agent_start = dataclasses.replace(spec.agent_start, terms=(start,),
-                                      text=cell_text(start))
-    regions = {k: map_cell_set(v, block, grid) for k, v in spec.regions.items()}
-    goals = [Goal(map_cell_set(g.cells, block, grid), g.pos) for g in spec.goals]
+    start = Cell(*problem.agent_start_cell, spec.agent_start.pos)
+    agent_start = dataclasses.replace(spec.agent_start, terms=(start,), text=cell_text(start))
+    regions = {k: cells_of_problem_set(v, problem) for k, v in spec.regions.items()}
+    goals = [Goal(cells_of_problem_set(g.cells, problem), g.pos) for g in spec.goals]
     planner = dict(spec.planner)
     target = str(spec.planner_defaults["target"])
+    block = problem.block
     if target.startswith("scripted:"):
         if block not in (None, 1):
             planner["target"] = Value("random", None)
@@ -209,7 +239,7 @@ def refined_spec(spec: Spec, grid: GridMap, block: int | None, speeds: tuple[int
         spec, map_path=Value(map_path, None), block=abstraction,
         agent_speed=Value(speeds[0], None), target_speed=Value(speeds[1], None),
         agent_start=agent_start,
-        target_start=map_cell_set(spec.target_start, block, grid),
+        target_start=cells_of_problem_set(spec.target_start, problem),
         partition=partition, regions=regions, goals=goals, planner=planner)
     return out, notes
 

@@ -1,0 +1,80 @@
+"""``synth refine SPEC [--map FILE] [--out DIR] [--json]``: counterexample-guided refinement of
+the spatial and the belief abstraction until the spec is realizable (docs/refinement.md).
+
+Writes into DIR (default ``out/NAME_refined``): ``refined.surv`` (a spec: ``synth solve`` and
+``synth check`` read it), ``refined.blocks.png`` beside it (the blocks, one colour each),
+``refined.regions.png`` when the belief partition has more than one region, the pictures
+``refine_blocks.png`` and ``refine_rounds.png``, ``refine.json`` and ``report.md``.  The rounds'
+progress goes to stderr.  Exit 0 whichever the verdict (as ``synth solve``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from synth.cli.common import (
+    EXIT_OK,
+    add_spec_args,
+    bounded_float,
+    bounded_int,
+    emit_json,
+    folder_path,
+    load,
+    output_folder,
+    say,
+    write_json,
+)
+
+NAME = "refine"
+HELP = "refine the abstraction from counterexamples (CEGAR) until the spec is realizable"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_spec_args(p)
+    p.add_argument("--out", metavar="DIR", type=folder_path,
+                   help="results folder (default out/NAME_refined)")
+    p.add_argument("--seconds", type=bounded_float("--seconds", 0.0, 1e7), default=None,
+                   help="stop after the first round that ends past this many seconds "
+                        "(default: no limit)")
+    p.add_argument("--max-rounds", type=bounded_int("--max-rounds", 1, 100_000), default=60,
+                   help="at most this many rounds (default 60)")
+    p.add_argument("--max-locations", type=bounded_int("--max-locations", 2, 10**9),
+                   default=None, help="never refine past this many blocks (default: the "
+                                      "map's free cells)")
+    p.add_argument("--no-spec-check", action="store_true",
+                   help="do not read the refined spec back and solve it")
+
+
+def default_dest(args: argparse.Namespace, problem) -> Path:
+    name = problem.name if not args.map else f"{problem.name}_{Path(args.map).stem}"
+    return Path(args.out) if args.out else Path("out") / f"{name}_refined"
+
+
+def run(args: argparse.Namespace) -> int:
+    from synth.model.grid import atomic_write_bytes
+    from synth.refine.cegar import RefineOptions
+    from synth.refine.run import run as refine_run
+
+    problem = load(args)
+    dest = default_dest(args, problem)
+    opts = RefineOptions(max_rounds=args.max_rounds, max_locations=args.max_locations,
+                         seconds=args.seconds)
+    with output_folder(dest, "--out" if args.out else "the output folder") as out:
+        res = refine_run(problem, out.path, log=say, options=opts, final_dir=out.dest,
+                         check_spec=not args.no_spec_check)
+        result = res.to_json()
+        result["input"] = args.spec
+        result["out"] = str(out.dest)
+        write_json(out.path / "refine.json", result)
+        atomic_write_bytes(out.path / "report.md",
+                           (f"# synth refine {args.spec}\n\n" + res.markdown()).encode())
+    if args.json:
+        emit_json(result)
+    else:
+        verdict = "realizable" if result["realizable"] else "unrealizable"
+        print(f"{args.spec}: {verdict} after {result['rounds']} rounds: "
+              f"{result['locations']:,} blocks, {result['regions']} regions "
+              f"({result['seconds']:.1f} s); stopped: {result['stopped']}")
+        print(f"refined spec: {result['spec']}")
+    return EXIT_OK

@@ -1,0 +1,223 @@
+"""One refinement end to end: the CEGAR loop, the refined spec written back, its pictures.
+
+:func:`run` is the library entry of ``synth refine`` and of the main job: it refines
+``problem``'s abstraction (:func:`synth.refine.cegar.refine`), writes the refined spec with its
+blocks (and regions) label images (:mod:`synth.refine.specfile`), reads the written spec back
+and solves it to confirm that it is the game the loop solved (same locations, same verdict, the
+same winning states up to the numbering of beliefs), and draws the blocks over the map
+(:mod:`synth.refine.pictures`).  Reading of k: the refined spec counts k in blocks of the
+refined partition, a requirement at least as strict as the original's (docs/refinement.md).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from synth.compile.problem import Problem, build_problem
+from synth.refine.cegar import RefineOptions, Refinement, refine
+from synth.refine.pictures import render_blocks, render_rounds
+from synth.refine.quadtree import Quadtree
+from synth.refine.specfile import refined_spec, write_refined
+
+NAME = "refined"
+
+
+@dataclass
+class RefineResult:
+    """What :func:`run` did: the loop's :class:`Refinement`, the files it wrote (their final
+    paths), and the check of the written spec (``spec_check``: None when skipped)."""
+
+    refinement: Refinement
+    original: dict
+    spec_path: Path
+    blocks_path: Path | None
+    regions_path: Path | None
+    pictures: list[Path]
+    spec_check: dict | None
+    notes: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def realizable(self) -> bool:
+        return self.refinement.realizable
+
+    @property
+    def reached_fine_map(self) -> bool:
+        """Every block of the final partition is one map cell."""
+        r = self.refinement
+        return r.tree.n == r.problem.grid.n_free
+
+    def to_json(self) -> dict:
+        r = self.refinement
+        game = r.problem.game
+        return {
+            "realizable": bool(r.realizable),
+            "locations": int(game.n),
+            "regions": int(game.n_regions),
+            "rounds": len(r.rounds),
+            "seconds": self.seconds,
+            "refine_seconds": r.seconds,
+            "spec": str(self.spec_path),
+            "blocks": None if self.blocks_path is None else str(self.blocks_path),
+            "regions_image": None if self.regions_path is None else str(self.regions_path),
+            "pictures": [str(p) for p in self.pictures],
+            "stopped": r.stopped,
+            "reached_fine_map": self.reached_fine_map,
+            "states": int(game.n_states),
+            "winning_states": int(r.solution.winning_states),
+            "k_counts": "blocks of the refined partition",
+            "fine_speeds": list(r.fine_speeds),
+            "original": self.original,
+            "history": [rep.to_json() for rep in r.rounds],
+            "spec_check": self.spec_check,
+            "notes": self.notes,
+        }
+
+    def markdown(self) -> str:
+        """A report section: the verdict, why the loop stopped, the rounds, the files."""
+        r = self.refinement
+        o = self.original
+        verdict = "realizable" if r.realizable else "still unrealizable"
+        lines = [
+            "## Refinement (CEGAR)", "",
+            f"From {o['abstraction']} ({o['locations']:,} locations, {o['regions']} "
+            f"region{'s' if o['regions'] != 1 else ''}): **{verdict}** after "
+            f"{len(r.rounds)} round{'s' if len(r.rounds) != 1 else ''} with "
+            f"{r.problem.game.n:,} blocks and {r.problem.game.n_regions} region"
+            f"{'s' if r.problem.game.n_regions != 1 else ''} ({r.seconds:.1f} s); stopped: "
+            f"{r.stopped}." + (" Every block is now a single map cell (the fine map)."
+                               if self.reached_fine_map else ""), "",
+            "k counts blocks of the refined partition, at least as strict as the original "
+            "reading (docs/refinement.md).", "",
+            "| round | blocks | regions | states | verdict | split blocks | split regions | "
+            "seconds |", "|---|---|---|---|---|---|---|---|"]
+        for rep in r.rounds:
+            lines.append(f"| {rep.round} | {rep.locations:,} | {rep.regions} | {rep.states:,} | "
+                         f"{'realizable' if rep.realizable else 'unrealizable'} | "
+                         f"{rep.split_blocks} | {rep.split_regions} | "
+                         f"{sum(rep.seconds.values()):.1f} |")
+        lines += ["", f"Refined spec: `{self.spec_path}`"]
+        if self.spec_check is not None:
+            c = self.spec_check
+            lines.append(f"(read back and solved: {c['locations']:,} locations, "
+                         f"{'realizable' if c['realizable'] else 'unrealizable'}, "
+                         f"{c['winning_states']:,} winning states; same winning region as the "
+                         f"loop's: {'yes' if c['same_winning_region'] else 'NO'})")
+        else:
+            lines.append("(not read back and solved: skipped)")
+        for note in self.notes:
+            lines.append(f"Note: {note}")
+        lines += [""] + [f"![{p.stem}]({p.name})" for p in self.pictures] + [""]
+        return "\n".join(lines)
+
+
+def _describe(problem: Problem) -> dict:
+    return {"abstraction": problem.abstraction, "locations": int(problem.game.n),
+            "regions": int(problem.game.n_regions), "states": int(problem.game.n_states)}
+
+
+def canonical_winning(problem: Problem, winning: np.ndarray) -> set[tuple[int, bytes]]:
+    """The winning states as (agent location, the locations of the knowledge) pairs: a reading
+    of W that does not depend on how the game numbers its beliefs."""
+    game = problem.game
+    out = set()
+    for a, v in np.argwhere(winning):
+        out.add((int(a), np.packbits(game.gamma(int(v))).tobytes() + bytes([int(v < game.n)])))
+    return out
+
+
+def check_written_spec(path: Path, refinement: Refinement, map_path: Path | None = None
+                       ) -> dict:
+    """Read the written spec back, build and solve it (explicit solver), and compare with the
+    loop's last game: the same locations, verdict and winning states.  ``map_path`` replaces
+    the spec's map (the spec at ``path`` may sit in a temporary folder, while its map path is
+    written relative to its final one)."""
+    import dataclasses
+
+    from synth.compile.spec import Value, load_spec
+    from synth.solve.explicit import solve_problem
+
+    t0 = time.perf_counter()
+    spec = load_spec(path)
+    if map_path is not None:
+        spec = dataclasses.replace(spec, map_path=Value(str(map_path), None))
+    p = build_problem(spec)
+    sol = solve_problem(p)
+    mine = refinement.problem
+    same = (p.game.n == mine.game.n
+            and bool((p.arena.coords == mine.arena.coords).all())
+            and canonical_winning(p, sol.winning)
+            == canonical_winning(mine, refinement.solution.winning))
+    return {"locations": int(p.game.n), "regions": int(p.game.n_regions),
+            "realizable": bool(sol.realizable), "winning_states": int(sol.winning_states),
+            "same_winning_region": bool(same), "seconds": time.perf_counter() - t0}
+
+
+def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = None,
+        options: RefineOptions | None = None, final_dir: Path | None = None,
+        check_spec: bool = True) -> RefineResult:
+    """Refine ``problem`` (module docstring) and write into ``out_dir``: ``refined.surv``,
+    ``refined.blocks.png`` (when the spec has a spatial abstraction), ``refined.regions.png``
+    (when there is more than one region), ``refine_blocks.png`` and ``refine_rounds.png``.
+    ``final_dir`` is where ``out_dir`` will be moved (the spec's paths are written relative to
+    it; default ``out_dir``); reported paths are final ones.  ``check_spec`` reads the written
+    spec back and solves it (:func:`check_written_spec`)."""
+    log = log or (lambda msg: None)
+    t_start = time.perf_counter()
+    out_dir = Path(out_dir)
+    final_dir = Path(final_dir) if final_dir is not None else out_dir
+    log(f"refining {problem.abstraction} ({problem.game.n:,} locations, "
+        f"{problem.game.n_regions} region{'s' if problem.game.n_regions != 1 else ''})")
+    ref = refine(problem, options, log=log)
+    grid = ref.problem.grid
+    spatial = problem.block is not None
+    blocks = ref.tree.label_grid() if spatial else None
+    regions = ref.region_labels() if ref.problem.game.n_regions > 1 else None
+    spec, notes = refined_spec(problem, ref.fine_speeds,
+                               f"{NAME}.blocks.png" if spatial else None,
+                               f"{NAME}.regions.png" if regions is not None else None,
+                               final_dir)
+    header = [f"Refined from {problem.spec.file or 'a spec'} by synth refine "
+              f"(docs/refinement.md): {ref.problem.game.n} blocks, "
+              f"{ref.problem.game.n_regions} regions, "
+              f"{'realizable' if ref.realizable else 'unrealizable'}.",
+              "Speeds are in map cells; k counts blocks of the refined partition."]
+    header += [f"Note: {n}" for n in notes]
+    files = write_refined(spec, out_dir, final_dir, NAME, blocks, regions, header)
+    spec_check = None
+    if check_spec:
+        log("  reading the refined spec back and solving it")
+        spec_check = check_written_spec(files.spec, ref,
+                                        problem.spec.base_dir / str(problem.spec.map_path.value))
+        if not spec_check["same_winning_region"]:  # pragma: no cover - a bug, said loudly
+            notes.append("the written spec's winning region differs from the loop's")
+    pictures = _pictures(problem, ref, out_dir)
+    final = (lambda p: None if p is None else final_dir / Path(p).relative_to(out_dir))
+    return RefineResult(ref, _describe(problem), final(files.spec), final(files.blocks),
+                        final(files.regions), [final(p) for p in pictures], spec_check, notes,
+                        time.perf_counter() - t_start)
+
+
+def _pictures(problem: Problem, ref: Refinement, out_dir: Path) -> list[Path]:
+    grid = ref.problem.grid
+    verdict = "realizable" if ref.realizable else "unrealizable"
+    out = [render_blocks(
+        grid, ref.tree.label_grid(), out_dir / "refine_blocks.png",
+        f"{grid.name}: {ref.tree.n:,} refined blocks, {ref.problem.game.n_regions} region(s), "
+        f"{verdict} after {len(ref.rounds)} round(s)",
+        problem.agent_start_cell, problem.target_start_mask)]
+    if len(ref.history) > 1:
+        labels = [Quadtree(grid, leaves, ref.tree.unit).label_grid() for leaves in ref.history]
+        captions = [f"round {rep.round}: {rep.locations:,} blocks, "
+                    f"{'realizable' if rep.realizable else 'unrealizable'}"
+                    for rep in ref.rounds]
+        out.append(render_rounds(grid, labels, captions, out_dir / "refine_rounds.png"))
+    return out
+
+
+__all__ = ["RefineOptions", "RefineResult", "canonical_winning", "check_written_spec", "run"]
