@@ -15,11 +15,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from synth.cli import check, compile, job, play, reach, refine, simulate, solve, sweep
+from synth.cli import check, compile, explain, job, play, reach, refine, simulate, solve, sweep
 from synth.cli.common import EXIT_USAGE, ArgumentParser
 from synth.errors import SynthError
 
-SUBCOMMANDS = (compile, solve, reach, check, simulate, play, sweep, refine, job)
+SUBCOMMANDS = (compile, solve, reach, check, explain, simulate, play, sweep, refine, job)
 
 
 def build_parser() -> argparse.ArgumentParser:

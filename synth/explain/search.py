@@ -1,0 +1,418 @@
+"""The least k, and the single parameter changes that flip the verdict: measured, budgeted searches.
+
+**The least k.**  p_k grows with k (|gamma(v) minus V(l)| <= k), and the fixpoints of
+:mod:`synth.solve.explicit` are monotone in the safe set S and in the goals g_j, so W (and the
+verdict) is monotone in k (docs/explanation.md).  p_k changes only where k crosses a value of
+the hidden count h(l, v) = |gamma(v) minus V(l)|, so the least k lies in the set K of those values
+(with 0 and 1, the hidden counts of concrete values): above the spec's k when it is unrealizable,
+at or below it when it is realizable.  The search bisects K on the game already built (its
+environment relation and beliefs do not depend on k: only S = p_k, or the liveness goal p_k, is
+recomputed), probing the neighbour of the spec's k first.  ``k`` is the game's bound: that of
+``always belief <= k`` when the spec has it, else that of ``always eventually belief <= k``;
+``k_live`` (objective ``G+GF``) is searched the same way.
+
+**Flips.**  Each other candidate is the spec with one line changed, built and solved from scratch
+in a child process (forked, so it starts from this process's loaded map, arena and caches; an
+arena of another speed or block size comes from :mod:`synth.model.cache` when it was built
+before), killed when the budget runs out:
+
+* ``block``: the uniform block sizes below the spec's, largest first (speeds and k keep the
+  spec's numbers, as in a sweep's ``block`` key);
+* ``partition``: the grid partitions 2 x 2 .. 8 x 8 with more regions than the spec's (the arena
+  is reused; only the belief game is rebuilt);
+* ``agent speed`` upward, ``target speed`` downward: the agent's moves at speed v are among those
+  at v + 1 and the target's likewise, so the verdict is monotone and the search gallops (v + 1,
+  v + 2, v + 4, ...) then bisects; the least flipping value is claimed only when its neighbour was
+  solved unrealizable.
+
+Block sizes and partitions are not nested in general, so their candidates are tried in order and
+the first that flips is reported.  Everything not tried for lack of budget is listed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synth.compile.problem import Problem, assemble_problem, build_problem, spec_block
+from synth.compile.spec import Value
+from synth.errors import SynthError
+from synth.model.game import MAX_REGIONS
+from synth.solve.backends import EXPLICIT_PREFERRED
+from synth.solve.explicit import Solution, solve_gr1, solve_problem, solve_safety
+
+Log = Callable[[str], None]
+
+
+@dataclass
+class Trial:
+    """One solved (or attempted) candidate: ``realizable`` None when it did not finish."""
+
+    parameter: str
+    value: object
+    realizable: bool | None
+    seconds: float
+    locations: int | None = None
+    states: int | None = None
+    note: str = ""
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass
+class Flip:
+    """A single change that makes the verdict flip; ``least``: no nearer value does (its
+    neighbour was solved), else ``nearest`` is the nearest value known not to flip."""
+
+    parameter: str
+    spec_value: object
+    value: object
+    least: bool
+    note: str = ""
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def words(self) -> str:
+        s = f"{self.parameter} {self.spec_value} -> {self.value}"
+        return s + (f" ({self.note})" if self.note else "")
+
+
+@dataclass
+class Search:
+    """The searches' results (module docstring)."""
+
+    budget: float
+    least_k: int | None = None
+    least_k_status: str = "not searched"  # found | none | unfinished | not searched
+    least_k_bounds: tuple[int, int | None] = (-1, None)
+    least_k_live: int | None = None
+    least_k_live_status: str = "not searched"
+    trials: list[Trial] = field(default_factory=list)
+    flips: list[Flip] = field(default_factory=list)
+    not_tried: list[str] = field(default_factory=list)
+    no_flip: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def to_json(self) -> dict:
+        return {
+            "least_k": self.least_k, "least_k_status": self.least_k_status,
+            "least_k_bounds": list(self.least_k_bounds),
+            "least_k_live": self.least_k_live, "least_k_live_status": self.least_k_live_status,
+            "flips": [f.to_json() for f in self.flips],
+            "tried": [t.to_json() for t in self.trials],
+            "not_tried": self.not_tried, "no_flip": self.no_flip, "search_seconds": self.seconds,
+            "budget_seconds": self.budget,
+        }
+
+
+# solving at other bounds on the same game --------------------------------------------------------
+def solve_at(problem: Problem, k: int | None = None, k_live: int | None = None) -> Solution:
+    """The explicit solution of ``problem``'s objective with the bounds ``k`` and ``k_live``
+    (default: the spec's) on the game already built (what :func:`solve_problem` solves)."""
+    game, obj = problem.game, problem.objective
+    k = problem.k if k is None else k
+    k_live = problem.k_live if k_live is None else k_live
+    goals = [np.broadcast_to(g.mask[:, None], (game.n, game.n_values)) for g in problem.goals]
+    if obj == "G" and not goals:
+        return solve_safety(game, game.p(k))
+    if obj == "G":
+        return solve_gr1(game, goals, safe=game.p(k), objective="G")
+    if obj == "GF":
+        return solve_gr1(game, [game.p(k)] + goals, objective="GF")
+    return solve_gr1(game, [game.p(k_live)] + goals, safe=game.p(k), objective="G+GF")
+
+
+def bound_candidates(problem: Problem) -> np.ndarray:
+    """The set K of the module docstring: every value at which p_k can change."""
+    return np.union1d(np.array([0, 1]), np.unique(problem.game.belief_hidden))
+
+
+def least_bound(problem: Problem, which: str, spec_realizable: bool, deadline: float,
+                trials: list[Trial], log: Log) -> tuple[int | None, str, tuple[int, int | None]]:
+    """The least value of ``which`` (``"k"`` or ``"k_live"``) that makes the spec realizable:
+    (value, status, (largest value known unrealizable, least known realizable))."""
+    k0 = problem.k if which == "k" else problem.k_live
+    assert k0 is not None
+    K = bound_candidates(problem)
+
+    def realizable(x: int) -> bool | None:
+        if time.perf_counter() > deadline:
+            return None
+        t = time.perf_counter()
+        sol = solve_at(problem, **{which: int(x)})
+        ok = bool(sol.realizable)
+        trials.append(Trial(which, int(x), ok, time.perf_counter() - t, problem.n,
+                            problem.game.n_states))
+        log(f"  {which} = {x}: {'realizable' if ok else 'unrealizable'} "
+            f"({time.perf_counter() - t:.2f} s)")
+        return ok
+
+    if spec_realizable:
+        cands = [int(c) for c in K if c <= k0]
+        lo, hi = -1, len(cands) - 1  # cands[hi] realizable (p equals p_k0), cands[lo] not
+        probe = hi - 1
+    else:
+        cands = [int(c) for c in K if c > k0]
+        if not cands:
+            return None, "none", (k0, None)
+        top = realizable(cands[-1])
+        if top is None:
+            return None, "unfinished", (k0, None)
+        if not top:
+            return None, "none", (cands[-1], None)
+        lo, hi = -1, len(cands) - 1
+        probe = 0
+    if 0 <= probe < hi:
+        ok = realizable(cands[probe])
+        if ok is None:
+            return None, "unfinished", _bounds(cands, lo, hi, k0, spec_realizable)
+        if ok:
+            hi = probe
+        else:
+            lo = probe
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        ok = realizable(cands[mid])
+        if ok is None:
+            return None, "unfinished", _bounds(cands, lo, hi, k0, spec_realizable)
+        if ok:
+            hi = mid
+        else:
+            lo = mid
+    return cands[hi], "found", _bounds(cands, lo, hi, k0, spec_realizable)
+
+
+def _bounds(cands: list[int], lo: int, hi: int, k0: int, spec_realizable: bool
+            ) -> tuple[int, int | None]:
+    below = cands[lo] if lo >= 0 else (-1 if spec_realizable else k0)
+    return below, cands[hi]
+
+
+# one changed line, solved in a child process ------------------------------------------------------
+def _evaluate(conn, problem: Problem, changes: dict, reuse_arena: bool) -> None:
+    """In the child: build and solve ``problem``'s spec with ``changes``; send the figures."""
+    t = time.perf_counter()
+    try:
+        spec = dataclasses.replace(problem.spec, **changes)
+        if reuse_arena:
+            p = assemble_problem(spec, problem.grid, problem.arena, problem.visibility)
+        else:
+            p = build_problem(spec)
+        if p.game.n_states > EXPLICIT_PREFERRED:
+            conn.send({"realizable": None, "locations": p.n, "states": p.game.n_states,
+                       "note": f"{p.game.n_states:,} states, over the explicit solver's "
+                               f"{EXPLICIT_PREFERRED:,}"})
+            return
+        sol = solve_problem(p)
+        conn.send({"realizable": bool(sol.realizable), "locations": p.n,
+                   "states": p.game.n_states, "note": ""})
+    except SynthError as exc:
+        conn.send({"realizable": None, "note": f"not a valid spec: {exc.message}"})
+    except MemoryError:
+        conn.send({"realizable": None, "note": "out of memory"})
+    finally:
+        conn.send({"seconds": time.perf_counter() - t})
+        conn.close()
+
+
+def _context():
+    import multiprocessing as mp
+
+    return mp.get_context("forkserver" if "torch" in sys.modules else "fork")
+
+
+def evaluate(problem: Problem, parameter: str, value: object, changes: dict, deadline: float,
+             trials: list[Trial], log: Log, reuse_arena: bool = False) -> Trial:
+    """Solve one changed spec in a child process within the budget (killed at ``deadline``)."""
+    t0 = time.perf_counter()
+    left = deadline - t0
+    ctx = _context()
+    recv, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_evaluate, args=(send, problem, changes, reuse_arena),
+                       daemon=True)
+    proc.start()
+    send.close()
+    out: dict = {}
+    try:
+        while True:
+            if not recv.poll(max(0.0, deadline - time.perf_counter())):
+                break
+            out.update(recv.recv())
+            if "seconds" in out:
+                break
+    except EOFError:
+        pass
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
+        recv.close()
+    secs = time.perf_counter() - t0
+    if "seconds" not in out:
+        out.setdefault("realizable", None)
+        out["note"] = out.get("note") or f"stopped at the budget ({left:.1f} s left when it began)"
+    trial = Trial(parameter, value, out.get("realizable"), secs, out.get("locations"),
+                  out.get("states"), out.get("note", ""))
+    trials.append(trial)
+    verdict = {True: "realizable", False: "unrealizable", None: trial.note}[trial.realizable]
+    log(f"  {parameter} = {value}: {verdict} ({secs:.2f} s)")
+    return trial
+
+
+# the searches ---------------------------------------------------------------------------------
+def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[int],
+              change: Callable[[int], dict], deadline: float, search: Search, log: Log) -> None:
+    """Gallop then bisect over ``values`` (ordered away from the spec's, the verdict monotone)."""
+    if not values:
+        search.not_tried.append(f"{parameter}: no value beyond {spec_value} to try")
+        return
+    known: dict[int, bool] = {}
+    i, step = 0, 1
+    first_true = None
+    while i < len(values):
+        if deadline - time.perf_counter() <= 0.05:
+            search.not_tried.append(f"{parameter}: values from {values[i]} on (budget spent)")
+            break
+        tr = evaluate(problem, parameter, values[i], change(values[i]), deadline,
+                      search.trials, log)
+        if tr.realizable is None:
+            search.not_tried.append(f"{parameter}: values from {values[i]} on "
+                                    f"({tr.note})")
+            break
+        known[i] = tr.realizable
+        if tr.realizable:
+            first_true = i
+            break
+        i += step
+        step *= 2
+        if i >= len(values) and len(values) - 1 not in known:
+            i = len(values) - 1
+    if first_true is None:
+        if len(values) - 1 in known:
+            search.no_flip.append(f"{parameter}: none of {values[0]}..{values[-1]} flips "
+                                  f"({len(known)} solved, the verdict monotone)")
+        return
+    lo = max([j for j, ok in known.items() if not ok], default=-1)
+    hi = first_true
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if deadline - time.perf_counter() <= 0.05:
+            search.not_tried.append(f"{parameter}: {values[lo + 1]}..{values[hi - 1]} "
+                                    "(budget spent)")
+            break
+        tr = evaluate(problem, parameter, values[mid], change(values[mid]), deadline,
+                      search.trials, log)
+        if tr.realizable is None:
+            search.not_tried.append(f"{parameter}: {values[lo + 1]}..{values[hi - 1]} "
+                                    f"({tr.note})")
+            break
+        if tr.realizable:
+            hi = mid
+        else:
+            lo = mid
+    least = hi - lo == 1
+    note = ("the least: " + (f"{values[lo]} was solved unrealizable" if lo >= 0
+                             else "the nearest value")) if least else \
+        f"{values[lo + 1]}..{values[hi - 1]} not solved"
+    search.flips.append(Flip(parameter, spec_value, values[hi], least, note))
+
+
+def _in_order(problem: Problem, parameter: str, spec_value: object,
+              candidates: list[tuple[object, dict, bool]], deadline: float, search: Search,
+              log: Log) -> None:
+    """Try ``candidates`` (value, changes, reuse the arena) in order; the first flip wins."""
+    solved = []
+    for j, (value, changes, reuse) in enumerate(candidates):
+        if deadline - time.perf_counter() <= 0.05:
+            rest = ", ".join(str(v) for v, _, _ in candidates[j:])
+            search.not_tried.append(f"{parameter}: {rest} (budget spent)")
+            return
+        tr = evaluate(problem, parameter, value, changes, deadline, search.trials, log,
+                      reuse_arena=reuse)
+        if tr.realizable:
+            search.flips.append(Flip(parameter, spec_value, value, False,
+                                     "the first that flips in the order tried"))
+            return
+        if tr.realizable is None and "budget" in tr.note:
+            rest = ", ".join(str(v) for v, _, _ in candidates[j + 1:])
+            if rest:
+                search.not_tried.append(f"{parameter}: {rest} (budget spent)")
+            break
+        if tr.realizable is False:
+            solved.append(str(value))
+    if solved:
+        search.no_flip.append(f"{parameter}: {', '.join(solved)} solved, none flips")
+
+
+def _regions_count(problem: Problem) -> int:
+    return int(len(np.unique(problem.game.regions)))
+
+
+def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) -> Search:
+    """The least k (and k_live) and, for an unrealizable spec, the single changes that flip it
+    (module docstring), within ``budget`` seconds in all."""
+    t0 = time.perf_counter()
+    deadline = t0 + budget
+    search = Search(budget)
+    log(f"explain: searching the least k (budget {budget:g} s)")
+    search.least_k, search.least_k_status, search.least_k_bounds = least_bound(
+        problem, "k", realizable, deadline, search.trials, log)
+    if problem.objective == "G+GF":
+        search.least_k_live, search.least_k_live_status, _ = least_bound(
+            problem, "k_live", realizable, deadline, search.trials, log)
+    if realizable:
+        search.seconds = time.perf_counter() - t0
+        return search
+    spec = problem.spec
+    if search.least_k is not None:
+        below = search.least_k_bounds[0]
+        search.flips.append(Flip("k", problem.k, search.least_k, True,
+                                 f"the least: k = {below} solved unrealizable, and every k "
+                                 f"from {below} to {search.least_k - 1} has the same p_k"
+                                 if below < search.least_k - 1 else
+                                 f"the least: k = {below} solved unrealizable"))
+    if search.least_k_live is not None:
+        search.flips.append(Flip("k_live", problem.k_live, search.least_k_live, True,
+                                 "the least"))
+
+    # block size
+    block = spec_block(spec)
+    if block is None:
+        search.not_tried.append("block: the spec has no abstraction (it is the map itself)")
+    elif problem.blocks_file is not None:
+        search.not_tried.append("block: non-uniform blocks (synth refine changes those)")
+    elif block == 1:
+        search.not_tried.append("block: already 1")
+    else:
+        cands = [(s, {"block": Value(s, None)}, False) for s in range(block - 1, 0, -1)]
+        _in_order(problem, "block", block, cands, deadline, search, log)
+
+    # belief partition
+    m = _regions_count(problem)
+    cands = []
+    for g in range(2, 9):
+        if g * g > m and g * g <= MAX_REGIONS:
+            cands.append((f"grid {g} x {g}", {"partition": Value(("grid", g, g), None)}, True))
+    if cands:
+        _in_order(problem, "partition", "one" if m == 1 else f"{m} regions", cands, deadline,
+                  search, log)
+    else:
+        search.not_tried.append(f"partition: {m} regions already")
+
+    # speeds
+    va = int(spec.agent_speed.value)  # type: ignore[arg-type]
+    vt = int(spec.target_speed.value)  # type: ignore[arg-type]
+    cap = max(1, -(-problem.grid.n_free // (block or 1)))
+    _monotone(problem, "agent speed", va, list(range(va + 1, cap + 1)),
+              lambda v: {"agent_speed": Value(v, None)}, deadline, search, log)
+    _monotone(problem, "target speed", vt, list(range(vt - 1, 0, -1)),
+              lambda v: {"target_speed": Value(v, None)}, deadline, search, log)
+    search.seconds = time.perf_counter() - t0
+    return search
