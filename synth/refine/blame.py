@@ -19,7 +19,9 @@ itself (|E minus V(A')| <= k), the regions of alpha(E) that are not inside E mak
 coarse, and each is split into its part inside E and the rest.
 
 When nothing is blamed but the spec is still unrealizable, the blocks the counter-plays visit
-are split (:func:`visited_blocks`), so the abstraction keeps moving towards the fine map.
+are split (:func:`visited_blocks`), and where those are single cells, the blocks the agent could
+move to from them (:func:`agent_alternatives`), so the abstraction keeps moving towards the fine
+map.
 """
 
 from __future__ import annotations
@@ -134,4 +136,15 @@ def visited_blocks(tree: CounterTree, n: int) -> set[int]:
         out.update(int(v) for v in (r.value, r.value_next) if v < n)
     for esc in tree.escapes:
         out.update(int(x) for x in esc.hidden)
+    return out
+
+
+def agent_alternatives(game: BeliefGame, tree: CounterTree) -> set[int]:
+    """Every block an agent move from an agent location of the counter-tree ends in: where
+    the counter-plays' own blocks are single cells, the agent's other options still pass
+    through coarse blocks, from which the "for all" rule under-approximates its moves."""
+    out: set[int] = set()
+    agents = {int(r.agent) for r in tree.rounds} | {int(r.agent_next) for r in tree.rounds}
+    for a in agents:
+        out.update(int(x) for x in game.agent_successors(a))
     return out

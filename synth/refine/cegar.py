@@ -42,7 +42,7 @@ from synth.model.arena import Arena, grid_arena
 from synth.model.cache import cached_arena
 from synth.model.game import MAX_REGIONS
 from synth.refine.arena import ArenaBuilder
-from synth.refine.blame import FineFacts, blame_tree, visited_blocks
+from synth.refine.blame import FineFacts, agent_alternatives, blame_tree, visited_blocks
 from synth.refine.quadtree import Quadtree
 from synth.refine.specfile import refined_spec
 from synth.solve.explicit import Solution, solve_problem
@@ -222,16 +222,25 @@ def refine(problem: Problem, options: RefineOptions | None = None,
             leaf_regions, done = _split_regions(leaf_regions, leaf_of_block, blame.regions)
             rep.split_regions = done
         if not leaves and not rep.split_regions:
-            leaves = {int(leaf_of_block[b]) for b in visited_blocks(ctree, arena.n)}
+            visited = visited_blocks(ctree, arena.n)
+            leaves = {int(leaf_of_block[b]) for b in visited}
             leaves = {x for x in leaves if tree.splittable(x)}
             if leaves:
                 rep.why["visited by the counter-plays (nothing else blamed)"] = len(leaves)
+            else:
+                leaves = {int(leaf_of_block[b]) for b in agent_alternatives(p_i.game, ctree)}
+                leaves = {x for x in leaves if tree.splittable(x)}
+                if leaves:
+                    rep.why["an agent move of the counter-plays ends in it (nothing else "
+                            "blamed)"] = len(leaves)
         rep.seconds["blame"] = time.perf_counter() - t2
         if not leaves and not rep.split_regions:
             log(head + "unrealizable; nothing left to refine along the counterexample")
-            return _done(False, prev, rounds, "the counterexample relies on no block that can "
-                         "be split and no region that can be split: it is concrete at this "
-                         "resolution", t_start, speeds, problem, history)
+            return _done(False, prev, rounds, "every block the counter-plays visit or the "
+                         "agent could move to from them is a single map cell, and no belief "
+                         "region is blamed: the counterexample is concrete in its blocks (the "
+                         "rest of the map may still be coarse)", t_start, speeds, problem,
+                         history)
         if leaves:
             new_tree, _ = tree.split(leaves)
             if new_tree.n > max_locations:

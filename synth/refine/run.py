@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from synth.compile.problem import Problem, build_problem
-from synth.refine.cegar import RefineOptions, Refinement, refine
+from synth.refine.cegar import Refinement, RefineOptions, refine
 from synth.refine.pictures import render_blocks, render_rounds
 from synth.refine.quadtree import Quadtree
 from synth.refine.specfile import refined_spec, write_refined
@@ -160,13 +160,13 @@ def check_written_spec(path: Path, refinement: Refinement, map_path: Path | None
 
 def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = None,
         options: RefineOptions | None = None, final_dir: Path | None = None,
-        check_spec: bool = True) -> RefineResult:
+        check_spec: bool = True, pictures: bool = True) -> RefineResult:
     """Refine ``problem`` (module docstring) and write into ``out_dir``: ``refined.surv``,
     ``refined.blocks.png`` (when the spec has a spatial abstraction), ``refined.regions.png``
     (when there is more than one region), ``refine_blocks.png`` and ``refine_rounds.png``.
     ``final_dir`` is where ``out_dir`` will be moved (the spec's paths are written relative to
     it; default ``out_dir``); reported paths are final ones.  ``check_spec`` reads the written
-    spec back and solves it (:func:`check_written_spec`)."""
+    spec back and solves it (:func:`check_written_spec`); ``pictures`` draws the two PNGs."""
     log = log or (lambda msg: None)
     t_start = time.perf_counter()
     out_dir = Path(out_dir)
@@ -174,7 +174,6 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
     log(f"refining {problem.abstraction} ({problem.game.n:,} locations, "
         f"{problem.game.n_regions} region{'s' if problem.game.n_regions != 1 else ''})")
     ref = refine(problem, options, log=log)
-    grid = ref.problem.grid
     spatial = problem.block is not None
     blocks = ref.tree.label_grid() if spatial else None
     regions = ref.region_labels() if ref.problem.game.n_regions > 1 else None
@@ -196,10 +195,13 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
                                         problem.spec.base_dir / str(problem.spec.map_path.value))
         if not spec_check["same_winning_region"]:  # pragma: no cover - a bug, said loudly
             notes.append("the written spec's winning region differs from the loop's")
-    pictures = _pictures(problem, ref, out_dir)
-    final = (lambda p: None if p is None else final_dir / Path(p).relative_to(out_dir))
+    drawn = _pictures(problem, ref, out_dir) if pictures else []
+
+    def final(p: Path | None) -> Path | None:
+        return None if p is None else final_dir / Path(p).relative_to(out_dir)
+
     return RefineResult(ref, _describe(problem), final(files.spec), final(files.blocks),
-                        final(files.regions), [final(p) for p in pictures], spec_check, notes,
+                        final(files.regions), [final(p) for p in drawn], spec_check, notes,
                         time.perf_counter() - t_start)
 
 

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from synth.compile.problem import Problem
 from synth.compile.spec import (
     Anywhere,
     BlocksFile,
@@ -39,7 +40,6 @@ from synth.compile.spec import (
     Value,
     parse_spec,
 )
-from synth.compile.problem import Problem
 from synth.model.grid import GridMap, atomic_write_bytes
 
 
@@ -213,7 +213,7 @@ def refined_spec(problem: Problem, speeds: tuple[int, int], blocks_name: str | N
     ``final_dir``: ``speeds`` are the fine speeds, ``blocks_name`` the blocks image (None: no
     spatial abstraction), ``regions_name`` the regions image (None: one region).  The agent
     starts on ``problem.agent_start_cell``, the map cell the concrete game starts it on."""
-    spec, grid = problem.spec, problem.grid
+    spec = problem.spec
     notes: list[str] = []
     start = Cell(*problem.agent_start_cell, spec.agent_start.pos)
     agent_start = dataclasses.replace(spec.agent_start, terms=(start,), text=cell_text(start))
