@@ -53,10 +53,11 @@ def default_dest(args: argparse.Namespace, problem) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     from synth.model.grid import atomic_write_bytes
-    from synth.refine.cegar import RefineOptions
+    from synth.refine.cegar import RefineOptions, check_refinable
     from synth.refine.run import run as refine_run
 
     problem = load(args)
+    check_refinable(problem)
     dest = default_dest(args, problem)
     opts = RefineOptions(max_rounds=args.max_rounds, max_locations=args.max_locations,
                          seconds=args.seconds)

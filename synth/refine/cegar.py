@@ -109,9 +109,9 @@ def _start_tree(problem: Problem) -> Quadtree:
     if problem.blocks_file is not None:
         tree = Quadtree.from_labels(grid, load_blocks(problem.spec, grid))
         if tree is None:
-            raise SynthError(f"{problem.blocks_file}: the blocks are not the rectangles of a "
-                             "quadtree; synth refine starts from uniform blocks (abstraction "
-                             "block S), no abstraction, or a blocks image it wrote")
+            raise SynthError("the blocks are not the rectangles of a quadtree; synth refine "
+                             "starts from uniform blocks (abstraction block S), no abstraction, "
+                             "or a blocks image it wrote", file=str(problem.blocks_file))
         return tree
     return Quadtree.uniform(grid, problem.block or 1)
 
@@ -147,6 +147,17 @@ def fine_arena(problem: Problem) -> tuple[Arena, tuple[int, int]]:
     return arena, (fva, fvt)
 
 
+def check_refinable(problem: Problem) -> None:
+    """Raise :class:`SynthError` (one line, naming the spec) when ``problem`` cannot be refined:
+    collisions forbidden (outside the soundness theorem) or a blocks image that is not the
+    rectangles of a quadtree."""
+    if problem.game.collision != "allowed":
+        raise SynthError("synth refine covers the 'allowed' collision rule only: under "
+                         "'forbidden' the soundness theorem does not hold (docs/semantics.md)",
+                         file=problem.spec.file)
+    _start_tree(problem)
+
+
 def refine(problem: Problem, options: RefineOptions | None = None,
            log: Callable[[str], None] | None = None) -> Refinement:
     """The CEGAR loop of the module docstring from ``problem``'s own abstraction."""
@@ -154,10 +165,7 @@ def refine(problem: Problem, options: RefineOptions | None = None,
     log = log or (lambda msg: None)
     t_start = time.perf_counter()
     grid, spec = problem.grid, problem.spec
-    if problem.game.collision != "allowed":
-        raise SynthError("synth refine covers the 'allowed' collision rule only: under "
-                         "'forbidden' the soundness theorem does not hold (docs/semantics.md)",
-                         file=spec.file)
+    check_refinable(problem)
     t0 = time.perf_counter()
     fine, speeds = fine_arena(problem)
     log(f"  the fine arena: {fine.n:,} cells at speeds {speeds[0]} / {speeds[1]} "
@@ -309,4 +317,4 @@ def _done(realizable: bool, prev: tuple, rounds: list[RoundReport], stopped: str
                       history[:len(rounds)])
 
 
-__all__ = ["RefineOptions", "Refinement", "RoundReport", "refine"]
+__all__ = ["RefineOptions", "Refinement", "RoundReport", "check_refinable", "refine"]

@@ -171,7 +171,9 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
     t_start = time.perf_counter()
     out_dir = Path(out_dir)
     final_dir = Path(final_dir) if final_dir is not None else out_dir
-    log(f"refining {problem.abstraction} ({problem.game.n:,} locations, "
+    what = (problem.abstraction if problem.block is not None
+            else "the belief partition of the map itself (no spatial abstraction)")
+    log(f"refining {what} ({problem.game.n:,} locations, "
         f"{problem.game.n_regions} region{'s' if problem.game.n_regions != 1 else ''})")
     ref = refine(problem, options, log=log)
     spatial = problem.block is not None

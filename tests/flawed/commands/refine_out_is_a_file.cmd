@@ -1,0 +1,3 @@
+# --out names an existing file
+@file out
+synth refine {specs}/case_study.surv --out {tmp}/out
