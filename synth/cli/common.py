@@ -97,6 +97,15 @@ def say(msg: str) -> None:
     sys.stderr.flush()
 
 
+LARGE_GAME = 1_000_000  # states from which a solve takes seconds: its phases are said
+
+
+def solve_log(problem):
+    """``say`` for games of at least ``LARGE_GAME`` states (their solve takes seconds to
+    minutes, so each phase is said on stderr), else nothing."""
+    return say if problem.game.n_states >= LARGE_GAME else None
+
+
 def emit_json(obj: dict) -> None:
     """One JSON line on stdout."""
     sys.stdout.write(json.dumps(obj) + "\n")

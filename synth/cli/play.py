@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from synth.cli.common import EXIT_OK, SEED, add_spec_args, bounded_int, load, say
+from synth.cli.common import EXIT_OK, SEED, add_spec_args, bounded_int, load, say, solve_log
 from synth.errors import SynthError
 
 NAME = "play"
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     say(f"building the game of {args.spec}")
     problem = load(args)
     say(f"solving ({problem.game.n_states:,} states)")
-    sol = winning_region(problem, choose_backend(problem)).solution
+    sol = winning_region(problem, choose_backend(problem), log=solve_log(problem)).solution
     if not sol.realizable:
         raise SynthError("the spec is unrealizable from its initial state: nothing to play",
                          file=problem.spec.file)

@@ -16,6 +16,7 @@ from synth.cli.common import (
     location_of_cell,
     output_folder,
     parse_cell,
+    solve_log,
     write_json,
 )
 
@@ -46,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     problem = load(args)
     game = problem.game
     backend = choose_backend(problem, args.backend)
-    W = winning_region(problem, backend).region
+    W = winning_region(problem, backend, log=solve_log(problem)).region
     if args.agent:
         agent = location_of_cell(problem, parse_cell(args.agent, "--agent"), "--agent")
     else:

@@ -19,6 +19,7 @@ from synth.cli.common import (
     load,
     output_folder,
     progress,
+    solve_log,
     write_json,
 )
 from synth.errors import SynthError
@@ -137,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
     target = args.target or str(defaults.get("target", "random"))
     seed = args.seed if args.seed is not None else int(defaults.get("seed", 0))
     gain = args.gain or str(defaults.get("gain", "auto"))
-    sol = winning_region(problem, choose_backend(problem)).solution
+    sol = winning_region(problem, choose_backend(problem), log=solve_log(problem)).solution
     res, gain_used = simulate_problem(problem, sol, steps=steps, target=target, gain=gain,
                                       baseline=args.baseline is not None, seed=seed,
                                       mode=args.mode, planner=args.planner)

@@ -7,7 +7,14 @@ import json
 import time
 from pathlib import Path
 
-from synth.cli.common import EXIT_OK, check_solver_binary, emit_json, folder_path, output_folder
+from synth.cli.common import (
+    EXIT_OK,
+    check_solver_binary,
+    emit_json,
+    folder_path,
+    output_folder,
+    solve_log,
+)
 
 NAME = "solve"
 HELP = "solve a spec (explicit IR solver, native slugs-compatible solver, upstream)"
@@ -46,7 +53,7 @@ def solve_summary(problem, backend: str, slugs_path: str | None = None,
         "states": game.n_states,
         "initial_states": [[int(a), int(v)] for a, v in game.initial_states()],
     }
-    res = winning_region(problem, backend, slugs_path, out_dir)
+    res = winning_region(problem, backend, slugs_path, out_dir, log=solve_log(problem))
     info = dict(res.info)
     head = {k: info.pop(k) for k in ("realizable", "winning_states", "seconds")}
     return {**head, **base, **info}

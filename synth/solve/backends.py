@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -84,9 +85,13 @@ class BackendResult:
 
 
 def winning_region(problem: Problem, backend: str, slugs_path: str | None = None,
-                   out_dir: str | Path | None = None) -> BackendResult:
-    """Solve ``problem`` with ``backend``; ``out_dir`` also receives the compiled files."""
+                   out_dir: str | Path | None = None,
+                   log: Callable[[str], None] | None = None) -> BackendResult:
+    """Solve ``problem`` with ``backend``; ``out_dir`` also receives the compiled files;
+    ``log`` is told each phase (compile, solve, import) as it starts and how long it took."""
+    log = log or (lambda msg: None)
     if backend == "explicit":
+        log(f"  solving {problem.game.n_states:,} states (explicit solver)")
         sol = solve_problem(problem)
         if out_dir is not None:
             compile_problem(problem).write(out_dir)
@@ -95,14 +100,16 @@ def winning_region(problem: Problem, backend: str, slugs_path: str | None = None
         return BackendResult("explicit", sol.winning, DenseRegion(sol.winning), info, sol)
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} ({', '.join(BACKENDS)})")
-    return _slugs_winning(problem, backend, slugs_path, out_dir)
+    return _slugs_winning(problem, backend, slugs_path, out_dir, log)
 
 
 def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
-                   out_dir: str | Path | None) -> BackendResult:
+                   out_dir: str | Path | None, log: Callable[[str], None]) -> BackendResult:
     t0 = time.perf_counter()
+    log(f"  compiling {problem.game.n_states:,} states to .slugsin")
     compiled = compile_problem(problem, structured=out_dir is not None)
     compile_seconds = time.perf_counter() - t0
+    log(f"  solving with the {backend} solver (compiled in {compile_seconds:.1f} s)")
     with tempfile.TemporaryDirectory(prefix="synth-solve-") as tmp:
         if out_dir is not None:
             path = compiled.write(out_dir)["slugsin"]
@@ -116,6 +123,7 @@ def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
             raise SolverError(str(exc), file=where) from None
     enc = compiled.encoding
     t1 = time.perf_counter()
+    log(f"  importing W as a BDD (solved in {t1 - t0 - compile_seconds:.1f} s)")
     bdd = res.bdd
     rel = Relations(problem, enc, bdd)
     valid = rel.locations(False) & rel.values(False)

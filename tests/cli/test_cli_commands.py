@@ -145,3 +145,25 @@ def test_simulate_with_the_hybrid_gain(arena_spec, tmp_path):
     assert np.array_equal(g[g > 0], exact_gain(free, seen)[g > 0])
     assert gain_function("auto", 100)[1] == "exact"
     assert gain_function("auto", 512 * 512)[1] == "hybrid"
+
+
+@pytest.mark.parametrize("backend", ["native", "explicit"])
+def test_a_large_games_solve_says_its_phases(tmp_path, monkeypatch, capsys, backend) -> None:
+    """From LARGE_GAME states on, solve says each phase on stderr as it starts (compile, solve,
+    import for the native path); below it, nothing; stdout stays one JSON line."""
+    import synth.cli.common as common
+    from synth.cli import main
+
+    spec = write_spec(tmp_path, "arena_32.txt", block=4)
+    assert main(["solve", str(spec), "--backend", backend, "--json"]) == 0
+    quiet = capsys.readouterr()
+    assert quiet.err == ""
+    monkeypatch.setattr(common, "LARGE_GAME", 0)
+    assert main(["solve", str(spec), "--backend", backend, "--json"]) == 0
+    loud = capsys.readouterr()
+    assert json.loads(loud.out)["realizable"] == json.loads(quiet.out)["realizable"]
+    phases = ["compiling", "solving with the native solver", "importing W"] \
+        if backend == "native" else ["solving"]
+    lines = loud.err.splitlines()
+    assert len(lines) == len(phases)
+    assert all(p in line for p, line in zip(phases, lines, strict=True))
