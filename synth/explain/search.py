@@ -4,7 +4,7 @@
 :mod:`synth.solve.explicit` are monotone in the safe set S and in the goals g_j, so W (and the
 verdict) is monotone in k (docs/explanation.md).  p_k changes only where k crosses a value of
 the hidden count h(l, v) = |gamma(v) minus V(l)|, so the least k lies in the set K of those values
-(with 0 and 1, the hidden counts of concrete values): above the spec's k when it is unrealizable,
+(from 1, the spec language's least k, at which p_k holds for every concrete value): above the spec's k when it is unrealizable,
 at or below it when it is realizable.  The search bisects K on the game already built (its
 environment relation and beliefs do not depend on k: only S = p_k, or the liveness goal p_k, is
 recomputed), probing the neighbour of the spec's k first.  ``k`` is the game's bound: that of
@@ -129,9 +129,14 @@ def solve_at(problem: Problem, k: int | None = None, k_live: int | None = None) 
     return solve_gr1(game, [game.p(k_live)] + goals, safe=game.p(k), objective="G+GF")
 
 
+MIN_K = 1  # the spec language's least bound (docs/spec-language.md)
+
+
 def bound_candidates(problem: Problem) -> np.ndarray:
-    """The set K of the module docstring: every value at which p_k can change."""
-    return np.union1d(np.array([0, 1]), np.unique(problem.game.belief_hidden))
+    """The set K of the module docstring, from :data:`MIN_K` on: every value at which p_k can
+    change."""
+    K = np.union1d(np.array([MIN_K]), np.unique(problem.game.belief_hidden))
+    return K[K >= MIN_K]
 
 
 def least_bound(problem: Problem, which: str, spec_realizable: bool, deadline: float,

@@ -1,0 +1,207 @@
+"""The explanation of an unrealizable spec (docs/explanation.md), on random small maps and specs.
+
+The counter-play is a real play of the game from an initial state (every target move is an
+environment successor, every agent move an agent successor), it never enters W, and for ``G``
+objectives it ends in the first state violating p_k (for GR(1) goals: a violation of the safety
+part, or a lasso on which the avoided goal never holds).  The least k is least: the spec with
+that k is realizable and with k - 1 it is not, both built from the spec text and solved from
+scratch.  Each reported flip flips: the spec with that one line changed is realizable.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
+from support import SPECS, random_grid
+
+from synth.compile.problem import load_problem
+from synth.errors import SynthError
+from synth.explain import explain
+from synth.explain.cells import MapCells
+from synth.model.grid import GridMap, save_ascii
+from synth.solve.explicit import solve_problem
+from synth.solve.slugs_backend import NATIVE_BINARY
+
+SPEC = """map "map.txt"
+abstraction {abstraction}
+agent speed {va} start ({ar}, {ac})
+target speed {vt} start ({tr}, {tc})
+visibility {visibility}
+belief partition {partition}
+{objective}
+{goal}
+"""
+
+
+def spec_text(grid: GridMap, p: dict) -> str:
+    cells = np.argwhere(grid.free)
+    t = cells[p["target_cell"] % len(cells)]
+    k = p["k"]
+    objective = {"G": f"always belief <= {k}", "GF": f"always eventually belief <= {k}",
+                 "G+GF": f"always belief <= {k}\nalways eventually belief <= 1"}[p["objective"]]
+    goal = ""
+    if p["goal"]:
+        r, c = cells[len(cells) // 2]
+        goal = f"always eventually agent in {{({r}, {c})}}"
+    return SPEC.format(abstraction=p["abstraction"], va=p["va"], vt=p["vt"], ar=cells[0][0],
+                       ac=cells[0][1], tr=t[0], tc=t[1], visibility=p["visibility"],
+                       partition=p["partition"], objective=objective, goal=goal)
+
+
+def write(grid: GridMap, p: dict, folder: Path) -> Path:
+    save_ascii(grid, folder / "map.txt")
+    path = folder / f"s{abs(hash(tuple(sorted(p.items())))) % 10**8}.surv"
+    path.write_text(spec_text(grid, p))
+    return path
+
+
+def realizable(grid: GridMap, p: dict, folder: Path) -> bool:
+    return bool(solve_problem(load_problem(write(grid, p, folder))).realizable)
+
+
+# biased towards unrealizable specs: a slow agent, a short sight, the tightest bounds
+params = st.fixed_dictionaries({
+    "abstraction": st.sampled_from(["none", "none", "block 2"]),
+    "va": st.integers(1, 2), "vt": st.integers(1, 2),
+    "visibility": st.sampled_from(["los", "permissive range 1", "permissive range 2"]),
+    "partition": st.sampled_from(["one", "one", "grid 2 x 2"]),
+    "objective": st.sampled_from(["G", "G", "G", "GF", "G+GF"]),
+    "k": st.sampled_from([1, 1, 2]), "goal": st.booleans(),
+    "target_cell": st.integers(0, 10**6),
+})
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10_000), st.integers(4, 8), st.integers(4, 8), params)
+def test_the_counter_play_is_a_real_losing_play(seed, h, w, p) -> None:
+    grid = random_grid(seed, h, w)
+    with tempfile.TemporaryDirectory() as d:
+        try:
+            problem = load_problem(write(grid, p, Path(d)))
+        except SynthError:  # a spec the random map cannot hold (one location)
+            assume(False)
+        ex = explain(problem, None, budget=0.0)  # pictures: tests/cli/test_explain.py
+        sol = solve_problem(problem)
+        assert ex.realizable == bool(sol.realizable)
+        game = problem.game
+        event("realizable" if ex.realizable else f"unrealizable, {ex.play.ends}")
+        if ex.realizable:
+            assert ex.play is None and ex.pictures == []
+            return
+        play = ex.play
+        assert play is not None
+        assert play.start in game.initial_states()
+        for r in play.rounds:
+            assert r.value_next in game.env_successors(r.agent, r.value).tolist()
+            assert r.agent_next in game.agent_successors(r.agent).tolist()
+        for (a, v), r in zip(play.states[1:], play.rounds, strict=True):
+            assert (a, v) == (r.agent_next, r.value_next)
+        assert not any(sol.winning[a, v] for a, v in play.states)
+        safe = problem.safety()
+        if problem.objective == "G" and not problem.goals:
+            assert play.ends == "violation"
+        if play.ends == "violation":
+            assert safe is not None and not safe[play.end]
+            assert all(safe[s] for s in play.states[:-1])
+            if not ex.reason.collision:
+                assert ex.reason.unseen > problem.k
+        elif play.ends == "loop":
+            assert play.states[play.loop_from] == play.end
+            _, mask = problem.liveness()[play.goal]
+            assert not any(mask[s] for s in play.states[play.loop_from:])
+        # the escape is in map cells: free cells, hidden from the agent in its round
+        cells = MapCells(problem)
+        for r, c in cells.cells(ex.reason.escape):
+            assert grid.free[r, c]
+        if ex.reason.escape_round is not None:
+            rnd = play.rounds[ex.reason.escape_round - 1]
+            assert rnd.value < game.n <= rnd.value_next
+            assert not game.arena.vis[rnd.agent, ex.reason.escape].any()
+
+
+G_PARAMS = st.fixed_dictionaries({
+    "abstraction": st.sampled_from(["none", "block 2"]), "va": st.just(1),
+    "vt": st.integers(1, 2), "visibility": st.sampled_from(["los", "permissive range 1"]),
+    "partition": st.sampled_from(["one", "grid 2 x 2"]),
+    "objective": st.sampled_from(["G", "G", "G+GF"]), "k": st.sampled_from([1, 1, 2]),
+    "goal": st.booleans(), "target_cell": st.integers(0, 10**6),
+})
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10_000), st.integers(4, 7), st.integers(4, 7), G_PARAMS)
+def test_least_k_is_least_and_every_flip_flips(seed, h, w, p) -> None:
+    grid = random_grid(seed, h, w)
+    with tempfile.TemporaryDirectory() as d:
+        folder = Path(d)
+        try:
+            problem = load_problem(write(grid, p, folder))
+        except SynthError:
+            assume(False)
+        ex = explain(problem, None, budget=0.8)
+        s = ex.search
+        event(f"least k {s.least_k_status}, {len(s.flips)} flips")
+        if s.least_k_status == "found":
+            assert realizable(grid, {**p, "k": s.least_k}, folder)
+            if s.least_k > 1:
+                assert not realizable(grid, {**p, "k": s.least_k - 1}, folder)
+            if ex.realizable:
+                assert s.least_k <= p["k"]
+            else:
+                assert s.least_k > p["k"]
+        elif s.least_k_status == "none":
+            assert not ex.realizable
+            assert not realizable(grid, {**p, "k": problem.game.n}, folder)
+        for f in s.flips:
+            change = {"k": {"k": f.value}, "k_live": None,
+                      "block": {"abstraction": f"block {f.value}"},
+                      "partition": {"partition": f.value},
+                      "agent speed": {"va": f.value}, "target speed": {"vt": f.value}}[f.parameter]
+            if change is None:
+                continue  # k_live is fixed at 1 by the template
+            assert realizable(grid, {**p, **change}, folder), f
+            if f.least and f.parameter in ("agent speed", "target speed"):
+                nearer = f.value - 1 if f.parameter == "agent speed" else f.value + 1
+                key = {"agent speed": "va", "target speed": "vt"}[f.parameter]
+                assert not realizable(grid, {**p, key: nearer}, folder)
+
+
+def test_tiny_ring_least_k_is_seven_as_its_spec_says() -> None:
+    problem = load_problem(SPECS / "tiny_ring.surv")
+    ex = explain(problem, None, budget=0.5)
+    assert not ex.realizable and ex.least_k == 7
+    assert ex.play is not None and ex.play.ends == "violation"
+    assert "7 > k = 6" in ex.words
+
+
+def test_tiny_ring_flips_by_a_finer_partition_and_the_spec_text_agrees(tmp_path) -> None:
+    """The flips of tiny_ring.surv, each applied to the spec's text and solved from scratch."""
+    problem = load_problem(SPECS / "tiny_ring.surv")
+    ex = explain(problem, None, budget=5.0)
+    text = (SPECS / "tiny_ring.surv").read_text().replace('"maps/', f'"{SPECS}/maps/')
+    lines = {"k": ("always belief <= 6", "always belief <= {}"),
+             "partition": ("belief partition one", "belief partition {}"),
+             "agent speed": ("agent speed 1", "agent speed {}")}
+    found = {f.parameter for f in ex.search.flips}
+    assert {"k", "partition"} <= found
+    for f in ex.search.flips:
+        old, new = lines[f.parameter]
+        path = tmp_path / f"{f.parameter.replace(' ', '_')}.surv"
+        path.write_text(text.replace(old, new.format(f.value)))
+        assert solve_problem(load_problem(path)).realizable, f
+    assert not solve_problem(load_problem(SPECS / "tiny_ring.surv")).realizable
+
+
+@pytest.mark.skipif(not NATIVE_BINARY.exists(), reason="the native solver is not built")
+def test_no_counter_play_without_the_explicit_solver_and_it_says_why() -> None:
+    problem = load_problem(SPECS / "tiny_ring.surv")
+    ex = explain(problem, None, backend="native")
+    assert not ex.realizable and ex.play is None and ex.search is None
+    out = ex.to_json()
+    assert out["counterplay_drawn"] is False and out["least_k"] is None
+    assert "No counter-play was drawn" in out["reason"] and out["pictures"] == []
