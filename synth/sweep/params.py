@@ -15,8 +15,10 @@ The readings fixed here (docs/sweeps.md, "What each key overrides"):
   bound (``k``, else the spec's bound), ``GF`` only the liveness bound (``k_live``, else ``k``,
   else the spec's), ``G+GF`` both (a missing liveness bound takes the safety bound);
 * ``block`` is the block size of the spatial abstraction (paper section VI), ``"none"`` the
-  game on the map itself; ``"refined"`` is the refined abstraction of ``synth refine``, not
-  available yet (:data:`REFINED_AVAILABLE`);
+  game on the map itself; ``"refined"`` keeps the spec's own abstraction and the point's task
+  refines it first (:func:`refines`; :func:`synth.sweep.stages.build` runs the CEGAR loop of
+  ``synth refine``, :func:`synth.refine.cegar.refine`, and the point's stages run on the
+  refined game);
 * ``agent_start`` / ``target_start``: ``[row, col]``, ``"first free"`` / ``"last free"`` (the
   first or last free map cell in row-major order, so one spec runs on every map), and for the
   target also ``"anywhere"``;
@@ -37,8 +39,8 @@ import numpy as np
 
 from synth.compile.spec import Anywhere, Cell, CellSet, Spec, Value
 
-# the refined abstraction (``synth refine``, the real-maps issue) plugs in here once it exists
-REFINED_AVAILABLE = False
+# the refined abstraction (``synth refine``): ``block = "refined"`` is accepted
+REFINED_AVAILABLE = True
 BACKENDS = ("native", "explicit", "slugs")
 START_WORDS = ("first free", "last free")
 
@@ -236,9 +238,8 @@ def apply(spec: Spec, params: Mapping[str, object], map_path: str | None = None,
     changes.update(_requirements(spec, params))
     if "block" in params:
         b = params["block"]
-        if b == "refined":  # pragma: no cover - the hook of the refined abstraction
-            raise ParameterError("the refined abstraction is not available yet")
-        changes["block"] = None if b == "none" else Value(int(b), None)  # type: ignore
+        if b != "refined":  # "refined": the spec's own abstraction, refined by the task
+            changes["block"] = None if b == "none" else Value(int(b), None)  # type: ignore
     if "partition" in params:
         p = str(params["partition"])
         val: tuple = ("one",) if p == "one" else ("grid", *map(int, p.split("x")))
@@ -266,6 +267,11 @@ def apply(spec: Spec, params: Mapping[str, object], map_path: str | None = None,
     return dataclasses.replace(spec, **changes)  # type: ignore[arg-type]
 
 
+def refines(params: Mapping[str, object]) -> bool:
+    """Whether the point's abstraction is refined (``block = "refined"``) before its stages."""
+    return params.get("block") == "refined"
+
+
 def check_against(spec: Spec, params: Mapping[str, object]) -> None:
     """Raise :class:`ParameterError` when ``params`` make no sense on ``spec`` (the checks of
     :func:`apply` that need no map)."""
@@ -273,4 +279,4 @@ def check_against(spec: Spec, params: Mapping[str, object]) -> None:
 
 
 __all__ = ["PARAMETERS", "REFINED_AVAILABLE", "Parameter", "ParameterError",
-           "apply", "check_against", "needs_map", "normalize"]
+           "apply", "check_against", "needs_map", "normalize", "refines"]

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synth.errors import SynthError
-from synth.sweep.params import ParameterError, apply, needs_map
+from synth.sweep.params import ParameterError, apply, needs_map, refines
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,14 @@ def build(task: PointTask):
         spec = apply(spec, params, task.map, free)
     except ParameterError as exc:
         raise SynthError(str(exc), file=task.spec) from None
-    return build_problem(spec)
+    problem = build_problem(spec)
+    if refines(params):  # block = "refined": the CEGAR loop of synth refine, in memory
+        from synth.refine.cegar import refine
+
+        ref = refine(problem)
+        problem = ref.problem
+        problem.seconds["refine"] = ref.seconds
+    return problem
 
 
 def problem_figures(problem) -> dict:
@@ -71,7 +78,8 @@ def problem_figures(problem) -> dict:
         "map_name": problem.grid.name, "map_cells": int(problem.grid.free.size),
         "free_cells": int(problem.grid.n_free),
         "k": problem.k, "k_live": problem.k_live, "objective": problem.objective,
-        "block": problem.block if problem.block is not None else "none",
+        "block": ("refined" if "refine" in problem.seconds else problem.block
+                  if problem.block is not None else "none"),
         "agent_speed_used": va, "target_speed_used": vt,
         "visibility_model": vis.model, "visibility_range": vis.radius,
         "collision": game.collision, "agent_goals": len(problem.goals),

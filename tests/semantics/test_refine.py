@@ -299,3 +299,19 @@ def test_the_concrete_game_refutes_a_broken_non_uniform_visibility():
     out = check_problem(bad, CheckOptions(plays=0), solved=(solve_problem(bad), {}))
     g = {c["claim"]: c for c in out["claims"]}["abstraction soundness: G p_1"]
     assert g["status"] == EXHAUSTIVE and g["held"] is False and g["violations"] > 0
+
+
+def test_a_sweep_point_with_the_refined_abstraction():
+    """block = "refined" in a sweep's grid: the point's stages run on the refined game, whose
+    figures equal synth refine's."""
+    from synth.sweep.stages import PointTask, run_point
+
+    grid = example_11()
+    spec = write_spec(grid, "block 2", va=2, vt=1)
+    figures = run_point(PointTask(str(spec), None, (("block", "refined"),), ("check",),
+                                  backend="explicit", check=(("plays", 0),)))
+    ref = refine(load_problem(spec))
+    assert figures["block"] == "refined" and figures["realizable"] is True
+    assert figures["locations"] == ref.problem.game.n
+    assert figures["winning_states"] == ref.solution.winning_states
+    assert figures["check_violations"] == 0 and figures["check_sampled"] == 0
