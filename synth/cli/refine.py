@@ -74,8 +74,9 @@ def run(args: argparse.Namespace) -> int:
         emit_json(result)
     else:
         verdict = "realizable" if result["realizable"] else "unrealizable"
+        plural = "s" if result["regions"] != 1 else ""
         print(f"{args.spec}: {verdict} after {result['rounds']} rounds: "
-              f"{result['locations']:,} blocks, {result['regions']} regions "
+              f"{result['locations']:,} blocks, {result['regions']} region{plural} "
               f"({result['seconds']:.1f} s); stopped: {result['stopped']}")
         print(f"refined spec: {result['spec']}")
     return EXIT_OK

@@ -74,12 +74,13 @@ def _starts(ax, scale: int, agent: tuple[int, int], target: np.ndarray | None) -
 
 
 def render_blocks(grid: GridMap, labels: np.ndarray, path: Path, title: str,
-                  agent: tuple[int, int], target: np.ndarray | None = None) -> Path:
+                  agent: tuple[int, int], target: np.ndarray | None = None,
+                  split: np.ndarray | None = None) -> Path:
     """The refined blocks over the map (module docstring), with the agent's and the target's
-    start cells."""
+    start cells; cells where ``split`` is True (blocks the refinement cut) outlined in red."""
     s = _scale(grid, 640)
     fig, ax = plt.subplots(figsize=(7, 7))
-    ax.imshow(block_image(grid, labels, s), interpolation="nearest")
+    ax.imshow(block_image(grid, labels, s, split), interpolation="nearest")
     _starts(ax, s, agent, target)
     ax.set_xticks([])
     ax.set_yticks([])

@@ -185,7 +185,7 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
                                final_dir)
     header = [f"Refined from {problem.spec.file or 'a spec'} by synth refine "
               f"(docs/refinement.md): {ref.problem.game.n} blocks, "
-              f"{ref.problem.game.n_regions} regions, "
+              f"{ref.problem.game.n_regions} region(s), "
               f"{'realizable' if ref.realizable else 'unrealizable'}.",
               "Speeds are in map cells; k counts blocks of the refined partition."]
     header += [f"Note: {n}" for n in notes]
@@ -207,14 +207,27 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
                         time.perf_counter() - t_start)
 
 
+def _split_cells(first: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """Cells whose block of the first round is not a block of the last (it was cut)."""
+    free = first >= 0
+    out = np.zeros(first.shape, dtype=bool)
+    pairs = np.unique(np.stack([first[free], last[free]], axis=1), axis=0)
+    parts = np.bincount(pairs[:, 0], minlength=int(first.max()) + 1)
+    out[free] = parts[first[free]] > 1
+    return out
+
+
 def _pictures(problem: Problem, ref: Refinement, out_dir: Path) -> list[Path]:
     grid = ref.problem.grid
     verdict = "realizable" if ref.realizable else "unrealizable"
+    first = Quadtree(grid, ref.history[0], ref.tree.unit) if ref.history else ref.tree
+    split = _split_cells(first.label_grid(), ref.tree.label_grid())
     out = [render_blocks(
         grid, ref.tree.label_grid(), out_dir / "refine_blocks.png",
-        f"{grid.name}: {ref.tree.n:,} refined blocks, {ref.problem.game.n_regions} region(s), "
-        f"{verdict} after {len(ref.rounds)} round(s)",
-        problem.agent_start_cell, problem.target_start_mask)]
+        f"{grid.name}: {ref.tree.n:,} blocks ({int(split.sum()):,} cells in blocks the "
+        f"refinement cut, outlined red),\n{ref.problem.game.n_regions} region(s), {verdict} "
+        f"after {len(ref.rounds)} round(s)",
+        problem.agent_start_cell, problem.target_start_mask, split)]
     if len(ref.history) > 1:
         labels = [Quadtree(grid, leaves, ref.tree.unit).label_grid() for leaves in ref.history]
         captions = [f"round {rep.round}: {rep.locations:,} blocks, "
