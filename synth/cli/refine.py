@@ -1,7 +1,7 @@
 """``synth refine SPEC [--map FILE] [--out DIR] [--json]``: counterexample-guided refinement of
 the spatial and the belief abstraction until the spec is realizable (docs/refinement.md).
 
-Writes into DIR (default ``out/NAME_refined``): ``refined.surv`` (a spec: ``synth solve`` and
+Writes into DIR (default ``out/NAME/refine``, as ``synth explain`` uses ``out/NAME/explain``): ``refined.surv`` (a spec: ``synth solve`` and
 ``synth check`` read it), ``refined.blocks.png`` beside it (the blocks, one colour each),
 ``refined.regions.png`` when the belief partition has more than one region, the pictures
 ``refine_blocks.png`` and ``refine_rounds.png``, ``refine.json`` and ``report.md``.  The rounds'
@@ -33,7 +33,7 @@ HELP = "refine the abstraction from counterexamples (CEGAR) until the spec is re
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_spec_args(p)
     p.add_argument("--out", metavar="DIR", type=folder_path,
-                   help="results folder (default out/NAME_refined)")
+                   help="results folder (default out/NAME/refine)")
     p.add_argument("--seconds", type=bounded_float("--seconds", 0.0, 1e7), default=None,
                    help="stop after the first round that ends past this many seconds "
                         "(default: no limit)")
@@ -48,7 +48,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def default_dest(args: argparse.Namespace, problem) -> Path:
     name = problem.name if not args.map else f"{problem.name}_{Path(args.map).stem}"
-    return Path(args.out) if args.out else Path("out") / f"{name}_refined"
+    return Path(args.out) if args.out else Path("out") / name / "refine"
 
 
 def run(args: argparse.Namespace) -> int:

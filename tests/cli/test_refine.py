@@ -100,11 +100,11 @@ def test_a_refined_spec_refines_again(refined, tmp_path):
 
 
 def test_default_out_and_an_existing_out(spec, tmp_path, capsys):
-    """Without --out the results go to out/NAME_refined (from the working folder); an
+    """Without --out the results go to out/NAME/refine (from the working folder); an
     existing --out folder keeps its other files."""
     r = synth("refine", str(spec), "--max-rounds", "1", "--no-spec-check", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "out" / "small_refined" / "refined.surv").exists()
+    assert (tmp_path / "out" / "small" / "refine" / "refined.surv").exists()
     assert "refined spec:" in r.stdout
     keep = tmp_path / "keep"
     keep.mkdir()
