@@ -67,6 +67,11 @@ class Reason:
         }
 
 
+def _count(n: int, unit: str) -> str:
+    """``1 block``, ``3 blocks`` (``unit`` plural)."""
+    return f"{n} {unit[:-1] if n == 1 else unit}"
+
+
 def _listing(cells: MapCells, locs: list[int]) -> str:
     names = [cells.name(x) for x in locs[:LISTED]]
     more = len(locs) - LISTED
@@ -164,9 +169,17 @@ def explain_play(problem: Problem, strategy: TargetStrategy, play: CounterPlay,
         labels = [lab for lab, _ in problem.liveness()]
         goal = strategy.goal_name(play.goal, labels)
         reason.loop_from, reason.goal = (play.loop_from or 0) + 1, goal
-        parts.append(f"from round {reason.loop_from} on the play repeats forever (a lasso of "
-                     f"{len(play.rounds) - (play.loop_from or 0)} rounds) without "
-                     f"'{goal}' ever holding: the target keeps the agent from it")
+        lasso = _count(len(play.rounds) - (play.loop_from or 0), "rounds")
+        text = (f"from round {reason.loop_from} on the play repeats forever (a lasso of "
+                f"{lasso}) without '{goal}' ever holding")
+        live = problem.liveness()
+        if play.goal < len(live) and live[play.goal][0].startswith("agent in"):
+            where = np.flatnonzero(live[play.goal][1][:, 0])
+            text += (f": the agent never reaches {_listing(cells, where.tolist())} (the goal's "
+                     f"{_count(len(where), unit)}) without giving the target the win")
+        else:
+            text += ": the target keeps the belief from ever getting back within the bound"
+        parts.append(text)
     else:
         parts.append(f"the play was cut after {len(play.rounds)} rounds before it ended "
                      "(a longer play would show the violation)")

@@ -4,12 +4,12 @@
 :mod:`synth.solve.explicit` are monotone in the safe set S and in the goals g_j, so W (and the
 verdict) is monotone in k (docs/explanation.md).  p_k changes only where k crosses a value of
 the hidden count h(l, v) = |gamma(v) minus V(l)|, so the least k lies in the set K of those values
-(from 1, the spec language's least k, at which p_k holds for every concrete value): above the spec's k when it is unrealizable,
-at or below it when it is realizable.  The search bisects K on the game already built (its
-environment relation and beliefs do not depend on k: only S = p_k, or the liveness goal p_k, is
-recomputed), probing the neighbour of the spec's k first.  ``k`` is the game's bound: that of
-``always belief <= k`` when the spec has it, else that of ``always eventually belief <= k``;
-``k_live`` (objective ``G+GF``) is searched the same way.
+(from 1, the spec language's least k, at which p_k holds for every concrete value): above the
+spec's k when it is unrealizable, at or below it when it is realizable.  The search bisects K on
+the game already built (its environment relation and beliefs do not depend on k: only S = p_k, or
+the liveness goal p_k, is recomputed), probing the neighbour of the spec's k first.  ``k`` is the
+game's bound: that of ``always belief <= k`` when the spec has it, else that of ``always
+eventually belief <= k``; ``k_live`` (objective ``G+GF``) is searched the same way.
 
 **Flips.**  Each other candidate is the spec with one line changed, built and solved from scratch
 in a child process (forked, so it starts from this process's loaded map, arena and caches; an
@@ -18,15 +18,18 @@ before), killed when the budget runs out:
 
 * ``block``: the uniform block sizes below the spec's, largest first (speeds and k keep the
   spec's numbers, as in a sweep's ``block`` key);
+* ``agent speed`` upward, ``target speed`` downward: the agent's moves at speed v are among those
+  at v + 1 (so W grows with the agent's speed: CPre is monotone in the agent's moves), and a
+  slower target is expected to be easier to watch (fewer moves, smaller beliefs; not proven, its
+  beliefs are other sets); the search gallops (v + 1, v + 2, v + 4, ...) then bisects, and calls
+  a value the least only when its neighbour was solved unrealizable (values between the spec's
+  and that neighbour are not all solved: the claim rests on the monotonicity).
 * ``partition``: the grid partitions 2 x 2 .. 8 x 8 with more regions than the spec's (the arena
   is reused; only the belief game is rebuilt);
-* ``agent speed`` upward, ``target speed`` downward: the agent's moves at speed v are among those
-  at v + 1 and the target's likewise, so the verdict is monotone and the search gallops (v + 1,
-  v + 2, v + 4, ...) then bisects; the least flipping value is claimed only when its neighbour was
-  solved unrealizable.
 
-Block sizes and partitions are not nested in general, so their candidates are tried in order and
-the first that flips is reported.  Everything not tried for lack of budget is listed.
+in this order, one budget for all.  Block sizes and partitions are not nested in general, so their
+candidates are tried in order and the first that flips is reported.  Everything not tried for lack
+of budget is listed.
 """
 
 from __future__ import annotations
@@ -323,8 +326,8 @@ def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[in
         else:
             lo = mid
     least = hi - lo == 1
-    note = ("the least: " + (f"{values[lo]} was solved unrealizable" if lo >= 0
-                             else "the nearest value")) if least else \
+    note = ("the least, by monotonicity: " + (f"{values[lo]} solved unrealizable" if lo >= 0
+                                              else "the nearest value")) if least else \
         f"{values[lo + 1]}..{values[hi - 1]} not solved"
     search.flips.append(Flip(parameter, spec_value, values[hi], least, note))
 
@@ -399,6 +402,14 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
         cands = [(s, {"block": Value(s, None)}, False) for s in range(block - 1, 0, -1)]
         _in_order(problem, "block", block, cands, deadline, search, log)
 
+    # speeds
+    va = int(spec.agent_speed.value)  # type: ignore[arg-type]
+    vt = int(spec.target_speed.value)  # type: ignore[arg-type]
+    cap = max(1, -(-problem.grid.n_free // (block or 1)))  # effective_speed's bound
+    _monotone(problem, "agent speed", va, list(range(va + 1, cap + 1)),
+              lambda v: {"agent_speed": Value(v, None)}, deadline, search, log)
+    _monotone(problem, "target speed", vt, list(range(vt - 1, 0, -1)),
+              lambda v: {"target_speed": Value(v, None)}, deadline, search, log)
     # belief partition
     m = _regions_count(problem)
     cands = []
@@ -411,13 +422,5 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
     else:
         search.not_tried.append(f"partition: {m} regions already")
 
-    # speeds
-    va = int(spec.agent_speed.value)  # type: ignore[arg-type]
-    vt = int(spec.target_speed.value)  # type: ignore[arg-type]
-    cap = max(1, -(-problem.grid.n_free // (block or 1)))
-    _monotone(problem, "agent speed", va, list(range(va + 1, cap + 1)),
-              lambda v: {"agent_speed": Value(v, None)}, deadline, search, log)
-    _monotone(problem, "target speed", vt, list(range(vt - 1, 0, -1)),
-              lambda v: {"target_speed": Value(v, None)}, deadline, search, log)
     search.seconds = time.perf_counter() - t0
     return search
