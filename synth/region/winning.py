@@ -89,7 +89,8 @@ class SymbolicRegion:
         self.n, self.n_values = codes.shape
         self._ev = Evaluator(bdd, f, list(codes.row_vars) + list(codes.col_vars))
         self._on_top = columns_on_top(bdd, codes)
-        self._columns: dict[int, np.ndarray] = {}
+        self._columns: dict[int, np.ndarray] = {}  # value -> its column
+        self._rows: dict[int, np.ndarray] = {}  # cofactor node -> its rows (values share them)
 
     def _points(self, agents: np.ndarray, values: np.ndarray) -> list[np.ndarray]:
         rc = self.codes.row_codes[agents]
@@ -103,8 +104,12 @@ class SymbolicRegion:
         col = self._columns.get(value)
         if col is None:
             if self._on_top:
-                col = rows_of(self._ev, self.codes,
-                              int(column_cofactors(self._ev, self.codes, np.array([value]))[0]))
+                node = int(column_cofactors(self._ev, self.codes, np.array([value]))[0])
+                col = self._rows.get(node)
+                if col is None:
+                    col = rows_of(self._ev, self.codes, node)
+                    if len(self._rows) < 4096:
+                        self._rows[node] = col
             else:
                 agents = np.arange(self.n)
                 col = self._ev(self._points(agents, np.full(self.n, value)))
@@ -122,6 +127,11 @@ class SymbolicRegion:
                 return np.zeros(len(rows), dtype=bool)
             nodes = nodes[nodes != 0]
             out = np.ones(len(rows), dtype=bool)
+            known = [u for u in nodes.tolist() if u in self._rows]
+            for u in known:  # cofactors whose rows a column query already evaluated
+                out &= self._rows[u][rows]
+            if known:
+                nodes = nodes[~np.isin(nodes, known)]
             for i in range(0, len(nodes), 256):
                 out &= rows_at(self._ev, self.codes, nodes[i:i + 256], rows).all(axis=0)
                 if not out.any():

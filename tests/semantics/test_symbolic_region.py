@@ -49,13 +49,18 @@ def test_symbolic_queries_equal_the_explicit_matrix(seed, h, w, va, partition, o
     assert sym.count() == dense.count() == native.info["winning_states"]
     assert np.array_equal(sym.to_matrix(), explicit.winning)
     assert np.allclose(sym.share_seen(), dense.share_seen())
+
+    def queries_agree() -> None:
+        for _ in range(5):
+            values = rng.choice(game.n_values, size=int(rng.integers(1, 4)), replace=False)
+            among = rng.choice(game.n, size=int(rng.integers(1, game.n + 1)), replace=False)
+            assert np.array_equal(sym.winning_for_all(values, among),
+                                  dense.winning_for_all(values, among))
+
+    queries_agree()  # before any column is known: every cofactor walked at the rows asked
     for v in range(game.n_values):
         assert np.array_equal(sym.column(v), dense.column(v))
-    for _ in range(5):
-        values = rng.choice(game.n_values, size=int(rng.integers(1, 4)), replace=False)
-        among = rng.choice(game.n, size=int(rng.integers(1, game.n + 1)), replace=False)
-        assert np.array_equal(sym.winning_for_all(values, among),
-                              dense.winning_for_all(values, among))
+    queries_agree()  # after: the cofactors' rows come from the columns' cache
     states = np.argwhere(explicit.winning)
     picks = rng.choice(len(states), size=min(4, len(states)), replace=False) if len(states) else []
     for i in picks:
