@@ -10,7 +10,8 @@ round i is ``states[i]`` (state 0 is the initial state).  What is read off it:
   H = succ_t(gamma(v_e)) minus V(l_e); for each location of H, how many agent locations see it
   at all (under the block abstraction, paper section VI, a block counts as seen from a block only
   when every cell of the one sees every cell of the other: a block no location sees is a block
-  the agent can never clear);
+  the agent can never clear), and how many of the locations the agent can move to in that round
+  see it;
 * the **break** (objectives with ``G p_k``): the state (l, v) where p_k fails, its unseen count
   m = |gamma(v) minus V(l)| > k, the least m over the locations the agent could have moved to in
   that round (the best defence maximises the target's rank, so when it reaches a violation every
@@ -43,6 +44,7 @@ class Reason:
     escape_round: int | None = None
     escape: list[int] = field(default_factory=list)
     escape_seen_by: list[int] = field(default_factory=list)
+    escape_seen_from_next: list[int] = field(default_factory=list)
     starts_hidden: bool = False
     break_round: int | None = None
     unseen: int | None = None
@@ -58,7 +60,9 @@ class Reason:
         return {
             "ends": self.ends, "rounds": self.rounds, "reason": self.words,
             "escape_round": self.escape_round, "escape": cells.cells(self.escape),
-            "escape_seen_by": self.escape_seen_by, "starts_hidden": self.starts_hidden,
+            "escape_seen_by": self.escape_seen_by,
+            "escape_seen_from_next": self.escape_seen_from_next,
+            "starts_hidden": self.starts_hidden,
             "break_round": self.break_round, "unseen": self.unseen,
             "unseen_best_move": self.unseen_best_move,
             "unseen_best_anywhere": self.unseen_best_anywhere,
@@ -115,12 +119,18 @@ def explain_play(problem: Problem, strategy: TargetStrategy, play: CounterPlay,
         never = [int(h) for h, s in zip(hidden, seen_by, strict=True) if s == 0]
         what = "sees entirely" if cells.abstract else "sees"
         text = (f"in round {e + 1} the target, known to be at {cells.name(r.value)}, steps out "
-                f"of the sight of the agent at {cells.name(r.agent)} into {len(hidden)} {unit}: "
+                f"of the sight of the agent at {cells.name(r.agent)} into "
+                f"{_count(len(hidden), unit)}: "
                 f"{_listing(cells, hidden.tolist())}")
+        nxt = game.agent_successors(r.agent)
+        reason.escape_seen_from_next = [int(x) for x in game.arena.vis[np.ix_(nxt, hidden)]
+                                        .sum(axis=0)]
         if never and len(never) == len(hidden):
             text += f", which no agent location {what}"
         elif never:
             text += (f"; of these, {_listing(cells, never)} no agent location {what}")
+        if not any(reason.escape_seen_from_next) and len(never) < len(hidden):
+            text += f", and no location the agent can move to in that round {what} any of them"
         regions = game.belief_regions(r.value_next)
         size = int(game.gamma(r.value_next).sum())
         if game.n_regions == 1:
