@@ -5,8 +5,9 @@ Surveillance-Evasion Games with Learning-Enabled Visibility Optimization", CDC 2
 
 The simulation argument of docs/semantics.md rests on three facts about the abstract arena, each a
 finite statement about the fine map that is checked here on every case, from the fine arena (moves
-at the concrete speeds s*v, the fine visibility) by sparse counting, independently of how
-:func:`synth.model.abstraction.block_arena` built the abstraction:
+at the concrete speeds, the fine visibility) by sparse counting, independently of how
+:func:`synth.model.abstraction.partition_arena` (or :mod:`synth.refine.arena`) built the
+abstraction, for any partition of the free cells into blocks (uniform or not):
 
 * agent ("for all"): for every abstract move A -> A' and every free cell a of A, some concrete
   move of a ends in A';

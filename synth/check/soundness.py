@@ -5,12 +5,16 @@ Surveillance-Evasion Games with Learning-Enabled Visibility Optimization", CDC 2
 S. Bharadwaj, R. Dimitrova, U. Topcu, "Synthesis of Surveillance Strategies via Belief
 Abstraction", CDC 2018 (belief regions).
 
-Setting.  A fine map, a block size s, speeds v_a, v_t in blocks per step, a partition Q of the
-blocks into belief regions.  The *abstract game* G_psi is the belief game on
-``block_arena(fine, s, v_a, v_t)`` (rules in :mod:`synth.model.abstraction`).  The *concrete game*
-G is the belief game on the fine map itself with the concrete speeds s*v_a and s*v_t (one abstract
-step is one concrete step), the fine visibility, and Q pulled back to fine cells (a fine cell
-belongs to the region of its block).  Each conjunct of the objective has a label on both sides
+Setting.  A fine map, a partition psi of its free cells into blocks (the uniform s x s blocks of
+paper section VI, speeds v_a, v_t in blocks per step, or any partition, ``abstraction blocks
+"FILE"``, speeds in cells; docs/semantics.md, "Non-uniform blocks"), a partition Q of the blocks
+into belief regions.  The *abstract game* G_psi is the belief game on the partition's arena
+(``block_arena`` or ``partition_arena``, rules in :mod:`synth.model.abstraction`).  The *concrete
+game* G is the belief game on the fine map itself with the concrete speeds (s*v_a and s*v_t for
+uniform blocks; one abstract step is one concrete step), the fine visibility, and Q pulled back
+to fine cells (a fine cell belongs to the region of its block).  The blocks of the fine cells
+are read from the abstract arena's members (:func:`synth.check.rules.blocks_of_cells`).
+Each conjunct of the objective has a label on both sides
 (:mod:`synth.check.objective`); for ``p_k`` the concrete label is
 
     p^psi_k(a, B)  iff  at most k blocks T contain a cell of B hidden from a,
