@@ -41,6 +41,25 @@ class RefineResult:
     spec_check: dict | None
     notes: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    written_at: Path | None = None  # where the spec lies now (``out_dir``, before any move)
+    map_path: Path | None = None  # the map, absolute
+
+    @property
+    def problem(self) -> Problem:
+        """The refined game (the loop's last problem: the written spec's game, same W)."""
+        return self.refinement.problem
+
+    def load_written(self) -> Problem:
+        """The written spec built again from ``written_at`` (its map path, written relative to
+        the final folder, replaced by the absolute ``map_path``)."""
+        import dataclasses
+
+        from synth.compile.spec import Value, load_spec
+
+        spec = load_spec(self.written_at or self.spec_path)
+        if self.map_path is not None:
+            spec = dataclasses.replace(spec, map_path=Value(str(self.map_path), None))
+        return build_problem(spec)
 
     @property
     def realizable(self) -> bool:
@@ -191,10 +210,10 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
     header += [f"Note: {n}" for n in notes]
     files = write_refined(spec, out_dir, final_dir, NAME, blocks, regions, header)
     spec_check = None
+    map_path = (problem.spec.base_dir / str(problem.spec.map_path.value)).resolve()
     if check_spec:
         log("  reading the refined spec back and solving it")
-        spec_check = check_written_spec(files.spec, ref,
-                                        problem.spec.base_dir / str(problem.spec.map_path.value))
+        spec_check = check_written_spec(files.spec, ref, map_path)
         if not spec_check["same_winning_region"]:  # pragma: no cover - a bug, said loudly
             notes.append("the written spec's winning region differs from the loop's")
     drawn = _pictures(problem, ref, out_dir) if pictures else []
@@ -204,7 +223,7 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
 
     return RefineResult(ref, _describe(problem), final(files.spec), final(files.blocks),
                         final(files.regions), [final(p) for p in drawn], spec_check, notes,
-                        time.perf_counter() - t_start)
+                        time.perf_counter() - t_start, files.spec, map_path)
 
 
 def _split_cells(first: np.ndarray, last: np.ndarray) -> np.ndarray:

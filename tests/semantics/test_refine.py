@@ -315,3 +315,20 @@ def test_a_sweep_point_with_the_refined_abstraction():
     assert figures["locations"] == ref.problem.game.n
     assert figures["winning_states"] == ref.solution.winning_states
     assert figures["check_violations"] == 0 and figures["check_sampled"] == 0
+
+
+def test_the_library_entry_gives_the_refined_problem(tmp_path):
+    """run() for the main job: .problem is the refined game, .load_written() builds the file
+    where it lies now (before the output folder is moved) with the same W."""
+    grid = example_11()
+    problem = load_problem(write_spec(grid, "block 2", va=2, vt=1))
+    (tmp_path / "tmp").mkdir()
+    res = run(problem, tmp_path / "tmp", final_dir=tmp_path / "elsewhere" / "final",
+              check_spec=False, pictures=False)
+    assert res.spec_path == tmp_path / "elsewhere" / "final" / "refined.surv"
+    assert res.written_at == tmp_path / "tmp" / "refined.surv"
+    written = res.load_written()
+    sol = solve_problem(written)
+    want = canonical(res.problem, res.refinement.solution.winning)
+    assert canonical(written, sol.winning) == want
+    assert "Refinement (CEGAR)" in res.markdown() and res.to_json()["spec"] == str(res.spec_path)
