@@ -231,9 +231,16 @@ def _evaluate(conn, problem: Problem, changes: dict, reuse_arena: bool) -> None:
 
 
 def _context():
+    """Forked children, or from a fork server once torch (whose threads make a plain fork
+    unsafe) is loaded, as :func:`synth.model.pool.process_pool` does; the server preloads this
+    module so that a child does not import the solver again."""
     import multiprocessing as mp
 
-    return mp.get_context("forkserver" if "torch" in sys.modules else "fork")
+    if "torch" not in sys.modules:
+        return mp.get_context("fork")
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(["synth.explain.search"])
+    return ctx
 
 
 def evaluate(problem: Problem, parameter: str, value: object, changes: dict, deadline: float,
@@ -248,6 +255,7 @@ def evaluate(problem: Problem, parameter: str, value: object, changes: dict, dea
     proc.start()
     send.close()
     out: dict = {}
+    crashed = False
     try:
         while True:
             if not recv.poll(max(0.0, deadline - time.perf_counter())):
@@ -256,16 +264,21 @@ def evaluate(problem: Problem, parameter: str, value: object, changes: dict, dea
             if "seconds" in out:
                 break
     except EOFError:
-        pass
+        crashed = True
     finally:
-        if proc.is_alive():
+        killed = proc.is_alive()
+        if killed:
             proc.kill()
         proc.join()
         recv.close()
     secs = time.perf_counter() - t0
     if "seconds" not in out:
         out.setdefault("realizable", None)
-        out["note"] = out.get("note") or f"stopped at the budget ({left:.1f} s left when it began)"
+        if crashed and not killed:
+            out["note"] = f"the child process failed (exit code {proc.exitcode})"
+        else:
+            out["note"] = out.get("note") or (f"stopped at the budget ({left:.1f} s left when "
+                                              "it began)")
     trial = Trial(parameter, value, out.get("realizable"), secs, out.get("locations"),
                   out.get("states"), out.get("note", ""))
     trials.append(trial)
