@@ -33,6 +33,7 @@ agent speed {va} start ({ar}, {ac})
 target speed {vt} start ({tr}, {tc})
 visibility {visibility}
 belief partition {partition}
+collision {collision}
 {objective}
 {goal}
 """
@@ -50,7 +51,8 @@ def spec_text(grid: GridMap, p: dict) -> str:
         goal = f"always eventually agent in {{({r}, {c})}}"
     return SPEC.format(abstraction=p["abstraction"], va=p["va"], vt=p["vt"], ar=cells[0][0],
                        ac=cells[0][1], tr=t[0], tc=t[1], visibility=p["visibility"],
-                       partition=p["partition"], objective=objective, goal=goal)
+                       partition=p["partition"], objective=objective, goal=goal,
+                       collision=p.get("collision", "allowed"))
 
 
 def write(grid: GridMap, p: dict, folder: Path) -> Path:
@@ -73,6 +75,7 @@ params = st.fixed_dictionaries({
     "objective": st.sampled_from(["G", "G", "G", "GF", "G+GF"]),
     "k": st.sampled_from([1, 1, 2]), "goal": st.booleans(),
     "target_cell": st.integers(0, 10**6),
+    "collision": st.sampled_from(["allowed", "allowed", "forbidden"]),
 })
 
 
