@@ -11,6 +11,9 @@ the liveness goal p_k, is recomputed), probing the neighbour of the spec's k fir
 game's bound: that of ``always belief <= k`` when the spec has it, else that of ``always
 eventually belief <= k``; ``k_live`` (objective ``G+GF``) is searched the same way.
 
+Only the verdict is asked: for ``G`` without agent goals the greatest fixpoint stops as soon as
+an initial state leaves an iterate (:func:`safety_verdict`; the iterates contain W).
+
 **Flips.**  Each other candidate is the spec with one line changed, built and solved from scratch
 in a child process (forked, so it starts from this process's loaded map, arena and caches; an
 arena of another speed or block size comes from :mod:`synth.model.cache` when it was built
@@ -47,7 +50,7 @@ from synth.compile.spec import Value
 from synth.errors import SynthError
 from synth.model.game import MAX_REGIONS
 from synth.solve.backends import EXPLICIT_PREFERRED
-from synth.solve.explicit import Solution, solve_gr1, solve_problem, solve_safety
+from synth.solve.explicit import Solution, solve_gr1, solve_safety
 
 Log = Callable[[str], None]
 
@@ -116,6 +119,37 @@ class Search:
 
 
 # solving at other bounds on the same game --------------------------------------------------------
+def safety_verdict(problem: Problem, k: int) -> bool:
+    """Whether every initial state is in W = nu Z. p_k & CPre(Z) (objective ``G`` without agent
+    goals), stopping as soon as an initial state leaves Z: the iterates decrease and contain W,
+    so an initial state outside one is outside W.  The operands of CPre are built once per game
+    and kept on it (they do not depend on k)."""
+    from synth.solve.explicit import _CPre
+
+    game = problem.game
+    cpre = game.__dict__.get("_explain_cpre")
+    if cpre is None:
+        cpre = _CPre(game)
+        object.__setattr__(game, "_explain_cpre", cpre)
+    init = tuple(np.array(game.initial_states()).T)
+    Z = game.p(k)
+    while True:
+        if not Z[init].all():
+            return False
+        Znew = Z & cpre(Z)
+        if np.array_equal(Znew, Z):
+            return True
+        Z = Znew
+
+
+def verdict_at(problem: Problem, k: int | None = None, k_live: int | None = None) -> bool:
+    """Realizable with the bounds ``k`` and ``k_live``: :func:`safety_verdict` for ``G``
+    without agent goals, else the whole solve (:func:`solve_at`)."""
+    if problem.objective == "G" and not problem.goals and k_live is None:
+        return safety_verdict(problem, problem.k if k is None else k)
+    return bool(solve_at(problem, k, k_live).realizable)
+
+
 def solve_at(problem: Problem, k: int | None = None, k_live: int | None = None) -> Solution:
     """The explicit solution of ``problem``'s objective with the bounds ``k`` and ``k_live``
     (default: the spec's) on the game already built (what :func:`solve_problem` solves)."""
@@ -154,8 +188,7 @@ def least_bound(problem: Problem, which: str, spec_realizable: bool, deadline: f
         if time.perf_counter() > deadline:
             return None
         t = time.perf_counter()
-        sol = solve_at(problem, **{which: int(x)})
-        ok = bool(sol.realizable)
+        ok = verdict_at(problem, **{which: int(x)})
         trials.append(Trial(which, int(x), ok, time.perf_counter() - t, problem.n,
                             problem.game.n_states))
         log(f"  {which} = {x}: {'realizable' if ok else 'unrealizable'} "
@@ -218,8 +251,7 @@ def _evaluate(conn, problem: Problem, changes: dict, reuse_arena: bool) -> None:
                        "note": f"{p.game.n_states:,} states, over the explicit solver's "
                                f"{EXPLICIT_PREFERRED:,}"})
             return
-        sol = solve_problem(p)
-        conn.send({"realizable": bool(sol.realizable), "locations": p.n,
+        conn.send({"realizable": verdict_at(p), "locations": p.n,
                    "states": p.game.n_states, "note": ""})
     except SynthError as exc:
         conn.send({"realizable": None, "note": f"not a valid spec: {exc.message}"})
