@@ -1,11 +1,12 @@
 """``synth refine SPEC [--map FILE] [--out DIR] [--json]``: counterexample-guided refinement of
 the spatial and the belief abstraction until the spec is realizable (docs/refinement.md).
 
-Writes into DIR (default ``out/NAME/refine``, as ``synth explain`` uses ``out/NAME/explain``): ``refined.surv`` (a spec: ``synth solve`` and
-``synth check`` read it), ``refined.blocks.png`` beside it (the blocks, one colour each),
-``refined.regions.png`` when the belief partition has more than one region, the pictures
-``refine_blocks.png`` and ``refine_rounds.png``, ``refine.json`` and ``report.md``.  The rounds'
-progress goes to stderr.  Exit 0 whichever the verdict (as ``synth solve``).
+Writes into DIR (default ``out/NAME/refine``, as ``synth explain`` uses ``out/NAME/explain``):
+``refined.surv`` (a spec: ``synth solve`` and ``synth check`` read it), ``refined.blocks.png``
+beside it (the blocks, one colour each), ``refined.regions.png`` when the belief partition has
+more than one region, the pictures ``refine_blocks.png`` and ``refine_rounds.png``,
+``refine.json`` and ``report.md``.  The rounds' progress goes to stderr.  Exit 0 whichever the
+verdict (as ``synth solve``).
 """
 
 from __future__ import annotations
@@ -42,6 +43,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-locations", type=bounded_int("--max-locations", 2, 10**9),
                    default=None, help="never refine past this many blocks (default: the "
                                       "map's free cells)")
+    p.add_argument("--extra-trees", type=bounded_int("--extra-trees", 0, 10_000), default=0,
+                   help="per round, also blame the counter-trees of this many random losing "
+                        "states (default 0: the initial state's only)")
     p.add_argument("--no-spec-check", action="store_true",
                    help="do not read the refined spec back and solve it")
 
@@ -60,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     check_refinable(problem)
     dest = default_dest(args, problem)
     opts = RefineOptions(max_rounds=args.max_rounds, max_locations=args.max_locations,
-                         seconds=args.seconds)
+                         seconds=args.seconds, extra_trees=args.extra_trees)
     with output_folder(dest, "--out" if args.out else "the output folder") as out:
         res = refine_run(problem, out.path, log=say, options=opts, final_dir=out.dest,
                          check_spec=not args.no_spec_check)

@@ -53,12 +53,15 @@ EXPLICIT_LIMIT = 10_000_000  # states up to which a round is solved (the explici
 @dataclass
 class RefineOptions:
     """Limits of the loop: rounds, locations of the refined game, seconds (None: no limit),
-    and the size of each round's counter-tree."""
+    the size of each round's counter-tree, and ``extra_trees``: counter-trees from that many
+    further losing states per round (drawn at random, seeded by the round; a quarter of the
+    tree limit each), whose spatial blame is split too (more blocks per round, fewer rounds)."""
 
     max_rounds: int = 60
     max_locations: int | None = None
     seconds: float | None = None
     tree_limit: int = 3000
+    extra_trees: int = 0
 
 
 @dataclass
@@ -220,7 +223,20 @@ def refine(problem: Problem, options: RefineOptions | None = None,
         assert start is not None
         ctree = counter_tree(strategy, start, limit=options.tree_limit)
         cells = [builder.pos[m] for m in arena.members]
-        blame = blame_tree(p_i.game, FineFacts(fine, cells), ctree, _labels(p_i))
+        facts = FineFacts(fine, cells)
+        blame = blame_tree(p_i.game, facts, ctree, _labels(p_i))
+        if options.extra_trees:
+            rng = np.random.default_rng(i)
+            W = sol.winning
+            n = p_i.game.n
+            losing = np.argwhere(~W[:, :n])
+            for j in rng.choice(len(losing), size=min(options.extra_trees, len(losing)),
+                                replace=False):
+                a, v = (int(x) for x in losing[j])  # a losing state "seen at v"
+                extra = blame_tree(p_i.game, facts, counter_tree(strategy, (a, v),
+                                   limit=options.tree_limit // 4), _labels(p_i))
+                for b, why in extra.blocks.items():
+                    blame.add(b, why)
         leaves = {int(leaf_of_block[b]) for b in blame.blocks}
         leaves = {x for x in leaves if tree.splittable(x)}
         for b, why in blame.blocks.items():
