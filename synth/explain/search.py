@@ -350,7 +350,7 @@ def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[in
     if first_true is None:
         if len(values) - 1 in known:
             search.no_flip.append(f"{parameter}: none of {values[0]}..{values[-1]} flips "
-                                  f"({len(known)} solved, the verdict monotone)")
+                                  f"({len(known)} of them solved, the rest by monotonicity)")
         return
     lo = max([j for j, ok in known.items() if not ok], default=-1)
     hi = first_true
@@ -400,6 +400,8 @@ def _in_order(problem: Problem, parameter: str, spec_value: object,
             break
         if tr.realizable is False:
             solved.append(str(value))
+        elif tr.realizable is None:
+            search.not_tried.append(f"{parameter} {value}: {tr.note}")
     if solved:
         search.no_flip.append(f"{parameter}: {', '.join(solved)} solved, none flips")
 
