@@ -62,8 +62,10 @@ def run(args: argparse.Namespace) -> int:
     print(("realizable" if ex.realizable else "unrealizable") + f": {ex.words}")
     s = ex.search
     if s is not None:
-        lk = {"found": str(s.least_k), "none": f"none up to {problem.game.n}",
-              "unfinished": "not found within the budget",
+        lo, hi = s.least_k_bounds
+        lk = {"found": str(s.least_k), "none": f"none (not even k = {lo} or above)",
+              "unfinished": "not found within the budget" + (
+                  f" (unrealizable at {lo}, realizable at {hi})" if hi is not None else ""),
               "not searched": "not searched"}[s.least_k_status]
         print(f"least k: {lk} (spec: {problem.k})")
         for f in s.flips:

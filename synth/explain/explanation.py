@@ -128,8 +128,9 @@ class Explanation:
             lines.append("")
         s = self.search
         if s is not None:
-            status = {"found": f"**{s.least_k}**", "none": "none up to "
-                      f"{p.game.n} (p_k holds everywhere it can at k = {p.game.n})",
+            status = {"found": f"**{s.least_k}**", "none": "none (at "
+                      f"k = {s.least_k_bounds[0]}, the largest hidden count, p_k already holds "
+                      "wherever it can, and the spec is still unrealizable)",
                       "unfinished": "not found within the budget (realizable at "
                       f"{s.least_k_bounds[1]}, unrealizable at {s.least_k_bounds[0]})"
                       if s.least_k_bounds[1] is not None else
