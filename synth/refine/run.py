@@ -206,7 +206,8 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
               f"(docs/refinement.md): {ref.problem.game.n} blocks, "
               f"{ref.problem.game.n_regions} region(s), "
               f"{'realizable' if ref.realizable else 'unrealizable'}.",
-              "Speeds are in map cells; k counts blocks of the refined partition."]
+              "Speeds are in map cells; k counts blocks of the refined partition." if spatial
+              else "No spatial abstraction: k counts map cells; the belief partition is refined."]
     header += [f"Note: {n}" for n in notes]
     files = write_refined(spec, out_dir, final_dir, NAME, blocks, regions, header)
     spec_check = None
