@@ -21,7 +21,8 @@ def _run(capsys, *argv: str) -> tuple[int, str, str]:
 
 def test_every_subcommand_is_listed_once_and_parses() -> None:
     names = [cmd.NAME for cmd in SUBCOMMANDS]
-    assert names == ["compile", "solve", "reach", "check", "simulate", "play", "sweep", "main"]
+    assert names == ["compile", "solve", "reach", "check", "explain", "simulate", "play", "sweep",
+                     "refine", "main"]
     for cmd in SUBCOMMANDS:
         assert callable(cmd.add_arguments) and callable(cmd.run)
     args = build_parser().parse_args(["solve", "x.surv", "--backend", "explicit"])
