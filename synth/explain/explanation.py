@@ -121,7 +121,7 @@ class Explanation:
         lines.append("")
         for pic in self.pictures:
             if pic.suffix == ".png":
-                lines.append(f"![the counter-play]({pic.name})")
+                lines += [f"![the counter-play]({pic.name})", ""]
             else:
                 lines.append(f"Round by round: [{pic.name}]({pic.name})")
         if self.pictures:

@@ -53,6 +53,7 @@ from synth.solve.backends import EXPLICIT_PREFERRED
 from synth.solve.explicit import Solution, solve_gr1, solve_safety
 
 Log = Callable[[str], None]
+MIN_START = 0.25  # seconds of budget below which no further candidate is started
 
 
 @dataclass
@@ -330,7 +331,7 @@ def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[in
     i, step = 0, 1
     first_true = None
     while i < len(values):
-        if deadline - time.perf_counter() <= 0.05:
+        if deadline - time.perf_counter() <= MIN_START:
             search.not_tried.append(f"{parameter}: values from {values[i]} on (budget spent)")
             break
         tr = evaluate(problem, parameter, values[i], change(values[i]), deadline,
@@ -356,7 +357,7 @@ def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[in
     hi = first_true
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if deadline - time.perf_counter() <= 0.05:
+        if deadline - time.perf_counter() <= MIN_START:
             search.not_tried.append(f"{parameter}: {values[lo + 1]}..{values[hi - 1]} "
                                     "(budget spent)")
             break
@@ -383,7 +384,7 @@ def _in_order(problem: Problem, parameter: str, spec_value: object,
     """Try ``candidates`` (value, changes, reuse the arena) in order; the first flip wins."""
     solved = []
     for j, (value, changes, reuse) in enumerate(candidates):
-        if deadline - time.perf_counter() <= 0.05:
+        if deadline - time.perf_counter() <= MIN_START:
             rest = ", ".join(str(v) for v, _, _ in candidates[j:])
             search.not_tried.append(f"{parameter}: {rest} (budget spent)")
             return
