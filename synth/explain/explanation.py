@@ -208,7 +208,8 @@ def explain(problem: Problem, out_dir: Path | None, log: Callable[[str], None] |
         ex.play = counter_play(strategy, start, max_rounds=MAX_ROUNDS)
         ex.reason = explain_play(problem, strategy, ex.play, cells)
         ex.words = ex.reason.words
-        log(f"explain: a counter-play of {len(ex.play.rounds)} rounds ({ex.play.ends})")
+        n = len(ex.play.rounds)
+        log(f"explain: a counter-play of {n} round{'' if n == 1 else 's'} ({ex.play.ends})")
         if out_dir is not None:
             from synth.explain.pictures import render_counterplay, render_counterplay_gif
 
