@@ -187,8 +187,9 @@ class NodeTable:
 
 def _unique(keys: np.ndarray, space: int) -> tuple[np.ndarray, np.ndarray]:
     """``np.unique(keys, return_inverse=True)``, by a presence table when the key space is small
-    (the lower levels of a BDD, where the arrays are longest)."""
-    if space <= max(1 << 22, 4 * len(keys)):
+    against the keys (the lower levels of a BDD, where the arrays are longest): the table costs
+    O(space), the sort O(n log n), so a few keys in a large space are sorted."""
+    if space <= max(1 << 16, 16 * len(keys)):
         present = np.zeros(space, dtype=bool)
         present[keys] = True
         uniq = np.flatnonzero(present)
