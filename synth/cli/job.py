@@ -80,6 +80,29 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     say("[3/6] solving (explicit oracle and native solver, compared state by state, where "
         "the explicit solver fits)")
     sol, backends = solve_all(problem, None)
+    sections: list[str] = []
+    if not sol.realizable:
+        refined = _explain_and_refine(problem, out, summary, sections)
+        if refined is not None:  # the rest of the job runs on the refined spec
+            (out_dir / "original").mkdir()
+            for key, path in files.items():  # the original's compiled files, kept apart
+                files[key] = path.rename(out_dir / "original" / path.name)
+            summary["compile"]["files"] = {k: str(out.final(v)) for k, v in files.items()}
+            summary["original"] = {k: summary[k] for k in ("locations", "values", "states",
+                                                            "block", "compile")}
+            summary["original"].update(spec=summary["spec"], realizable=False,
+                                       winning_states=sol.winning_states, solve=backends)
+            problem, game = refined, refined.game
+            summary.update(spec=summary["refinement"]["spec"], locations=game.n,
+                           values=game.n_values, states=game.n_states, block=problem.block)
+            say(f"[2/6] compiling the refined spec ({game.n_states:,} states)")
+            t0 = time.perf_counter()
+            files = compile_problem(problem).write(out_dir)
+            summary["compile"] = {"seconds": time.perf_counter() - t0,
+                                  "files": {k: str(out.final(v)) for k, v in files.items()},
+                                  "bytes": {k: v.stat().st_size for k, v in files.items()}}
+            say("[3/6] solving the refined spec")
+            sol, backends = solve_all(problem, None)
     summary["solve"] = backends
     summary["realizable"] = bool(sol.realizable)
     summary["winning_states"] = sol.winning_states
@@ -124,11 +147,38 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     summary["simulation"] = runs
     summary["seconds"] = time.perf_counter() - t_start
     write_json(out_dir / "summary.json", summary)
-    atomic_write_bytes(out_dir / "report.md", report_markdown(summary).encode())
+    report = report_markdown(summary, sections)
+    atomic_write_bytes(out_dir / "report.md", report.encode())
     if args.json:
         print(json.dumps(summary))
     else:
-        print(report_markdown(summary))
+        print(report)
     failed = (chk["sound"] is False) or (not chk["backends_agree"]) or any(
         r["guard_violations"] for r in runs.values())
     return EXIT_CHECK_FAILED if failed else EXIT_OK
+
+
+def _explain_and_refine(problem, out, summary: dict, sections: list[str]):
+    """An unrealizable spec: explain it (``synth explain``) and refine its abstraction
+    (``synth refine``), both into the job's folder, their JSON under ``explanation`` and
+    ``refinement`` and their report sections in ``sections``.  Returns the refined problem when
+    the refinement made the spec realizable (it was read back from the refined spec it wrote),
+    else None."""
+    from synth.errors import SynthError
+    from synth.explain import explain
+    from synth.refine.run import run as refine_run
+
+    say("[3/6] unrealizable: explaining why from the target's counter-strategy")
+    ex = explain(problem, out.path, log=say)
+    summary["explanation"] = ex.to_json(out.final)
+    sections.append(ex.markdown())
+    say("[3/6] refining the abstraction until it is realizable (CEGAR)")
+    try:
+        res = refine_run(problem, out.path, log=say, final_dir=out.dest)
+    except SynthError as exc:  # e.g. the forbidden collision rule: said, not fatal
+        summary["refinement"] = {"realizable": None, "skipped": exc.message}
+        sections.append(f"## Refinement (CEGAR)\n\nNot run: {exc.message}.\n")
+        return None
+    summary["refinement"] = res.to_json()
+    sections.append(res.markdown())
+    return res.problem if res.realizable else None

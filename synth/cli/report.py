@@ -3,6 +3,8 @@ checked (exhaustive, sampled or not checked), so the report claims only what ran
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from synth.check.claims import ClaimResult
 
 
@@ -20,12 +22,20 @@ def check_cell(c: dict) -> str:
             f"{unchecked} not checked; no violation found, not a proof")
 
 
-def report_markdown(s: dict) -> str:
-    """The report of a main-job summary (the dict written to ``summary.json``)."""
+def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
+    """The report of a main-job summary (the dict written to ``summary.json``); ``sections``
+    (the explanation and the refinement of an unrealizable spec) follow the stages' table."""
     lines = [f"# {s['spec']}", "",
              f"map {s['map']}, {s['locations']} locations, {s['states']:,} states, "
              f"objective {s['objective']} p_{s['k']}"
              + (f", {s['block']}x{s['block']} blocks" if s["block"] else ""), ""]
+    o = s.get("original")
+    if o is not None:
+        lines += [f"**The spec as written is unrealizable** (`{o['spec']}`: {o['locations']:,} "
+                  f"locations, {o['winning_states']:,} of {o['states']:,} states winning, not "
+                  "every initial one). Why, and how the refinement made it realizable, follows "
+                  f"the table; every stage in the table ran on the refined spec `{s['spec']}` "
+                  f"({s['locations']:,} locations).", ""]
     if not s.get("realizable", True):
         lines += [f"**Unrealizable**: from the initial state the target can keep the objective "
                   f"{s['objective']} p_{s['k']} from holding, whatever the agent does (the "
@@ -55,7 +65,10 @@ def report_markdown(s: dict) -> str:
     if c.get("claims"):
         lines += ["", "## What was checked", ""]
         lines += [f"* {ClaimResult.from_json(x).summary()}" for x in c["claims"]]
+    lines += [""] + [sec.rstrip() + "\n" for sec in sections]
     pictures = ["map.png", "winning_region.png", "reach.png"]
     pictures += [f"{label}.gif" for label in s["simulation"]]
+    for stage in ("explanation", "refinement"):
+        pictures += [Path(p).name for p in (s.get(stage) or {}).get("pictures", [])]
     lines += ["", f"total {s['seconds']:.1f} s; pictures: {', '.join(pictures)}"]
     return "\n".join(lines) + "\n"

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import MAPS
+from support import MAPS, ROOT
 
 SMALL = """
 map "{map}"
@@ -167,3 +167,48 @@ def test_a_large_games_solve_says_its_phases(tmp_path, monkeypatch, capsys, back
     lines = loud.err.splitlines()
     assert len(lines) == len(phases)
     assert all(p in line for p, line in zip(phases, lines, strict=True))
+
+
+def test_main_explains_an_unrealizable_spec_and_runs_on_its_refinement(tmp_path) -> None:
+    """make synth on an unrealizable spec: the explanation and the refinement in the summary
+    and the report, the original's compiled files kept apart, every later stage on the refined
+    spec it wrote (which solve reads back as realizable)."""
+    out = tmp_path / "ring"
+    p = synth("main", "--spec", "specs/tiny_ring.surv", "--out", str(out), "--steps", "5",
+              "--json", cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    assert s["original"]["realizable"] is False and s["original"]["spec"] == "specs/tiny_ring.surv"
+    assert s["explanation"]["realizable"] is False and s["explanation"]["least_k"] == 7
+    assert s["refinement"]["realizable"] is True and s["realizable"] is True
+    assert s["spec"] == s["refinement"]["spec"] == str(out / "refined.surv")
+    assert s["simulation"]["run"]["guard_violations"] == 0
+    for f in ("counterplay.png", "counterplay.gif", "refined.surv", "refine_blocks.png",
+              "original/tiny_ring.slugsin", "report.md", "run.gif"):
+        assert (out / f).is_file(), f
+    assert all(Path(f).parent == out / "original"
+               for f in s["original"]["compile"]["files"].values())
+    report = (out / "report.md").read_text()
+    assert "The spec as written is unrealizable" in report
+    assert "## Why the spec is unrealizable" in report and "## Refinement (CEGAR)" in report
+    again = synth("solve", str(out / "refined.surv"), "--json", cwd=ROOT)
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout)["realizable"] is True
+
+
+def test_main_says_why_an_unrealizable_spec_was_not_refined(tmp_path) -> None:
+    """Under the forbidden collision rule the theorem behind the refinement does not hold: the
+    job explains the spec, says the refinement was not run and why, and simulates nothing."""
+    text = (ROOT / "specs" / "tiny_ring.surv").read_text()
+    text = text.replace('"maps/tiny_ring.txt"', f'"{(MAPS / "tiny_ring.txt").as_posix()}"')
+    spec = tmp_path / "ring_forbidden.surv"
+    spec.write_text(text + "\ncollision forbidden\n")
+    out = tmp_path / "out"
+    p = synth("main", "--spec", str(spec), "--out", str(out), "--json", cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    assert s["realizable"] is False and "original" not in s and s["simulation"] == {}
+    assert s["explanation"]["realizable"] is False
+    assert s["refinement"]["realizable"] is None and "forbidden" in s["refinement"]["skipped"]
+    report = (out / "report.md").read_text()
+    assert "## Why the spec is unrealizable" in report and "Not run:" in report
