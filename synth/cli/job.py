@@ -67,6 +67,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     summary: dict = {"spec": args.spec, "map": str(problem.grid.source), "out": str(out.dest),
                      "locations": game.n, "values": game.n_values, "states": game.n_states,
                      "objective": problem.objective, "k": problem.k, "block": problem.block,
+                     "abstraction": problem.abstraction,
                      "build_seconds": sum(problem.seconds.values())}
 
     say(f"[2/6] compiling to slugs formats ({game.n_states:,} states)")
@@ -89,12 +90,13 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
                 files[key] = path.rename(out_dir / "original" / path.name)
             summary["compile"]["files"] = {k: str(out.final(v)) for k, v in files.items()}
             summary["original"] = {k: summary[k] for k in ("locations", "values", "states",
-                                                            "block", "compile")}
+                                                            "block", "abstraction", "compile")}
             summary["original"].update(spec=summary["spec"], realizable=False,
                                        winning_states=sol.winning_states, solve=backends)
             problem, game = refined, refined.game
             summary.update(spec=summary["refinement"]["spec"], locations=game.n,
-                           values=game.n_values, states=game.n_states, block=problem.block)
+                           values=game.n_values, states=game.n_states, block=problem.block,
+                           abstraction=problem.abstraction)
             say(f"[2/6] compiling the refined spec ({game.n_states:,} states)")
             t0 = time.perf_counter()
             files = compile_problem(problem).write(out_dir)

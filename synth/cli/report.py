@@ -28,7 +28,8 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
     lines = [f"# {s['spec']}", "",
              f"map {s['map']}, {s['locations']} locations, {s['states']:,} states, "
              f"objective {s['objective']} p_{s['k']}"
-             + (f", {s['block']}x{s['block']} blocks" if s["block"] else ""), ""]
+             + (f", {s['abstraction']}" if s.get("abstraction", "none") != "none"
+                else ""), ""]
     o = s.get("original")
     if o is not None:
         lines += [f"**The spec as written is unrealizable** (`{o['spec']}`: {o['locations']:,} "
