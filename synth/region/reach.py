@@ -105,6 +105,16 @@ def env_image(game: BeliefGame, agents: np.ndarray, values: np.ndarray) -> np.nd
     return np.flatnonzero(out)
 
 
+def _moves_from(moves, locations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(src, dst)``: every move of the CSR relation ``moves`` out of ``locations``, grouped by
+    source in the order of ``locations``."""
+    starts, stops = moves.indptr[locations], moves.indptr[locations + 1]
+    lengths = stops - starts
+    offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+    dst = moves.indices[offsets + np.arange(int(lengths.sum()))].astype(np.int64)
+    return np.repeat(locations, lengths), dst
+
+
 def maximal_reach_set(game: BeliefGame, winning: WinningRegion | np.ndarray, agent: int,
                       value: int, max_depth: int | None = None, mode: str = "paper") -> ReachSet:
     """R*(l_a, b) over the winning region ``winning`` (a :class:`WinningRegion`, or W as an
@@ -126,16 +136,14 @@ def maximal_reach_set(game: BeliefGame, winning: WinningRegion | np.ndarray, age
     max_depth = max_depth or game.n + 1
     for _ in range(max_depth):
         S_next = env_image(game, R, S)
-        cand = np.unique(np.concatenate([am.indices[am.indptr[x] : am.indptr[x + 1]]
-                                         for x in R.tolist()]))
+        src, dst = _moves_from(am, R)  # every agent move out of R^(j-1), R ascending
+        cand = np.unique(dst)
         ok_for_all = np.zeros(game.n, dtype=bool)
         ok_for_all[cand] = winning.winning_for_all(S_next, among=cand)
-        parent: dict[int, int] = {}
-        for loc in R.tolist():  # one pass over R^(j-1): the first parent found is kept
-            succ = am.indices[am.indptr[loc] : am.indptr[loc + 1]]
-            for nxt in succ[ok_for_all[succ]].tolist():
-                parent.setdefault(nxt, loc)
-        R_next = np.array(sorted(parent), dtype=np.int64)
+        keep = ok_for_all[dst]
+        # each successor's parent: its first source in R's order (the smallest location)
+        R_next, first = np.unique(dst[keep], return_index=True)
+        parent = dict(zip(R_next.tolist(), src[keep][first].tolist(), strict=True))
         if len(R_next) == 0:
             break
         if layers and np.array_equal(R_next, R) and np.array_equal(S_next, S):

@@ -132,10 +132,15 @@ class SymbolicRegion:
                 out &= self._rows[u][rows]
             if known:
                 nodes = nodes[~np.isin(nodes, known)]
-            for i in range(0, len(nodes), 256):
-                out &= rows_at(self._ev, self.codes, nodes[i:i + 256], rows).all(axis=0)
-                if not out.any():
-                    break
+            # the rest in growing chunks, each walked only at the rows still winning for all
+            alive = np.flatnonzero(out)
+            i, chunk = 0, 8
+            while i < len(nodes) and len(alive):
+                ok = rows_at(self._ev, self.codes, nodes[i:i + chunk], rows[alive]).all(axis=0)
+                alive = alive[ok]
+                i, chunk = i + chunk, min(2 * chunk, 256)
+            out[:] = False
+            out[alive] = True
             return out
         out = np.ones(len(rows), dtype=bool)
         for v in values.tolist():
