@@ -163,12 +163,13 @@ int main(int argc, char **argv) {
         if (!cacheGiven) {
             // Operator caches: BuDDy's follow the node table (one entry per cacheRatio
             // nodes); a minimum sized by the input keeps them warm while the table is small.
-            // Big inputs (the compiled surveillance games) get 4 entries per formula node,
+            // Big inputs (the compiled surveillance games) get 2 entries per formula node,
             // up to 16 M: their fixpoint rounds repeat most of the previous round's
             // subproblems, which only a cache of that size still holds (the time of the
-            // 128 x 128 stand-in halves from 2 M to 16 M entries; docs/native-solver.md).
+            // 128 x 128 stand-in halves from 2 M to 16 M entries; at block 2, 2 entries per
+            // node solve as fast as 4 in 450 MB instead of 790; docs/native-solver.md).
             long small = std::max(1L << 14, std::min(32 * formulaNodes, 1L << 18));
-            long big = std::min(4 * formulaNodes, 1L << 24);
+            long big = std::min(2 * formulaNodes, 1L << 24);
             long c = std::max(small, big);
             // BuDDy keeps six caches of 24-byte entries: at most a quarter of a memory limit.
             if (lim.memoryMB > 0) c = std::min(c, std::max(1L << 14, lim.memoryMB * (1L << 20) / 4 / 144));
