@@ -63,6 +63,8 @@ def build(task: PointTask):
         ref = refine(problem)
         problem = ref.problem
         problem.seconds["refine"] = ref.seconds
+        # what the table says of the loop: its rounds and why it stopped
+        problem.refinement = {"refine_rounds": len(ref.rounds), "refine_stopped": ref.stopped}
     return problem
 
 
@@ -86,6 +88,7 @@ def problem_figures(problem) -> dict:
         "locations": game.n, "values": game.n_values, "beliefs": game.n_values - game.n,
         "states": game.n_states,
         "build_seconds": sum(problem.seconds.values()),
+        **getattr(problem, "refinement", {}),
     }
 
 

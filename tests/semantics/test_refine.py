@@ -314,6 +314,7 @@ def test_a_sweep_point_with_the_refined_abstraction():
     assert figures["block"] == "refined" and figures["realizable"] is True
     assert figures["locations"] == ref.problem.game.n
     assert figures["winning_states"] == ref.solution.winning_states
+    assert figures["refine_rounds"] == len(ref.rounds) and figures["refine_stopped"] == ref.stopped
     assert figures["check_violations"] == 0 and figures["check_sampled"] == 0
 
 
