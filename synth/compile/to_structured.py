@@ -207,8 +207,7 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
             return None if nv > n else []
         lines = []
         for v in range(nv):
-            succ_b = np.array([int(x[-1]) if len(x) and x[-1] >= n else -1
-                               for x in (game.env_successors(a, v) for a in range(n))])
+            succ_b = game.belief_successors(v)
             for b in np.unique(succ_b):
                 where = w.cells(A, enc.agent_code[succ_b == b], rng_a)
                 rhs = seen_tp if b < 0 else f"{seen_tp} | {w.cell(Tp, enc.value_code[b])}"

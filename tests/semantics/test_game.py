@@ -110,6 +110,10 @@ def test_environment_successors_follow_the_observation_rule(seed, h, w, va, vt, 
     if csr:
         assert len(game.env_ptr) == game.n_states + 1  # build the CSR first
     tm = arena.target_moves
+    for v in range(game.n_values):  # every location's belief successor at once
+        want = [int(x[-1]) if len(x) and x[-1] >= game.n else -1
+                for x in (game.env_successors(a, v) for a in range(game.n))]
+        assert alone.belief_successors(v).tolist() == want
     for a in range(game.n):
         for v in range(game.n_values):
             succ = game.env_successors(a, v)
