@@ -211,16 +211,9 @@ def least_bound(problem: Problem, which: str, spec_realizable: bool, deadline: f
             return None, "none", (cands[-1], None)
         lo, hi = -1, len(cands) - 1
         probe = 0
-    if 0 <= probe < hi:
-        ok = realizable(cands[probe])
-        if ok is None:
-            return None, "unfinished", _bounds(cands, lo, hi, k0, spec_realizable)
-        if ok:
-            hi = probe
-        else:
-            lo = probe
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
+    while hi - lo > 1:  # the first step tests the probe (the likeliest answer's neighbour)
+        mid = probe if lo < probe < hi else (lo + hi) // 2
+        probe = -2
         ok = realizable(cands[mid])
         if ok is None:
             return None, "unfinished", _bounds(cands, lo, hi, k0, spec_realizable)
