@@ -56,7 +56,6 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     from synth.cli.reach import reach_json
     from synth.cli.report import report_markdown
     from synth.cli.simulate import render_simulation, simulate_problem
-    from synth.compile import compile_problem
     from synth.model.grid import atomic_write_bytes
     from synth.region.reach import maximal_reach_set
     from synth.region.winning import as_region
@@ -65,18 +64,11 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     out_dir = out.path
     game = problem.game
     summary: dict = {"spec": args.spec, "map": str(problem.grid.source), "out": str(out.dest),
-                     "locations": game.n, "values": game.n_values, "states": game.n_states,
-                     "objective": problem.objective, "k": problem.k, "block": problem.block,
-                     "abstraction": problem.abstraction,
+                     **_game_figures(problem), "objective": problem.objective, "k": problem.k,
                      "build_seconds": sum(problem.seconds.values())}
 
     say(f"[2/6] compiling to slugs formats ({game.n_states:,} states)")
-    t0 = time.perf_counter()
-    compiled = compile_problem(problem)
-    files = compiled.write(out_dir)
-    summary["compile"] = {"seconds": time.perf_counter() - t0,
-                          "files": {k: str(out.final(v)) for k, v in files.items()},
-                          "bytes": {k: v.stat().st_size for k, v in files.items()}}
+    files, summary["compile"] = _compile(problem, out)
 
     say("[3/6] solving (explicit oracle and native solver, compared state by state, where "
         "the explicit solver fits)")
@@ -94,15 +86,9 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
             summary["original"].update(spec=summary["spec"], realizable=False,
                                        winning_states=sol.winning_states, solve=backends)
             problem, game = refined, refined.game
-            summary.update(spec=summary["refinement"]["spec"], locations=game.n,
-                           values=game.n_values, states=game.n_states, block=problem.block,
-                           abstraction=problem.abstraction)
+            summary.update(spec=summary["refinement"]["spec"], **_game_figures(problem))
             say(f"[2/6] compiling the refined spec ({game.n_states:,} states)")
-            t0 = time.perf_counter()
-            files = compile_problem(problem).write(out_dir)
-            summary["compile"] = {"seconds": time.perf_counter() - t0,
-                                  "files": {k: str(out.final(v)) for k, v in files.items()},
-                                  "bytes": {k: v.stat().st_size for k, v in files.items()}}
+            files, summary["compile"] = _compile(problem, out)
             say("[3/6] solving the refined spec")
             sol, backends = solve_all(problem, None)
     summary["solve"] = backends
@@ -158,6 +144,24 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     failed = (chk["sound"] is False) or (not chk["backends_agree"]) or any(
         r["guard_violations"] for r in runs.values())
     return EXIT_CHECK_FAILED if failed else EXIT_OK
+
+
+def _game_figures(problem) -> dict:
+    """The summary's description of the game the job runs on."""
+    game = problem.game
+    return {"locations": game.n, "values": game.n_values, "states": game.n_states,
+            "block": problem.block, "abstraction": problem.abstraction}
+
+
+def _compile(problem, out) -> tuple[dict, dict]:
+    """The problem's slugs files written into the job's folder, and the summary's entry."""
+    from synth.compile import compile_problem
+
+    t0 = time.perf_counter()
+    files = compile_problem(problem).write(out.path)
+    return files, {"seconds": time.perf_counter() - t0,
+                   "files": {k: str(out.final(v)) for k, v in files.items()},
+                   "bytes": {k: v.stat().st_size for k, v in files.items()}}
 
 
 def _explain_and_refine(problem, out, summary: dict, sections: list[str]):
