@@ -129,18 +129,20 @@ class BeliefGame:
         mask = int(np.bitwise_or.reduce(_region_bits(self.regions[hidden])))
         return np.append(seen, self.value_of_mask(mask)).astype(np.int64)
 
-    def belief_successors(self, value: int) -> np.ndarray:
-        """For every agent location l, the belief successor of (l, value): the value of
-        alpha(succ_t(gamma(value)) minus V(l)), or -1 where every successor is seen; the last
-        element of :meth:`env_successors` where it is a belief, for all l at once."""
+    def belief_successors(self, value: int, agents: np.ndarray | None = None) -> np.ndarray:
+        """For every agent location l (of ``agents``, default all), the belief successor of
+        (l, value): the value of alpha(succ_t(gamma(value)) minus V(l)), or -1 where every
+        successor is seen; the last element of :meth:`env_successors` where it is a belief,
+        for all l at once."""
         T = np.flatnonzero(self.target_successors(value))
-        hidden = ~self.arena.vis[:, T]
+        agents = np.arange(self.n) if agents is None else np.asarray(agents, dtype=np.int64)
+        hidden = ~self.arena.vis[np.ix_(agents, T)]
         bits = _region_bits(self.regions[T])
-        masks = np.zeros(self.n, dtype=np.uint64)
+        masks = np.zeros(len(agents), dtype=np.uint64)
         for q_bit in np.unique(bits).tolist():
             cols = bits == np.uint64(q_bit)
             masks |= np.where(hidden[:, cols].any(axis=1), np.uint64(q_bit), np.uint64(0))
-        out = np.full(self.n, -1, dtype=np.int64)
+        out = np.full(len(agents), -1, dtype=np.int64)
         for m in np.unique(masks).tolist():
             if m:
                 out[masks == np.uint64(m)] = self.value_of_mask(int(m))

@@ -83,35 +83,32 @@ def env_image(game: BeliefGame, agents: np.ndarray, values: np.ndarray) -> np.nd
     out = np.zeros(game.n_values, dtype=bool)
     if "env_ptr" in game.__dict__:
         states = (agents[:, None] * game.n_values + values[None, :]).ravel()
-        starts, stops = game.env_ptr[states], game.env_ptr[states + 1]
-        lengths = stops - starts
-        idx = np.repeat(starts - np.cumsum(lengths) + lengths, lengths) + np.arange(lengths.sum())
-        out[game.env_succ[idx]] = True
+        _, succ = _csr_rows(game.env_ptr, game.env_succ, states)
+        out[succ] = True
         return np.flatnonzero(out)
     vis = game.arena.vis[agents]
-    bits = np.left_shift(np.uint64(1), game.regions.astype(np.uint64))
     for s in values.tolist():
         cells = np.flatnonzero(game.target_successors(s))
-        seen = vis[:, cells]
-        out[cells[seen.any(axis=0)]] = True
-        hidden = ~seen
-        masks = np.zeros(len(agents), dtype=np.uint64)
-        for q_bit in np.unique(bits[cells]):
-            cols = bits[cells] == q_bit
-            masks |= np.where(hidden[:, cols].any(axis=1), q_bit, np.uint64(0))
-        for m in np.unique(masks).tolist():
-            if m:
-                out[game.value_of_mask(int(m))] = True
+        out[cells[vis[:, cells].any(axis=0)]] = True
+        beliefs = game.belief_successors(s, agents)
+        out[beliefs[beliefs >= 0]] = True
     return np.flatnonzero(out)
+
+
+def _csr_rows(indptr: np.ndarray, indices: np.ndarray, rows: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """``(lengths, entries)``: the entries of the CSR rows ``rows`` one after the other, in the
+    order of ``rows``, and how many each row has."""
+    starts, stops = indptr[rows], indptr[rows + 1]
+    lengths = stops - starts
+    offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+    return lengths, indices[offsets + np.arange(int(lengths.sum()))].astype(np.int64)
 
 
 def _moves_from(moves, locations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(src, dst)``: every move of the CSR relation ``moves`` out of ``locations``, grouped by
     source in the order of ``locations``."""
-    starts, stops = moves.indptr[locations], moves.indptr[locations + 1]
-    lengths = stops - starts
-    offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
-    dst = moves.indices[offsets + np.arange(int(lengths.sum()))].astype(np.int64)
+    lengths, dst = _csr_rows(moves.indptr, moves.indices, locations)
     return np.repeat(locations, lengths), dst
 
 
