@@ -165,6 +165,25 @@ class BeliefGame:
             hit = cache[value] = out
         return hit
 
+    def successor_regions(self, value: int) -> int:
+        """alpha(succ_t(gamma(value))) as a region mask: the regions the target may be in after
+        one move from ``value``.  Every belief successor of (l, value), for any l, has a mask
+        that is a nonempty submask of it (paper section IV-A: the hidden part of succ_t lies
+        in succ_t)."""
+        if value < self.n:
+            masks = self.__dict__.get("_successor_regions")
+            if masks is None:
+                tm = self.arena.target_moves
+                bits = _region_bits(self.regions)[tm.indices]
+                masks = np.zeros(self.n, dtype=np.uint64)
+                rows = np.flatnonzero(np.diff(tm.indptr) > 0)
+                if len(rows):
+                    masks[rows] = np.bitwise_or.reduceat(bits, tm.indptr[rows])
+                self.__dict__["_successor_regions"] = masks
+            return int(masks[value])
+        T = self.target_successors(value)
+        return int(np.bitwise_or.reduce(_region_bits(self.regions[T]))) if T.any() else 0
+
     # arrays that grow with the states, built on first use -----------------------------------
     @cached_property
     def _environment(self) -> tuple[np.ndarray, np.ndarray]:

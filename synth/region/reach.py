@@ -75,9 +75,11 @@ class ReachSet:
 
 def env_image(game: BeliefGame, agents: np.ndarray, values: np.ndarray) -> np.ndarray:
     """The set of successor values of all states (l, s), l in ``agents``, s in ``values``
-    (ascending).  From the IR's CSR arrays when they are built; otherwise straight from the
-    rule, per value s: T = succ_t(gamma(s)); every c' in T seen from some l is a successor, and
-    each l's hidden part alpha(T minus V(l)) its belief successor."""
+    (ascending).  From the IR's CSR arrays when they are built; otherwise from the rule, for all
+    states at once: with T = U_s succ_t(gamma(s)) (the target's image), a cell c' of T is a
+    successor iff some l sees it, and each (l, s)'s hidden part alpha(succ_t(gamma(s)) minus
+    V(l)) is a belief successor.  Only an agent that misses a cell of T hides anything, since
+    succ_t(gamma(s)) lies in T for every s."""
     agents = np.asarray(agents, dtype=np.int64)
     values = np.asarray(values, dtype=np.int64)
     out = np.zeros(game.n_values, dtype=bool)
@@ -86,13 +88,46 @@ def env_image(game: BeliefGame, agents: np.ndarray, values: np.ndarray) -> np.nd
         _, succ = _csr_rows(game.env_ptr, game.env_succ, states)
         out[succ] = True
         return np.flatnonzero(out)
-    vis = game.arena.vis[agents]
-    for s in values.tolist():
-        cells = np.flatnonzero(game.target_successors(s))
-        out[cells[vis[:, cells].any(axis=0)]] = True
-        beliefs = game.belief_successors(s, agents)
-        out[beliefs[beliefs >= 0]] = True
+    tm = game.arena.target_moves
+    image = np.zeros(game.n, dtype=bool)
+    image[_csr_rows(tm.indptr, tm.indices, values[values < game.n])[1]] = True
+    for b in values[values >= game.n].tolist():
+        image |= game.target_successors(b)
+    image = np.flatnonzero(image)
+    sees = game.arena.vis[np.ix_(agents, image)]
+    out[image[sees.any(axis=0)]] = True
+    leaky = agents[~sees.all(axis=1)]
+    if len(leaky):
+        out[_belief_image(game, leaky, values)] = True
     return np.flatnonzero(out)
+
+
+def _belief_image(game: BeliefGame, agents: np.ndarray, values: np.ndarray) -> list[int]:
+    """The belief successors of the states (l, s), l in ``agents``, s in ``values``.  A value s
+    is skipped once every belief whose mask is a nonempty submask of alpha(succ_t(gamma(s)))
+    (the only ones it can produce) has been found."""
+    found: set[int] = set()
+    possible: dict[int, set[int]] = {}
+    for s in values.tolist():
+        mask = game.successor_regions(s)
+        can = possible.get(mask)
+        if can is None:
+            can = possible[mask] = {v for v in map(game.value_of_mask, _submasks(mask))
+                                    if v >= 0}
+        if can <= found:
+            continue
+        beliefs = game.belief_successors(s, agents)
+        found.update(np.unique(beliefs[beliefs >= 0]).tolist())
+    return sorted(found)
+
+
+def _submasks(mask: int) -> list[int]:
+    """The nonempty submasks of ``mask``."""
+    out, sub = [], mask
+    while sub:
+        out.append(sub)
+        sub = (sub - 1) & mask
+    return out
 
 
 def _csr_rows(indptr: np.ndarray, indices: np.ndarray, rows: np.ndarray
@@ -105,11 +140,14 @@ def _csr_rows(indptr: np.ndarray, indices: np.ndarray, rows: np.ndarray
     return lengths, indices[offsets + np.arange(int(lengths.sum()))].astype(np.int64)
 
 
-def _moves_from(moves, locations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(src, dst)``: every move of the CSR relation ``moves`` out of ``locations``, grouped by
-    source in the order of ``locations``."""
-    lengths, dst = _csr_rows(moves.indptr, moves.indices, locations)
-    return np.repeat(locations, lengths), dst
+def _successors(moves, locations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(succ, parent)``: every location one move of the CSR relation ``moves`` away from
+    ``locations`` (ascending), and for each its smallest source among ``locations``."""
+    sub = moves[locations].tocsc()  # column d: the positions in ``locations`` that reach d
+    sub.sort_indices()
+    counts = np.diff(sub.indptr)
+    succ = np.flatnonzero(counts)
+    return succ, np.asarray(locations, dtype=np.int64)[sub.indices[sub.indptr[succ]]]
 
 
 def maximal_reach_set(game: BeliefGame, winning: WinningRegion | np.ndarray, agent: int,
@@ -133,14 +171,10 @@ def maximal_reach_set(game: BeliefGame, winning: WinningRegion | np.ndarray, age
     max_depth = max_depth or game.n + 1
     for _ in range(max_depth):
         S_next = env_image(game, R, S)
-        src, dst = _moves_from(am, R)  # every agent move out of R^(j-1), R ascending
-        cand = np.unique(dst)
-        ok_for_all = np.zeros(game.n, dtype=bool)
-        ok_for_all[cand] = winning.winning_for_all(S_next, among=cand)
-        keep = ok_for_all[dst]
-        # each successor's parent: its first source in R's order (the smallest location)
-        R_next, first = np.unique(dst[keep], return_index=True)
-        parent = dict(zip(R_next.tolist(), src[keep][first].tolist(), strict=True))
+        cand, first = _successors(am, R)
+        ok = winning.winning_for_all(S_next, among=cand)
+        R_next = cand[ok]
+        parent = dict(zip(R_next.tolist(), first[ok].tolist(), strict=True))
         if len(R_next) == 0:
             break
         if layers and np.array_equal(R_next, R) and np.array_equal(S_next, S):

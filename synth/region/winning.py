@@ -21,13 +21,13 @@ from __future__ import annotations
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from dd import cudd
 
 from synth.slugs.decode import (
     Codes,
     Evaluator,
     column_cofactors,
     columns_on_top,
-    rows_at,
     rows_of,
 )
 
@@ -91,6 +91,10 @@ class SymbolicRegion:
         self._on_top = columns_on_top(bdd, codes)
         self._columns: dict[int, np.ndarray] = {}  # value -> its column
         self._rows: dict[int, np.ndarray] = {}  # cofactor node -> its rows (values share them)
+        self._col_bits = [v.bit(j) for v in codes.col_vars for j in range(v.nbits)]
+        self._cubes: dict[int, object] = {}  # value -> the cube of its code
+        self._col_code_bits: np.ndarray | None = None  # (n_values, column bits)
+        self._last_set: tuple[np.ndarray | None, object] = (None, bdd.false)
 
     def _points(self, agents: np.ndarray, values: np.ndarray) -> list[np.ndarray]:
         rc = self.codes.row_codes[agents]
@@ -119,34 +123,45 @@ class SymbolicRegion:
 
     def winning_for_all(self, values: np.ndarray, among: np.ndarray | None = None
                         ) -> np.ndarray:
+        """One BDD operation for all ``values`` at once: with V the set of their codes,
+
+            A(l) = forall t. (V(t) -> f(l, t))
+
+        (CUDD's fused or-forall on ~V and f), a function of the row bits alone, then evaluated
+        at the rows asked for."""
         values = np.asarray(values, dtype=np.int64)
         rows = np.arange(self.n) if among is None else np.asarray(among, dtype=np.int64)
-        if self._on_top:  # each distinct cofactor once, at the rows asked for only
-            nodes = np.unique(column_cofactors(self._ev, self.codes, values))
-            if (nodes == 1).any():  # some value's column is FALSE
-                return np.zeros(len(rows), dtype=bool)
-            nodes = nodes[nodes != 0]
-            out = np.ones(len(rows), dtype=bool)
-            known = [u for u in nodes.tolist() if u in self._rows]
-            for u in known:  # cofactors whose rows a column query already evaluated
-                out &= self._rows[u][rows]
-            if known:
-                nodes = nodes[~np.isin(nodes, known)]
-            # the rest in growing chunks, each walked only at the rows still winning for all
-            alive = np.flatnonzero(out)
-            i, chunk = 0, 8
-            while i < len(nodes) and len(alive):
-                ok = rows_at(self._ev, self.codes, nodes[i:i + chunk], rows[alive]).all(axis=0)
-                alive = alive[ok]
-                i, chunk = i + chunk, min(2 * chunk, 256)
-            out[:] = False
-            out[alive] = True
-            return out
-        out = np.ones(len(rows), dtype=bool)
-        for v in values.tolist():
-            col = self.column(int(v))
-            out &= col if among is None else col[np.asarray(among, dtype=np.int64)]
-        return out
+        if len(values) == 0:
+            return np.ones(len(rows), dtype=bool)
+        for_all = cudd.or_forall(~self._value_set(values), self.f, self._col_bits)
+        if for_all == self.bdd.false or for_all == self.bdd.true:
+            return np.full(len(rows), for_all == self.bdd.true)
+        ev = Evaluator(self.bdd, for_all, list(self.codes.row_vars))
+        rc = self.codes.row_codes[rows]
+        return ev([rc[:, g] for g in range(rc.shape[1])])
+
+    def _value_set(self, values: np.ndarray):
+        """The BDD of the codes of ``values`` (over the column bits): the union of one cube per
+        value (each built once), grown from the last set asked for when it is a subset (R*'s
+        knowledge sets mostly grow from one layer to the next)."""
+        last_values, last_set = self._last_set
+        if last_values is not None and len(last_values) <= len(values) and \
+                np.isin(last_values, values).all():
+            new, union = values[~np.isin(values, last_values)], last_set
+        else:
+            new, union = values, self.bdd.false
+        if self._col_code_bits is None:
+            self._col_code_bits = np.concatenate(
+                [(self.codes.col_codes[:, [g]] - var.lo) >> np.arange(var.nbits) & 1
+                 for g, var in enumerate(self.codes.col_vars)], axis=1).astype(bool)
+        for v in new.tolist():
+            cube = self._cubes.get(v)
+            if cube is None:
+                point = dict(zip(self._col_bits, self._col_code_bits[v].tolist(), strict=True))
+                cube = self._cubes[v] = self.bdd.cube(point)
+            union |= cube
+        self._last_set = (values.copy(), union)
+        return union
 
     def count(self) -> int:
         g = self.f & self.valid

@@ -146,22 +146,6 @@ def column_cofactors(ev: Evaluator, codes: Codes, columns: np.ndarray | None = N
     return ev._walk(zeros_r + [cc[:, g] for g in range(cc.shape[1])], only=only)
 
 
-def rows_at(ev: Evaluator, codes: Codes, nodes: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Cofactors ``nodes`` (over the row bits) evaluated at ``rows``, one vectorised walk: a
-    (len(nodes), len(rows)) boolean matrix."""
-    nodes = np.asarray(nodes, dtype=np.int64)
-    rows = np.asarray(rows, dtype=np.int64)
-    rc = np.asarray(codes.row_codes)[rows]
-    k, m = len(nodes), len(rows)
-    if k == 0 or m == 0:
-        return np.zeros((k, m), dtype=bool)
-    tiled = np.tile(rc, (k, 1))
-    zeros_c = [np.zeros(k * m, dtype=np.int64)] * len(codes.col_vars)
-    start = np.repeat(nodes, m)
-    got = ev._walk([tiled[:, g] for g in range(tiled.shape[1])] + zeros_c, start=start)
-    return (got == 0).reshape(k, m)
-
-
 def rows_of(ev: Evaluator, codes: Codes, node: int) -> np.ndarray:
     """A cofactor (a node over the row bits) evaluated at every row."""
     rc = np.asarray(codes.row_codes)

@@ -91,3 +91,40 @@ def test_env_image_from_the_rule_equals_the_csr(seed, h, w, vt, regions):
                             replace=False)
         assert np.array_equal(env_image(lazy, agents, values), env_image(full, agents, values))
     assert "env_ptr" not in lazy.__dict__
+
+
+@settings(max_examples=15)
+@given(st.integers(0, 10_000), st.integers(3, 6), st.integers(3, 6), st.integers(1, 3),
+       st.integers(1, 2), st.integers(1, 4))
+def test_layers_and_parents_follow_the_recursion(seed, h, w, va, vt, regions):
+    """The paper-mode layers, knowledge sets and parents equal the recursion of the module
+    docstring written out with Python sets, one state at a time (the parent of l' being the
+    smallest l of R^(j-1) with a move to l')."""
+    grid = random_grid(seed, h, w)
+    arena = grid_arena(grid, va, vt)
+    game = build_game(arena, k=1, agent_start=0, target_start=0,
+                      regions=block_regions(arena, regions, 1))
+    W = solve(game).winning
+    rng = np.random.default_rng(seed)
+    states = np.argwhere(W)
+    for i in rng.choice(len(states), size=min(4, len(states)), replace=False):
+        a, v = map(int, states[i])
+        got = maximal_reach_set(game, W, a, v)
+        R, S = [a], {v}
+        depth = game.n + 1  # the layers R^1 .. R^(n+1) at most
+        for j in range(1, game.n + 2):
+            S_next = {int(x) for l in R for s in S for x in game.env_successors(l, s)}
+            parent = {}
+            for l in R:  # ascending
+                for l2 in game.agent_successors(l).tolist():
+                    if l2 not in parent and all(W[l2, s] for s in S_next):
+                        parent[l2] = l
+            R_next = sorted(parent)
+            if not R_next or (j > 1 and R_next == R and S_next == S):
+                depth = j - 1
+                break
+            assert got.layers[j - 1].tolist() == R_next
+            assert got.knowledge[j - 1].tolist() == sorted(S_next)
+            assert got.parent[j] == parent
+            R, S = R_next, S_next
+        assert got.depth == depth

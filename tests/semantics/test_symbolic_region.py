@@ -51,16 +51,21 @@ def test_symbolic_queries_equal_the_explicit_matrix(seed, h, w, va, partition, o
     assert np.allclose(sym.share_seen(), dense.share_seen())
 
     def queries_agree() -> None:
-        for _ in range(5):
-            values = rng.choice(game.n_values, size=int(rng.integers(1, 4)), replace=False)
+        # value sets that grow (the BDD of the set is extended), shrink and jump (rebuilt)
+        grown = rng.choice(game.n_values, size=min(game.n_values, 6), replace=False)
+        sizes = [1, 2, 4, 6, 3, 1] + [int(rng.integers(1, game.n_values + 1)) for _ in range(3)]
+        for i, size in enumerate(sizes):
+            values = (grown[:size] if i < 6 else
+                      rng.choice(game.n_values, size=size, replace=False))
             among = rng.choice(game.n, size=int(rng.integers(1, game.n + 1)), replace=False)
             assert np.array_equal(sym.winning_for_all(values, among),
                                   dense.winning_for_all(values, among))
+        assert np.array_equal(sym.winning_for_all(grown), dense.winning_for_all(grown))
 
-    queries_agree()  # before any column is known: every cofactor walked at the rows asked
+    queries_agree()
     for v in range(game.n_values):
         assert np.array_equal(sym.column(v), dense.column(v))
-    queries_agree()  # after: the cofactors' rows come from the columns' cache
+    queries_agree()  # the columns' caches do not change the answers
     states = np.argwhere(explicit.winning)
     picks = rng.choice(len(states), size=min(4, len(states)), replace=False) if len(states) else []
     for i in picks:
@@ -69,6 +74,8 @@ def test_symbolic_queries_equal_the_explicit_matrix(seed, h, w, va, partition, o
         r1 = maximal_reach_set(game, sym, loc, v)
         r2 = maximal_reach_set(game, dense, loc, v)
         assert np.array_equal(r1.cells, r2.cells)
+        assert all(np.array_equal(x, y) for x, y in zip(r1.layers, r2.layers, strict=True))
+        assert r1.parent == r2.parent
     sol, rsol = explicit.solution, native.solution
     assert rsol.realizable == sol.realizable and rsol.winning_states == sol.winning_states
     assert rsol.has_strategy == (objective == "G")
