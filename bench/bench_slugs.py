@@ -6,6 +6,8 @@
     .venv/bin/python bench/bench_slugs.py --no-corpus --families large --static-timeout 0
     .venv/bin/python bench/bench_slugs.py --spec out/x/x.slugsin --config mono=--monolithic
     .venv/bin/python bench/bench_slugs.py --benchmarks --repeat 5 --static-timeout 0
+    .venv/bin/python bench/bench_slugs.py --no-corpus --families large --static-timeout 0 \\
+        --config verdict=--verdictOnly           # + the verdict alone (W not needed)
     SLUGS=/path/to/upstream/slugs .venv/bin/python bench/bench_slugs.py --upstream
 
 Sources: the shared corpus (``../shared/corpus/slugs-examples``, expected.json: verdicts,
@@ -20,7 +22,9 @@ machine; with ``--repeat N`` each column runs N times, the columns interleaved s
 change of load hits them alike, and the median is shown; ``>T`` when it ran past the time
 limit), whether every column found the same verdict and counts, the number of reorderings,
 upstream seconds (recorded, or measured with ``--upstream``) and the ratio default /
-upstream.  A last table gives per-family medians and the goal counts.  Progress on stderr.
+upstream.  A column run with ``--verdictOnly`` may stop before W is known: its counts are null,
+``check`` then says ``ok (verdict)`` and ``same`` compares what both runs computed.  A last
+table gives per-family medians and the goal counts.  Progress on stderr.
 A benchmark, not a test: nothing here asserts times.
 """
 
@@ -147,16 +151,24 @@ def check(item: Item, r: dict) -> str:
     if e is None or "realizable" not in r:
         return "-"
     good = r["realizable"] == e["realizable_default"]
+    unknown = False  # counts null: --verdictOnly stopped before W was computed
     for key in ("winning_all_encodings", "winning_valid_range"):
         if key in e:
-            good = good and r[key] == e[key]
-    return "ok" if good else "MISMATCH"
+            if r.get(key) is None:
+                unknown = True
+            else:
+                good = good and r[key] == e[key]
+    if not good:
+        return "MISMATCH"
+    return "ok (verdict)" if unknown else "ok"
 
 
 def same(a: dict, b: dict) -> str:
     if "realizable" not in a or "realizable" not in b:
         return "-"
     keys = ("realizable", "winning_all_encodings", "winning_valid_range")
+    # a count is compared only where both runs computed it (null: --verdictOnly stopped early)
+    keys = [k for k in keys if a.get(k) is not None and b.get(k) is not None]
     return "same" if all(a[k] == b[k] for k in keys) else "DIFF"
 
 

@@ -37,11 +37,15 @@ SECTION_ATOMS = {
 
 # Solver levers: the defaults (partitioned relations, dynamic reordering) and each way off
 # them: no recycling, frontier sets, Jacobi rounds, the monolithic relations, clusters of
-# one conjunct each and one cluster of all, the static order and sifting from 64 nodes on.
+# one conjunct each and one cluster of all, the static order and sifting from 64 nodes on;
+# the verdict-only stop (also with Jacobi rounds and without recycling) and the full fixpoint
+# (the plain runs below stop at the verdict by default).
 OPTION_SETS = [[], ["--noRecycling"], ["--frontier", "--jacobi"], ["--frontier"],
                ["--monolithic"], ["--clusterNodes", "0"], ["--clusterNodes", "1000000"],
                ["--staticOrder"], ["--reorderFirst", "64"],
-               ["--monolithic", "--staticOrder", "--frontier"]]
+               ["--monolithic", "--staticOrder", "--frontier"],
+               ["--verdictOnly"], ["--verdictOnly", "--jacobi", "--noRecycling"],
+               ["--fullFixpoint"]]
 
 
 @st.composite
@@ -174,21 +178,27 @@ def check(slugs: Path, tmp: Path, case, options: list[str]) -> None:
     f = tmp / "r.slugsin"
     f.write_text(text)
     wfile = tmp / "w.dddmp"
-    p = subprocess.run([str(slugs), "--nodes", "10000", "--json", "--winning-region", str(wfile),
-                        *options, str(f)], capture_output=True, text=True, timeout=30)
+    verdict_only = "--verdictOnly" in options  # W not written: it may stop before W is known
+    out = [] if verdict_only else ["--winning-region", str(wfile)]
+    p = subprocess.run([str(slugs), "--nodes", "10000", "--json", *out, *options, str(f)],
+                       capture_output=True, text=True, timeout=30)
     assert p.returncode == 0, p.stderr + text
     summary = json.loads(p.stdout.strip().splitlines()[-1])
     assert summary["realizable"] == default, text
-    assert summary["winning_all_encodings"] == len(w_exp), text
-    bdd, w, header = load_dddmp(wfile)
-    assert sorted(header) == sorted(names)
-    for v in itertools.product([False, True], repeat=len(names)):
-        member = bdd.let(dict(zip(names, v, strict=True)), w) == bdd.true
-        assert member == (v in w_exp), (text, v)
-    r = subprocess.run([str(slugs), "--nodes", "10000", "--sysInitRoboticsSemantics", *options,
-                        str(f)], capture_output=True, text=True, timeout=30)
-    verdict = "realizable" if robotics else "unrealizable"
-    assert f"RESULT: Specification is {verdict}." in r.stderr, text
+    if verdict_only:
+        # stopped early only on an unrealizable verdict, and then no counts are claimed
+        assert summary["stopped_early"] == (summary["winning_all_encodings"] is None), text
+        assert not (summary["stopped_early"] and default), text
+        assert summary["winning_all_encodings"] in (None, len(w_exp)), text
+    else:
+        assert summary["winning_all_encodings"] == len(w_exp), text
+        check_region(wfile, w_exp, names, text)
+    for sem, want in (([], default), (["--sysInitRoboticsSemantics"], robotics)):
+        # plain runs (no output needs W: the verdict-only stop unless --fullFixpoint)
+        r = subprocess.run([str(slugs), "--nodes", "10000", *sem, *options, str(f)],
+                           capture_output=True, text=True, timeout=30)
+        verdict = "realizable" if want else "unrealizable"
+        assert f"RESULT: Specification is {verdict}." in r.stderr, (sem, text)
     # The dd.cudd fixpoint (upstream W recovery) on the same spec.
     game = gr1_dd.build_game(parse_slugsin(text))
     wd = gr1_dd.winning_region(game)
@@ -196,6 +206,15 @@ def check(slugs: Path, tmp: Path, case, options: list[str]) -> None:
     assert gr1_dd.realizable(game, wd, robotics=True) == robotics
     assert int(game.bdd.count(wd, nvars=len(names))) == len(w_exp) if wd != game.bdd.false \
         else not w_exp
+
+
+def check_region(wfile: Path, w_exp: frozenset, names: list[str], text: str) -> None:
+    """The DDDMP file holds exactly the explicit W."""
+    bdd, w, header = load_dddmp(wfile)
+    assert sorted(header) == sorted(names)
+    for v in itertools.product([False, True], repeat=len(names)):
+        member = bdd.let(dict(zip(names, v, strict=True)), w) == bdd.true
+        assert member == (v in w_exp), (text, v)
 
 
 SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,

@@ -167,8 +167,16 @@ BF GR1Game::winningRegion() {
                          stats.zRounds, Z.nodeCount(), stats.yIterations, stats.xIterations, since(t0));
             std::fflush(stderr);
         }
-        if (opt.earlyTermination && !realizable(Z)) {
+        if ((opt.earlyTermination || opt.verdictOnly) && Z != Zold && !realizable(Z)) {
+            // W <= Z and realizability is monotone in W: unrealizable, whatever rounds remain.
             stats.stoppedEarly = true;
+            stats.verdictStop = opt.verdictOnly;
+            if (progress) {
+                std::fprintf(stderr, "progress: the initial condition fails on Z (a superset of W) after round %d: "
+                             "unrealizable; the fixpoint stops here (%s)\n", stats.zRounds,
+                             opt.verdictOnly ? "W not computed" : "W over-approximated");
+                std::fflush(stderr);
+            }
             return Z;
         }
         if (Z == Zold) return Z;

@@ -14,7 +14,10 @@
 //  * Gauss-Seidel update of Z after each goal (Z := Z & Y_j), still the same greatest fixpoint;
 //  * fixpoint recycling: the nu X iterations of a Z round start from the previous round's X;
 //  * for a goal G_j = true (safety games), mu Y stops after one iteration once Y_1 <= Z;
-//  * optional early termination once the initial condition fails on the current Z.
+//  * verdict-only stop: every Z iterate contains W and the realizability condition is
+//    monotone in W, so once the initial condition fails on the current Z the verdict is
+//    "unrealizable"; the default when no output needs W (--verdictOnly), and the older
+//    --earlyTermination, which then hands on the last Z as an over-approximation of W.
 #pragma once
 #include "bddwrap.hpp"
 #include "parser.hpp"
@@ -27,7 +30,8 @@ struct GR1Options {
     bool frontier = false;       // distribute exists y' over the cox disjunction (slower on basicEvasion)
     bool partitioned = true;     // conjunctively partitioned rho_e and rho_s
     long clusterNodes = 2000;    // partition cluster budget (BDD nodes)
-    bool earlyTermination = false;
+    bool earlyTermination = false;  // stop once the verdict is unrealizable; W over-approximated
+    bool verdictOnly = false;       // the same stop, where no output needs W (counts unknown)
     bool gaussSeidel = true;
     bool robotics = false;       // --sysInitRoboticsSemantics
 };
@@ -42,6 +46,7 @@ struct GoalLayers {
 struct GR1Stats {
     int zRounds = 0, yIterations = 0, xIterations = 0, yShortcuts = 0;
     bool stoppedEarly = false;
+    bool verdictStop = false;  // stopped by the verdict-only rule (W was not needed)
     double sysSeconds = 0, envSeconds = 0;  // time in exists y' and in forall x'
     int reclusters = 0;                     // relations re-clustered after a reordering
 };

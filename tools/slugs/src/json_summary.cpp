@@ -80,10 +80,12 @@ void printJsonSummary(const Run &run, std::FILE *out) {
     s += "\"realizable\": " + std::string(run.realizable ? "true" : "false");
     s += ", \"semantics\": " + jsonString(run.opt.robotics ? "robotics" : "default");
     s += ", \"file\": " + jsonString(run.opt.input);
-    s += ", \"winning_states\": " + count(win);
-    s += ", \"winning_all_encodings\": " + count(win);
+    // Stopped by --verdictOnly: W was not computed, so neither are its counts.
+    bool known = !g.stats.verdictStop;
+    s += ", \"winning_states\": " + (known ? count(win) : "null");
+    s += ", \"winning_all_encodings\": " + (known ? count(win) : "null");
     s += ", \"total_all_encodings\": " + count(total);
-    s += ", \"winning_valid_range\": " + count(winValid);
+    s += ", \"winning_valid_range\": " + (known ? count(winValid) : "null");
     s += ", \"total_valid_range\": " + count(totalValid);
     s += ", \"range_limits\": " + std::to_string(run.spec.limits.size());
     s += ", \"inputs\": " + std::to_string(nin);
@@ -95,7 +97,7 @@ void printJsonSummary(const Run &run, std::FILE *out) {
     // partitioned (the monolithic relation is never built then), else the one BDD.
     long envNodes = g.opt.partitioned ? g.envRel.sharedNodes() : g.transEnv().nodeCount();
     long sysNodes = g.opt.partitioned ? g.sysRel.sharedNodes() : g.transSys().nodeCount();
-    s += ", \"bdd_nodes\": {\"winning_region\": " + std::to_string(run.W.nodeCount()) +
+    s += ", \"bdd_nodes\": {\"winning_region\": " + (known ? std::to_string(run.W.nodeCount()) : "null") +
          ", \"env_trans\": " + std::to_string(envNodes) +
          ", \"sys_trans\": " + std::to_string(sysNodes) +
          ", \"table_allocated\": " + std::to_string(bddAllocatedNodes()) + "}";
@@ -137,6 +139,7 @@ void printJsonSummary(const Run &run, std::FILE *out) {
                   bddGcStats().seconds);
     s += gbuf;
     s += ", \"stopped_early\": " + std::string(g.stats.stoppedEarly ? "true" : "false");
+    s += ", \"verdict_only\": " + std::string(g.opt.verdictOnly ? "true" : "false");
     s += ", \"phase_seconds\": {";
     for (size_t i = 0; i < run.phases.seconds.size(); ++i) {
         char buf[64];

@@ -36,6 +36,12 @@ const char *kUsage =
     "  --progress                  progress lines on stderr (phases, fixpoint rounds)\n"
     "  --memoryLimit MB            stop with a message beyond MB of memory\n"
     "  --explicitStateLimit N      refuse explicit strategies with more than N states\n"
+    "  --verdictOnly               stop the fixpoint once the verdict is known (unrealizable:\n"
+    "                              the initial condition fails on a superset of W); --json\n"
+    "                              then reports the winning counts as null. The default when\n"
+    "                              no output needs W (no --json, --winning-region,\n"
+    "                              --counterStrategy)\n"
+    "  --fullFixpoint              always compute W to the end (no verdict-only stop)\n"
     "Tuning (for benchmarks):\n"
     "  --noRecycling --frontier --jacobi\n"
     "  --monolithic (one BDD per transition relation; default: the TRANS lines kept as\n"
@@ -74,6 +80,7 @@ int main(int argc, char **argv) {
     Limits lim;
     std::vector<std::string> positional;
     bool nodesGiven = false, cacheGiven = false, firstGiven = false, progress = false;
+    bool verdictOnly = false, fullFixpoint = false;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
         auto value = [&]() -> const char * {
@@ -108,6 +115,8 @@ int main(int argc, char **argv) {
         else if (a == "--progress") progress = true;
         else if (a == "--clusterNodes") gopt.clusterNodes = parseNumber(a, value());
         else if (a == "--earlyTermination") gopt.earlyTermination = true;
+        else if (a == "--verdictOnly") verdictOnly = true;
+        else if (a == "--fullFixpoint") fullFixpoint = true;
         else if (a == "--reorder") bs.reorder = true;
         else if (a == "--noReorder" || a == "--staticOrder") bs.reorder = false;
         else if (a == "--reorderFirst") {
@@ -144,6 +153,14 @@ int main(int argc, char **argv) {
     opt.input = positional[0];
     if (positional.size() == 2) opt.outputFile = positional[1];
     gopt.robotics = opt.robotics;
+    // Verdict-only stop (docs/native-solver.md, "Verdict-only stop"): every Z iterate contains
+    // W, so an initial condition failing on one fails on W.  Only where no output needs W.
+    bool needW = !opt.winningRegionFile.empty() || opt.counterStrategy;
+    if (verdictOnly && needW)
+        usageError("--verdictOnly cannot be combined with --winning-region or --counterStrategy "
+                   "(they need the whole winning region)");
+    if (verdictOnly && fullFixpoint) usageError("--verdictOnly and --fullFixpoint exclude each other");
+    gopt.verdictOnly = verdictOnly || (!fullFixpoint && !needW && !opt.jsonSummary);
     installLimits(lim);
     if (lim.memoryMB > 0) {
         bs.maxNodes = maxNodesForMemory(lim.memoryMB);
@@ -210,7 +227,7 @@ int main(int argc, char **argv) {
         run.phases.lap("realizability");
         std::fprintf(stderr, "RESULT: Specification is %s.\n", run.realizable ? "realizable" : "unrealizable");
         std::fflush(stderr);
-        if (game.stats.stoppedEarly)
+        if (game.stats.stoppedEarly && !game.stats.verdictStop)
             std::fprintf(stderr, "Note: --earlyTermination stopped the fixpoint early; W is over-approximated.\n");
 
         if (!opt.winningRegionFile.empty()) writeWinningRegion(run, opt.winningRegionFile);
