@@ -125,12 +125,12 @@ def safety_verdict(problem: Problem, k: int) -> bool:
     goals), stopping as soon as an initial state leaves Z: the iterates decrease and contain W,
     so an initial state outside one is outside W.  The operands of CPre are built once per game
     and kept on it (they do not depend on k)."""
-    from synth.solve.explicit import _CPre
+    from synth.solve.explicit import ControllablePre
 
     game = problem.game
     cpre = game.__dict__.get("_explain_cpre")
     if cpre is None:
-        cpre = _CPre(game)
+        cpre = ControllablePre(game)
         object.__setattr__(game, "_explain_cpre", cpre)
     init = tuple(np.array(game.initial_states()).T)
     Z = game.p(k)

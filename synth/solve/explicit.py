@@ -45,8 +45,11 @@ def _lowest_bit(mask: int) -> int:
     return (mask & -mask).bit_length() - 1
 
 
-class _CPre:
-    """Precomputed operands of CPre for one game."""
+class ControllablePre:
+    """CPre(Z) (paper section V-A: the states from which, whatever the target does, the agent
+    has a move into Z) for one game, with its operands precomputed; also its parts
+    (``exists_agent``, ``forall_agent``) and the dual ``env_pre``, for callers that run their
+    own fixpoints (the explanation's early-exit search)."""
 
     def __init__(self, game: BeliefGame) -> None:
         self.game = game
@@ -237,7 +240,7 @@ def dual_fixpoint(game: BeliefGame, safe: np.ndarray, goals: list[np.ndarray]
     (the mu-iteration at which a losing state entered Z'; 0 for states violating S,
     ``UNREACHED`` for winning states) and ``ymask`` (bit j set iff the state is in the nu-set
     Y'_j of its own iteration)."""
-    cpre = _CPre(game)
+    cpre = ControllablePre(game)
     S = safe
     goals = goals or [np.ones_like(S)]
     rank = np.where(S, UNREACHED, 0).astype(np.int32)
@@ -272,7 +275,7 @@ def solve_safety(game: BeliefGame, safe: np.ndarray | None = None) -> Solution:
     """W = nu Z. S & CPre(Z) with S = p_k (default)."""
     t0 = time.perf_counter()
     S = game.safe if safe is None else safe
-    cpre = _CPre(game)
+    cpre = ControllablePre(game)
     removed_at = np.where(S, UNREACHED, 0).astype(np.int32)
     Z = S.copy()
     it = 0
@@ -294,7 +297,7 @@ def solve_gr1(game: BeliefGame, goals: list[np.ndarray], safe: np.ndarray | None
     S = np.ones((game.n, game.n_values), dtype=bool) if safe is None else safe
     if not goals:
         goals = [np.ones_like(S)]
-    cpre = _CPre(game)
+    cpre = ControllablePre(game)
     Z = S.copy()
     it = 0
     while True:
