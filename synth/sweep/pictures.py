@@ -43,17 +43,26 @@ def _title(spec: str, map_label: str) -> str:
     return name if map_label == "(the spec's)" else f"{Path(spec).stem} on {name}"
 
 
+def _pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (imported on first use: a sweep without
+    pictures never loads it)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
 def _save(fig, path: Path) -> Path:
+    """Write ``fig`` to ``path`` as a PNG (whole or not at all) and close it."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
     atomic_write_bytes(path, buf.getvalue())
+    _pyplot().close(fig)
     return path
 
 
 def realizability(records: list[dict], path: Path) -> Path | None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     import numpy as np
 
     panels = list(_panels(records).items())[:MAX_PANELS]
@@ -95,15 +104,11 @@ def realizability(records: list[dict], path: Path) -> Path | None:
     fig.suptitle("realizable from the start: realizable / finished points per (k, block); "
                  "grey: no point finished", fontsize=9)
     fig.tight_layout()
-    out = _save(fig, path)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 def conservatism(records: list[dict], path: Path) -> Path | None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     done = [r for r in records if r["status"] == "done"]
     if not done:
@@ -164,15 +169,11 @@ def conservatism(records: list[dict], path: Path) -> Path | None:
         right.set_title("conservatism not measured (add \"check\" to tasks);\nthe winning "
                         "share of the abstract game instead", fontsize=9)
     fig.tight_layout()
-    out = _save(fig, path)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 def solve_time(records: list[dict], path: Path) -> Path | None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     done = [r for r in records if r["status"] == "done" and r["figures"].get("solve_seconds")]
     if not done:
@@ -194,9 +195,7 @@ def solve_time(records: list[dict], path: Path) -> Path | None:
     if len(by_map) <= 20:
         ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
-    out = _save(fig, path)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 NAMES = ("realizability.png", "conservatism.png", "solve_time.png")
