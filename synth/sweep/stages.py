@@ -41,8 +41,9 @@ class PointTask:
     extras: Mapping[str, Callable] = field(default_factory=dict)
 
 
-def build(task: PointTask):
-    """The point's :class:`~synth.compile.problem.Problem`."""
+def build(task: PointTask) -> tuple[object, dict]:
+    """The point's :class:`~synth.compile.problem.Problem`, and what the table says of its
+    refinement loop (its rounds and why it stopped) when the block is ``"refined"``."""
     from synth.compile.problem import build_problem
     from synth.compile.spec import load_spec
     from synth.model.grid import load_map
@@ -57,15 +58,13 @@ def build(task: PointTask):
     except ParameterError as exc:
         raise SynthError(str(exc), file=task.spec) from None
     problem = build_problem(spec)
-    if refines(params):  # block = "refined": the CEGAR loop of synth refine, in memory
-        from synth.refine.cegar import refine
+    if not refines(params):
+        return problem, {}
+    from synth.refine.cegar import refine  # block = "refined": synth refine's loop, in memory
 
-        ref = refine(problem)
-        problem = ref.problem
-        problem.seconds["refine"] = ref.seconds
-        # what the table says of the loop: its rounds and why it stopped
-        problem.refinement = {"refine_rounds": len(ref.rounds), "refine_stopped": ref.stopped}
-    return problem
+    ref = refine(problem)
+    ref.problem.seconds["refine"] = ref.seconds
+    return ref.problem, {"refine_rounds": len(ref.rounds), "refine_stopped": ref.stopped}
 
 
 def problem_figures(problem) -> dict:
@@ -88,7 +87,6 @@ def problem_figures(problem) -> dict:
         "locations": game.n, "values": game.n_values, "beliefs": game.n_values - game.n,
         "states": game.n_states,
         "build_seconds": sum(problem.seconds.values()),
-        **getattr(problem, "refinement", {}),
     }
 
 
@@ -166,8 +164,8 @@ def run_point(task: PointTask) -> dict:
 
     params = dict(task.params)
     backend = str(params.get("backend") or task.backend or default_backend())
-    problem = build(task)
-    figures = problem_figures(problem)
+    problem, refinement = build(task)
+    figures = problem_figures(problem) | refinement
     figures["backend"] = backend
     with_check = "check" in task.tasks
     solve_figs, winning, solved = _solve(problem, backend, with_check)
