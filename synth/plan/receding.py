@@ -19,14 +19,26 @@ m_1 ... m_(j-1)), g^K the gain of paper eq. 1 (exact, or the CNN of V-C, passed 
 shield and F_j the forecast that m_(j+1) is still safe after j unseen target moves; steps after
 the first with F_j(m) < theta are not considered.  Two kinds of candidates compete:
 
-* a beam search over safe moves: at every depth each of the B best partial paths is extended by
-  its B best next moves (by their own term of J), and of all extensions the B best are kept, at
-  most one per (first move, last location);
+* a beam search over safe moves (:mod:`synth.plan.lookahead`): at every depth every extension of
+  the B kept partial paths is scored and the B best are kept, at most one per (first move, last
+  location);
 * the witness paths of R*(l, v) up to H steps (the paper's candidates, paper V-B, from the state
   before the target's move): every step of those is safe whatever the target does, so F = 1 on
   all of them.
 
-The agent takes m_1 of the best candidate.  Ties prefer staying, then the lower location index.
+Both are open-loop: a path is fixed before the target moves, its later steps only weighted by
+how likely they are to stay allowed.  The agent really decides again after every observation, so
+the best ``expect_top`` first moves m_1 of that ranking are valued closed-loop over the next
+target move (an expectimax of one chance level under the random-walk model of
+:mod:`synth.plan.shield`):
+
+    Q(m_1) = g^K(m_1; Omega_1) + gamma sum_w P(w | m_1, v') J*_(H-1)(m_1, w),
+
+w the next observation and J*_(H-1)(m_1, w) the open-loop value of the best path of H - 1 steps
+from m_1 whose first step lies in Shield(m_1, w) (the forecast from w after it; beam
+``expect_beam``).  The agent takes the m_1 of largest Q.  Ties prefer staying, then the lower
+location index.  With ``expect_top = 0`` (or a forecast passed in) it takes m_1 of the best
+open-loop candidate.
 
 Only m_1 is executed, and it is checked against the shield of the value actually observed, so the
 look-ahead may be wrong about the target without any risk: the planner never leaves W.  With
@@ -47,6 +59,7 @@ import numpy as np
 from synth.model.game import BeliefGame
 from synth.model.grid import GridMap
 from synth.model.visibility import VisibilityModel
+from synth.plan.lookahead import Root, beam_search
 from synth.plan.planner import Decision, vantage_cells
 from synth.plan.shield import Shield
 from synth.plan.views import FunctionGain, GainFunction, ViewTable, WindowGain
@@ -56,16 +69,24 @@ from synth.region.winning import WinningRegion
 
 @dataclass(frozen=True)
 class RecedingSettings:
-    """H (horizon), B (beam width), gamma (discount) and theta (forecast threshold)."""
+    """H (horizon), B (beam width), gamma (discount), theta (forecast threshold), and the
+    closed-loop stage: how many first moves it values (0: off), the beam of each search after
+    the next observation, and the beam of each first move's own open-loop search that ranks
+    them."""
 
     horizon: int = 6
     beam: int = 16
     discount: float = 0.9
     threshold: float = 0.3
+    expect_top: int = 8
+    expect_beam: int = 8
+    rank_beam: int = 4
 
     def __post_init__(self) -> None:
-        if self.horizon < 1 or self.beam < 1:
-            raise ValueError("horizon and beam must be >= 1")
+        if min(self.horizon, self.beam, self.expect_beam, self.rank_beam) < 1 \
+                or self.expect_top < 0:
+            raise ValueError("horizon, beam, expect_beam, rank_beam must be >= 1, "
+                             "expect_top >= 0")
         if not 0.0 < self.discount <= 1.0 or not 0.0 <= self.threshold <= 1.0:
             raise ValueError("discount in (0, 1], threshold in [0, 1]")
 
@@ -105,46 +126,83 @@ class RecedingPlanner:
         agent's past locations (the last is ``agent``).  ``first_moves``: the moves allowed now
         (default the whole shield; the GR(1) progress moves when a goal is pursued).
         ``forecast``: F_1 .. F_(H-1) to use instead of the random walk's (another target model,
-        or the target's future told to an oracle in a benchmark).  ``value``: the knowledge
-        before the target's move; when given, the witness paths of R*(agent, value) compete
-        too, with F = 1 on every step."""
+        or the target's future told to an oracle in a benchmark); it also turns the closed-loop
+        stage off, which rests on the random walk.  ``value``: the knowledge before the target's
+        move; when given, the witness paths of R*(agent, value) compete too, with F = 1 on every
+        step."""
         t0 = time.perf_counter()
         s = self.settings
         first = self.shield.moves(agent, value_next) if first_moves is None else first_moves
         first = np.asarray(first, dtype=np.int64)
         if len(first) == 0:
             raise ValueError(f"no safe move from location {agent} for value {value_next}")
+        told = forecast is not None
         if forecast is None:
             forecast = self.shield.forecast(value_next, s.horizon - 1) if s.horizon > 1 else []
         past = list(history)
-        branches = [_Branch(0.0, [])]
-        for depth in range(s.horizon):
-            grown: list[_Branch] = []
-            for br in branches:
-                if depth == 0:
-                    cand, weight = first, np.ones(len(first))
-                else:
-                    succ = self.game.agent_successors(br.path[-1])
-                    f = forecast[depth - 1][succ]
-                    keep = f >= max(s.threshold, 1e-12)
-                    cand, weight = succ[keep], f[keep]
-                if len(cand) == 0:
-                    continue
-                window = (past + br.path)[-self.K :]
-                term = weight * np.asarray(self.gain(window, cand), dtype=float)
-                here = br.path[-1] if br.path else agent
-                for i in _best(term, cand, here, s.beam):
-                    grown.append(_Branch(br.score + s.discount**depth * term[i],
-                                         br.path + [int(cand[i])]))
-            if not grown:
-                break
-            branches = _select(grown, agent, s.beam)
+        layer = beam_search(self.game, self.gain, [Root(past, first, forecast)], self.K,
+                            s.horizon, s.beam, s.discount, s.threshold)[0]
+        branches = [_Branch(float(sc), [int(x) for x in path])
+                    for sc, path in zip(layer.scores.tolist(), layer.paths, strict=True)]
         if value is not None:
             branches += self._witness_branches(agent, value, past, set(first.tolist()))
-        best = _select(branches, agent, 1)[0]
+        ranked = _select(branches, agent, len(branches))
+        best = ranked[0]
+        if s.expect_top > 0 and s.horizon > 1 and not told:
+            best = self._closed_loop(agent, value_next, past, ranked, forecast, first)
         return Decision(goal=best.path[-1], path=best.path, reach_set=first,
                         gain=float(best.score), seconds=time.perf_counter() - t0)
 
+    def _closed_loop(self, agent: int, value_next: int, past: list[int],
+                     ranked: list[_Branch], forecast: Sequence[np.ndarray],
+                     allowed: np.ndarray) -> _Branch:
+        """Q(m_1) for the best ``expect_top`` first moves by their open-loop value (each first
+        move's own beam search, the joint search's and the witness paths' best; module
+        docstring): g^K(m_1) plus gamma times the expected open-loop value J_(H-1) after the next
+        observation w ~ P(w | m_1, v'), searched from the shield of w.  The best Q wins (ties:
+        staying, then the lower location); its path continues along the most likely w."""
+        s = self.settings
+        first = sorted(set(allowed.tolist()))
+        alone = beam_search(self.game, self.gain, [Root(past, np.array([m]), forecast)
+                                                   for m in first], self.K, s.horizon,
+                            s.rank_beam, s.discount, s.threshold)
+        open_value = {m: lay.best for m, lay in zip(first, alone, strict=True)}
+        for b in ranked:  # the witness paths and the joint beam's paths count too
+            open_value[b.path[0]] = max(open_value[b.path[0]], b.score)
+        firsts = sorted(first, key=lambda m: (-open_value[m], m != agent, m))[: s.expect_top]
+        own = np.asarray(self.gain(past[-self.K :], np.array(firsts)), dtype=float)
+        roots, chance = [], []
+        for i, m in enumerate(firsts):
+            values, probs = self.shield.next_values(m, value_next)
+            for w, pw in zip(values.tolist(), probs.tolist(), strict=True):
+                safe = self.shield.moves(m, w)
+                if len(safe) == 0:  # cannot happen from a state in W; valued 0 if it did
+                    continue
+                fc = self._forecast_cache(w)
+                roots.append(Root(past + [m], safe, fc))
+                chance.append((i, pw))
+        layers = beam_search(self.game, self.gain, roots, self.K, s.horizon - 1,
+                             s.expect_beam, s.discount, s.threshold)
+        q = own.copy()
+        likely: dict[int, tuple[float, list[int]]] = {}
+        for (i, pw), lay in zip(chance, layers, strict=True):
+            q[i] += s.discount * pw * lay.best
+            if len(lay.scores) and pw > likely.get(i, (-1.0, []))[0]:
+                likely[i] = (pw, [int(x) for x in lay.paths[0]])
+        order = sorted(range(len(firsts)), key=lambda i: (-q[i], firsts[i] != agent, firsts[i]))
+        i = order[0]
+        return _Branch(float(q[i]), [firsts[i]] + likely.get(i, (0.0, []))[1])
+
+    def _forecast_cache(self, value: int) -> list[np.ndarray]:
+        """F_1 .. F_(H-2) from the knowledge ``value`` (it depends on the value alone, so it is
+        kept across decisions, up to 256 values)."""
+        cache = self.__dict__.setdefault("_forecasts", {})
+        if len(cache) > 256:
+            cache.clear()
+        hit = cache.get(value)
+        if hit is None:
+            hit = cache[value] = self.shield.forecast(value, max(self.settings.horizon - 2, 0))
+        return hit
 
     def _witness_branches(self, agent: int, value: int, past: list[int], first: set[int]
                           ) -> list[_Branch]:
@@ -172,12 +230,6 @@ class RecedingPlanner:
             tree = level
             out += [b for b in level.values() if b.path[0] in first]
         return out
-
-
-def _best(term: np.ndarray, cand: np.ndarray, here: int, k: int) -> np.ndarray:
-    """Indices of the k largest terms; ties prefer staying at ``here``, then lower indices."""
-    order = np.lexsort((cand, cand != here, -term))
-    return order[:k]
 
 
 def _select(branches: list[_Branch], agent: int, k: int) -> list[_Branch]:

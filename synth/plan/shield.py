@@ -24,6 +24,14 @@ row-normalised succ_t.  The forecast of location l at j steps is
 the probability that l will still be safe then (read on the concrete values of W).  It only
 weighs the planner's choices; safety never rests on it: every executed move is checked against
 the shield of the value actually observed.
+
+The same model gives the distribution of the *next observation*: from the agent at l' with
+knowledge v', the target at t ~ p_0 moves to t' uniform on succ_t(t), and the agent observes
+w = "seen at t'" if vis(l', t'), else the belief successor of (l', v'),
+
+    P(w | l', v') = sum_t p_0(t) |{t' in succ_t(t) : observe(l', v', t') = w}| / |succ_t(t)|,
+
+the chance node of the planner's closed-loop look-ahead (:mod:`synth.plan.receding`).
 """
 
 from __future__ import annotations
@@ -80,6 +88,24 @@ class Shield:
         """p_0 for the value v: the point mass on "seen at v", uniform over gamma(v) else."""
         p = self.game.gamma(value).astype(np.float64)
         return p / p.sum()
+
+    def next_values(self, agent: int, value: int) -> tuple[np.ndarray, np.ndarray]:
+        """The next observations w from (agent, value) and P(w | agent, value) under the random
+        walk (module docstring), values ascending, probabilities summing to 1."""
+        p = self.knowledge(value)
+        prob: dict[int, float] = {}
+        belief = -1
+        for t in np.flatnonzero(p > 0).tolist():
+            moves = target_moves(self.game, t)
+            seen = self.game.arena.vis[agent, moves]
+            for t2 in moves[seen].tolist():
+                prob[t2] = prob.get(t2, 0.0) + p[t] / len(moves)
+            if not seen.all():
+                if belief < 0:
+                    belief = observe(self.game, agent, value, int(moves[~seen][0]))
+                prob[belief] = prob.get(belief, 0.0) + p[t] * (~seen).sum() / len(moves)
+        values = np.array(sorted(prob), dtype=np.int64)
+        return values, np.array([prob[v] for v in values.tolist()])
 
     def forecast(self, value: int, steps: int) -> list[np.ndarray]:
         """[F_1, ..., F_steps]: F_j(l) for every location l (see the module docstring)."""

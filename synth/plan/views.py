@@ -33,6 +33,12 @@ class WindowGain(Protocol):
 
     def __call__(self, window: Sequence[int], candidates: np.ndarray) -> np.ndarray: ...
 
+    def batch(self, windows: np.ndarray, candidates: np.ndarray, owner: np.ndarray
+              ) -> np.ndarray:
+        """g^K(candidates[i]; Omega of windows[owner[i]]) for every i; ``windows`` is an
+        (m, K) array of locations (a shorter window repeats its first location)."""
+        ...
+
 
 class ViewTable:
     """V(l) on the vantage map for the vantage cell of every location l, packed, computed on
@@ -46,7 +52,7 @@ class ViewTable:
         self.model = model or VisibilityModel()
         self.n_free = int(self.free.sum())
         n = len(self.cells)
-        self._bytes = -(-self.free.size // 8)
+        self._bytes = -(-self.free.size // 64) * 8  # whole 64-bit words (zero padding)
         self.dense = n * self._bytes <= dense_bytes
         self._packed = np.zeros((n if self.dense else 0, self._bytes), dtype=np.uint8)
         self._rows: dict[int, np.ndarray] = {}
@@ -57,7 +63,9 @@ class ViewTable:
         locs = np.asarray(locations, dtype=np.int64)
         for loc in np.unique(locs[~self._known[locs]]).tolist():
             r, c = self.cells[loc]
-            row = np.packbits(visible_from(self.free, (int(r), int(c)), self.model).ravel())
+            bits = np.packbits(visible_from(self.free, (int(r), int(c)), self.model).ravel())
+            row = np.zeros(self._bytes, dtype=np.uint8)
+            row[: len(bits)] = bits
             if self.dense:
                 self._packed[loc] = row
             else:
@@ -105,6 +113,33 @@ class ViewTable:
     def __call__(self, window: Sequence[int], candidates: np.ndarray) -> np.ndarray:
         return self.gain_given(self.omega(window), candidates)
 
+    def batch(self, windows: np.ndarray, candidates: np.ndarray, owner: np.ndarray,
+              chunk: int = 512) -> np.ndarray:
+        """g^K for many (window, candidate) pairs (:class:`WindowGain`), in chunks that stay
+        in the cache."""
+        windows = np.asarray(windows, dtype=np.int64)
+        cand = np.asarray(candidates, dtype=np.int64)
+        owner = np.asarray(owner, dtype=np.int64)
+        used, at = np.unique(windows, return_inverse=True)
+        at = at.reshape(windows.shape)
+        if self.dense:
+            self.packed(np.union1d(used, cand))  # computed once, then read as words
+            table = self._packed.view(np.uint64)
+            rows = table[used]
+        else:
+            rows, table = self.packed(used).view(np.uint64), None
+        not_omega = rows[at[:, 0]]
+        for j in range(1, at.shape[1]):
+            not_omega |= rows[at[:, j]]
+        np.invert(not_omega, out=not_omega)
+        out = np.empty(len(cand), dtype=np.int64)
+        for s in range(0, len(cand), chunk):
+            part = cand[s : s + chunk]
+            x = table[part] if table is not None else self.packed(part).view(np.uint64)
+            x &= not_omega[owner[s : s + chunk]]
+            out[s : s + chunk] = np.bitwise_count(x).sum(axis=1, dtype=np.int64)
+        return out
+
 
 class FunctionGain:
     """A gain function ``gain(free, seen, candidates) -> grid`` (the planner's interface, paper
@@ -122,3 +157,14 @@ class FunctionGain:
         mask[cells[:, 0], cells[:, 1]] = True
         grid = np.asarray(self.gain(self.views.free, self.views.seen(window), mask), dtype=float)
         return grid[cells[:, 0], cells[:, 1]]
+
+    def batch(self, windows: np.ndarray, candidates: np.ndarray, owner: np.ndarray
+              ) -> np.ndarray:
+        """One call of the gain function per window (:class:`WindowGain`)."""
+        cand = np.asarray(candidates, dtype=np.int64)
+        owner = np.asarray(owner, dtype=np.int64)
+        out = np.zeros(len(cand), dtype=float)
+        for w in np.unique(owner).tolist():
+            at = owner == w
+            out[at] = self(list(np.asarray(windows[w]).tolist()), cand[at])
+        return out

@@ -17,9 +17,10 @@ from synth.model.gain import exact_gain, receding_gain, window_seen
 from synth.model.game import build_game
 from synth.model.grid import GridMap
 from synth.plan.episode import Episode, RecedingController, StillController
+from synth.plan.lookahead import Root, beam_search
 from synth.plan.planner import vantage_cells
 from synth.plan.receding import RecedingPlanner, RecedingSettings
-from synth.plan.shield import Shield, target_moves
+from synth.plan.shield import Shield, observe, target_moves
 from synth.plan.targets import random_target
 from synth.plan.views import FunctionGain, ViewTable
 from synth.solve.explicit import solve
@@ -75,17 +76,16 @@ def test_live_receding_gain_is_the_metric(seed, K):
     assert np.allclose(ep.receding, receding_gain(grid.free, path, K))
 
 
-def brute_force(planner: RecedingPlanner, agent: int, value_next: int, history: list[int]):
-    """max J over every path m_1 .. m_H (module docstring of synth.plan.receding); where no
-    path reaches H steps, over the longest ones."""
+def best_path_value(planner: RecedingPlanner, history: list[int], first: np.ndarray,
+                    forecast: list[np.ndarray], horizon: int) -> float:
+    """max J over every path m_1 .. m_horizon from ``first`` (module docstring of
+    synth.plan.receding), by enumeration; where no path reaches the horizon, over the longest."""
     s = planner.settings
-    first = planner.shield.moves(agent, value_next)
-    forecast = planner.shield.forecast(value_next, s.horizon - 1)
     ends: list[tuple[int, float]] = []
 
     def walk(path: list[int], score: float) -> None:
         depth = len(path)
-        if depth == s.horizon:
+        if depth == horizon:
             ends.append((depth, score))
             return
         if depth == 0:
@@ -107,17 +107,48 @@ def brute_force(planner: RecedingPlanner, agent: int, value_next: int, history: 
     return max(score for d, score in ends if d == longest)
 
 
+def brute_force(planner: RecedingPlanner, agent: int, value_next: int, history: list[int]):
+    """max J over every path m_1 .. m_H from the shield."""
+    H = planner.settings.horizon
+    return best_path_value(planner, history, planner.shield.moves(agent, value_next),
+                           planner.shield.forecast(value_next, H - 1), H)
+
+
+def brute_closed_loop(planner: RecedingPlanner, agent: int, value_next: int,
+                      history: list[int]) -> dict[int, float]:
+    """Q(m_1) of every first move in the shield, by enumeration: g^K(m_1) plus gamma times the
+    expectation over the next observation w (enumerated target moves, not next_values) of the
+    best open-loop path of H - 1 steps from Shield(m_1, w)."""
+    s, game, shield = planner.settings, planner.game, planner.shield
+    H = s.horizon
+    p0 = shield.knowledge(value_next)
+    out = {}
+    for m in shield.moves(agent, value_next).tolist():
+        q = float(planner.gain(history[-planner.K :], np.array([m]))[0])
+        for t in np.flatnonzero(p0 > 0).tolist():
+            moves = target_moves(game, t)
+            for t2 in moves.tolist():
+                w = observe(game, m, value_next, t2)
+                safe = shield.moves(m, w)
+                if len(safe):
+                    j = best_path_value(planner, history + [m], safe,
+                                        shield.forecast(w, H - 2), H - 1)
+                    q += s.discount * p0[t] / len(moves) * j
+        out[m] = q
+    return out
+
+
 @settings(max_examples=10, deadline=None)
 @given(st.integers(0, 10_000), st.integers(1, 3), st.sampled_from([0.0, 0.3]))
 def test_wide_beam_finds_the_best_path(seed, horizon, threshold):
-    """With a beam wider than the tree (H <= 3), the planner's path is optimal for J."""
+    """With a beam wider than the tree (H <= 3), the open-loop planner's path is optimal for J."""
     found = small_game(seed, 4, 5, 1)
     if found is None:
         return
     grid, game, sol = found
     planner = RecedingPlanner(game, sol.winning, grid, None, K=2,
                               settings=RecedingSettings(horizon=horizon, beam=10_000,
-                                                        threshold=threshold))
+                                                        threshold=threshold, expect_top=0))
     rng = np.random.default_rng(seed)
     agent, value = game.init_agent, int(game.init_values[0])
     history = [agent]
@@ -167,8 +198,131 @@ def test_forecast_is_the_random_walk():
     assert ((F1 >= 0) & (F1 <= 1)).all()
 
 
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 3), st.sampled_from([0.0, 0.3]))
+def test_closed_loop_value_is_the_expectimax(seed, horizon, threshold):
+    """With beams wider than the tree and every first move refined, the planner's decision is
+    worth max Q, Q enumerated by brute force (target moves one by one), and its move attains it;
+    the whole play stays in W."""
+    found = small_game(seed, 5, 6, 2)
+    if found is None:
+        return
+    grid, game, sol = found
+    planner = RecedingPlanner(game, sol.winning, grid, None, K=3,
+                              settings=RecedingSettings(horizon=horizon, beam=10_000,
+                                                        threshold=threshold,
+                                                        expect_top=10_000,
+                                                        expect_beam=10_000))
+    rng = np.random.default_rng(seed)
+    agent, value = game.init_agent, int(game.init_values[0])
+    history = [agent]
+    for _ in range(3):
+        value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
+                                if len(planner.shield.moves(agent, v))]))
+        q = brute_closed_loop(planner, agent, value, history)
+        d = planner.plan(agent, value, history)
+        assert d.gain == pytest.approx(max(q.values()))
+        assert q[d.path[0]] == pytest.approx(max(q.values()))
+        agent = d.path[0]
+        assert sol.winning[agent, value]
+        history.append(agent)
+
+
+def test_the_closed_loop_stage_changes_decisions():
+    """On small random games the open-loop choice (expect_top = 0) sometimes misses max Q; the
+    planner with the closed-loop stage never does."""
+    missed = 0
+    for seed in range(30):
+        found = small_game(seed, 5, 6, 2)
+        if found is None:
+            continue
+        grid, game, sol = found
+        wide = dict(horizon=3, beam=10_000, expect_beam=10_000)
+        open_loop = RecedingPlanner(game, sol.winning, grid, None, K=3,
+                                    settings=RecedingSettings(**wide, expect_top=0))
+        closed = RecedingPlanner(game, sol.winning, grid, None, K=3,
+                                 settings=RecedingSettings(**wide, expect_top=10_000))
+        rng = np.random.default_rng(seed)
+        agent, value = game.init_agent, int(game.init_values[0])
+        history = [agent]
+        for _ in range(3):
+            value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
+                                    if len(closed.shield.moves(agent, v))]))
+            q = brute_closed_loop(closed, agent, value, history)
+            best = max(q.values())
+            missed += q[open_loop.plan(agent, value, history).path[0]] < best - 1e-9
+            agent = closed.plan(agent, value, history).path[0]
+            assert q[agent] == pytest.approx(best)
+            history.append(agent)
+    assert missed > 0
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 2))
+def test_next_values_are_the_random_walk_observed(seed, va):
+    """P(w | l, v) of Shield.next_values equals enumerating t ~ p_0 and t' uniform on
+    succ_t(t), each observed with observe(); it sums to 1."""
+    found = small_game(seed, 5, 6, va)
+    if found is None:
+        return
+    grid, game, sol = found
+    shield = Shield(game, sol.winning)
+    rng = np.random.default_rng(seed)
+    for _ in range(6):
+        agent = int(rng.integers(game.n))
+        value = int(rng.integers(game.n_values))
+        if not game.gamma(value).any():
+            continue
+        want: dict[int, float] = {}
+        p0 = shield.knowledge(value)
+        for t in np.flatnonzero(p0 > 0).tolist():
+            moves = target_moves(game, t)
+            for t2 in moves.tolist():
+                w = observe(game, agent, value, t2)
+                want[w] = want.get(w, 0.0) + p0[t] / len(moves)
+        values, probs = shield.next_values(agent, value)
+        assert values.tolist() == sorted(want)
+        assert np.allclose(probs, [want[w] for w in values.tolist()])
+        assert probs.sum() == pytest.approx(1.0)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 4), st.integers(1, 6))
+def test_roots_searched_together_equal_roots_searched_alone(seed, horizon, beam):
+    """beam_search over several roots at once returns, root by root, what each root's search
+    alone returns (the batched gain query mixes nothing up); ViewTable.batch and
+    FunctionGain.batch equal the gain of each window."""
+    found = small_game(seed, 5, 6, 2)
+    if found is None:
+        return
+    grid, game, sol = found
+    shield = Shield(game, sol.winning)
+    views = ViewTable(grid, vantage_cells(game, grid))
+    rng = np.random.default_rng(seed)
+    roots = []
+    for _ in range(4):
+        hist = rng.integers(0, game.n, size=int(rng.integers(1, 5))).tolist()
+        v = int(rng.integers(game.n))
+        first = shield.moves(hist[-1], v)
+        roots.append(Root(hist, first, shield.forecast(v, horizon - 1)))
+    together = beam_search(game, views, roots, 3, horizon, beam, 0.9, 0.3)
+    for root, lay in zip(roots, together, strict=True):
+        alone = beam_search(game, views, [root], 3, horizon, beam, 0.9, 0.3)[0]
+        assert np.array_equal(lay.paths, alone.paths)
+        assert np.allclose(lay.scores, alone.scores)
+    wins = rng.integers(0, game.n, size=(3, 3))
+    cand = rng.integers(0, game.n, size=12)
+    owner = rng.integers(0, 3, size=12)
+    want = np.array([views(wins[o].tolist(), np.array([c]))[0]
+                     for c, o in zip(cand, owner, strict=True)])
+    assert np.array_equal(views.batch(wins, cand, owner), want)
+    wrapped = FunctionGain(lambda f, s, c: exact_gain(f, s, c), views)
+    assert np.allclose(wrapped.batch(wins, cand, owner), want)
+
+
 @pytest.mark.parametrize("bad", [dict(horizon=0), dict(beam=0), dict(discount=0.0),
-                                 dict(threshold=1.5)])
+                                 dict(threshold=1.5), dict(expect_top=-1),
+                                 dict(expect_beam=0)])
 def test_settings_are_checked(bad):
     with pytest.raises(ValueError):
         RecedingSettings(**bad)
@@ -218,7 +372,7 @@ def test_witness_paths_of_r_star_compete_with_certainty(seed, horizon):
         return
     grid, game, sol = found
     planner = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                              settings=RecedingSettings(horizon=horizon, beam=2))
+                              settings=RecedingSettings(horizon=horizon, beam=2, expect_top=0))
     agent, value = game.init_agent, int(game.init_values[0])
     R = maximal_reach_set(game, sol.winning, agent, value, max_depth=horizon)
     want = {}
