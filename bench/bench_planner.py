@@ -14,8 +14,12 @@ G p_1, collision allowed, K = 5; starts at fine cells (0, 0) and (0, 4)):
 Targets: random (uniform on succ_t), evasive (the adversary of synth.plan.targets), flee (the
 heuristic that prefers hidden moves, then far ones).
 Planners: receding (docs/planner.md), paper (R* and its witness paths), still (the baseline),
-and, for the random target, oracle: the receding search told the target's future moves instead
-of forecasting them (a reference for what target uncertainty costs this search; not a planner).
+and, for the random target, two references that are not planners: oracle, the receding search
+told the target's future moves instead of forecasting them (what target uncertainty costs this
+search), and clairvoyant, one beam search over whole plays of ``--steps`` rounds told the
+target's whole future (beam ``--clairvoyant-beam``, at most one play per last three locations):
+a lower bound of the best sum any agent could collect on that seed under the shield, so an
+estimate from below of what no planner can exceed.
 
 Columns: receding-gain sum per run (median, quartiles, min-max over the seeds), the median ratio
 to the baseline, guard violations (all runs), steps, decision time (one re-plan; median and 95th
@@ -24,7 +28,8 @@ FILE`` redraws Fig. 4: the paper's two curves (read from the paper's source) bes
 case study's median seed, and the sums of all seeds against the paper's 2.07 and 0.52.
 
 ``python bench/bench_planner.py [--seeds 20] [--maps case_study chicago128 ...] [--targets
-random evasive flee] [--png docs/img/planner_fig4.png] [--json out/bench_planner.json]``
+random evasive flee] [--planners receding paper still oracle clairvoyant] [--clairvoyant-beam
+1000] [--png docs/img/planner_fig4.png] [--json out/bench_planner.json]``
 """
 
 from __future__ import annotations
@@ -53,7 +58,7 @@ from synth.plan.episode import (  # noqa: E402
 )
 from synth.plan.planner import PatrolPlanner, vantage_cells  # noqa: E402
 from synth.plan.receding import RecedingPlanner  # noqa: E402
-from synth.plan.shield import target_moves  # noqa: E402
+from synth.plan.shield import Shield, observe, target_moves  # noqa: E402
 from synth.plan.simulate import simulate  # noqa: E402
 from synth.plan.targets import make_target_policy  # noqa: E402
 from synth.plan.views import ViewTable  # noqa: E402
@@ -70,6 +75,7 @@ MAPS = {
 }
 STEPS = {"random": 60, "evasive": 200, "flee": 200}
 PLANNERS = ("receding", "paper", "still")
+REFERENCES = ("oracle", "clairvoyant")  # the random target only; not planners
 
 
 def say(msg: str) -> None:
@@ -125,6 +131,44 @@ def random_future(game, seed: int, steps: int) -> list[int]:
     return out + [t] * 16
 
 
+def clairvoyant_sum(s: Setup, seed: int, steps: int, beam: int) -> float:
+    """The best receding-gain sum found by one beam search over whole plays told the random
+    target's future t_1 .. t_steps: a play is a sequence of agent moves each inside the shield
+    of the value it observes (the runtime guard's rule), scored by the receding gain; per round
+    every extension of the kept plays is scored and the ``beam`` best kept, one per last three
+    locations.  A lower bound of the best sum under the shield for this seed."""
+    game = s.problem.game
+    shield = Shield(game, s.solution.winning)
+    K = s.problem.patrol_window
+    future = random_future(game, seed, steps)
+    agent, value = game.init_agent, int(game.init_values[0])
+    plays = [(0.0, (agent,), value)]
+    for i in range(1, steps + 1):
+        windows, cand, owner, nexts = [], [], [], []
+        for j, (_, path, v) in enumerate(plays):
+            w = observe(game, path[-1], v, future[i])
+            moves = shield.moves(path[-1], w)
+            h = list(path[-K:])
+            windows.append([h[0]] * (K - len(h)) + h)
+            cand.append(moves)
+            owner.append(np.full(len(moves), j))
+            nexts.append(w)
+        cand_a, owner_a = np.concatenate(cand), np.concatenate(owner)
+        gain = s.views.batch(np.array(windows), cand_a, owner_a)
+        total = np.array([plays[o][0] for o in owner_a.tolist()]) + gain
+        kept, seen = [], set()
+        for k in np.argsort(-total, kind="stable").tolist():
+            path = plays[owner_a[k]][1] + (int(cand_a[k]),)
+            if path[-3:] in seen:
+                continue
+            seen.add(path[-3:])
+            kept.append((float(total[k]), path, nexts[owner_a[k]]))
+            if len(kept) == beam:
+                break
+        plays = kept
+    return plays[0][0] / s.views.n_free
+
+
 @dataclass
 class Setup:
     name: str
@@ -165,14 +209,23 @@ def controller(kind: str, s: Setup, seed: int, steps: int):
     return RecedingController(planner, sol)
 
 
-def run_all(s: Setup, targets: list[str], seeds: list[int]) -> list[dict]:
+def run_all(s: Setup, targets: list[str], seeds: list[int], planners: list[str],
+            beam: int) -> list[dict]:
     rows = []
     p, sol = s.problem, s.solution
     for target in targets:
-        kinds = PLANNERS + (("oracle",) if target == "random" else ())
+        kinds = [k for k in PLANNERS + (REFERENCES if target == "random" else ())
+                 if k in planners]
         for kind in kinds:
             t0 = time.perf_counter()
             for seed in seeds:
+                if kind == "clairvoyant":
+                    total = clairvoyant_sum(s, seed, STEPS[target], beam)
+                    rows.append({"map": s.name, "target": target, "planner": kind,
+                                 "seed": seed, "steps": STEPS[target], "sum": total,
+                                 "guard": None, "escapes": None, "decision_seconds": [],
+                                 "beam": beam})
+                    continue
                 policy = make_target_policy(target, sol, s.views)
                 res = simulate(p.game, sol, p.grid, STEPS[target], policy,
                                controller(kind, s, seed, STEPS[target]), K=p.patrol_window,
@@ -200,8 +253,9 @@ def table(rows: list[dict]) -> str:
                   key=lambda k: (list(MAPS).index(k[0]), list(STEPS).index(k[1])))
     for m, t in keys:
         group = [r for r in rows if r["map"] == m and r["target"] == t]
-        still = statistics.median(r["sum"] for r in group if r["planner"] == "still")
-        for kind in PLANNERS + ("oracle",):
+        base = [r["sum"] for r in group if r["planner"] == "still"]
+        still = statistics.median(base) if base else float("nan")
+        for kind in PLANNERS + REFERENCES:
             runs = [r for r in group if r["planner"] == kind]
             if not runs:
                 continue
@@ -210,10 +264,12 @@ def table(rows: list[dict]) -> str:
             secs = [x for r in runs for x in r["decision_seconds"]]
             dmed = f"{1e3 * statistics.median(secs):.1f} ms" if secs else "-"
             dp95 = f"{1e3 * float(np.percentile(secs, 95)):.1f} ms" if secs else "-"
-            ratio = f"{med / still:.1f}" if still > 0 else "inf"
+            ratio = f"{med / still:.1f}" if still > 0 else ("-" if still != still else "inf")
+            played = [r["guard"] for r in runs if r["guard"] is not None]
+            guard = sum(played) if played else "-"
             out.append(f"| {m} | {t} | {kind} | {len(runs)} | {sum(r['steps'] for r in runs)} "
                        f"| {med:.3f} | {q1:.3f} - {q3:.3f} | {min(sums):.3f} - {max(sums):.3f} "
-                       f"| {ratio} | {sum(r['guard'] for r in runs)} | {dmed} | {dp95} |")
+                       f"| {ratio} | {guard} | {dmed} | {dp95} |")
     return "\n".join(out)
 
 
@@ -284,6 +340,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--maps", nargs="+", default=list(MAPS), choices=list(MAPS))
     ap.add_argument("--targets", nargs="+", default=list(STEPS), choices=list(STEPS))
+    ap.add_argument("--planners", nargs="+", default=list(PLANNERS + REFERENCES),
+                    choices=list(PLANNERS + REFERENCES))
+    ap.add_argument("--clairvoyant-beam", type=int, default=1000)
     ap.add_argument("--png", type=Path, default=None, help="redraw Fig. 4 here")
     ap.add_argument("--json", type=Path, default=None, help="write every run here")
     args = ap.parse_args(argv)
@@ -300,17 +359,19 @@ def main(argv: list[str] | None = None) -> int:
                             "winning": s.solution.winning_states, **s.seconds}
             say(f"  {s.problem.game.n} locations, {s.solution.winning_states} winning states "
                 f"(build {s.seconds['build']:.1f} s, solve {s.seconds['solve']:.1f} s)")
-            rows += run_all(s, args.targets, seeds)
+            rows += run_all(s, args.targets, seeds, args.planners, args.clairvoyant_beam)
     print(table(rows))
-    total = sum(r["steps"] for r in rows)
-    guard = sum(r["guard"] for r in rows)
-    print(f"\n{total} steps in all, {guard} guard violations, "
-          f"{sum(r['escapes'] for r in rows)} escapes")
+    played = [r for r in rows if r["guard"] is not None]  # the clairvoyant search plays nothing
+    total = sum(r["steps"] for r in played)
+    guard = sum(r["guard"] for r in played)
+    print(f"\n{total} steps played in all, {guard} guard violations, "
+          f"{sum(r['escapes'] for r in played)} escapes")
     if args.json:
         from synth.model.grid import atomic_write_bytes
 
         atomic_write_bytes(args.json, json.dumps({"setups": setups, "runs": rows}).encode())
-    if args.png and any(r["map"] == "case_study" and r["target"] == "random" for r in rows):
+    if args.png and {"receding", "paper", "still"} <= {
+            r["planner"] for r in rows if r["map"] == "case_study" and r["target"] == "random"}:
         draw(rows, args.png)
         print(f"Fig. 4 redrawn: {args.png}")
     return 0

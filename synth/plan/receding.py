@@ -37,8 +37,9 @@ target move (an expectimax of one chance level under the random-walk model of
 w the next observation and J*_(H-1)(m_1, w) the open-loop value of the best path of H - 1 steps
 from m_1 whose first step lies in Shield(m_1, w) (the forecast from w after it; beam
 ``expect_beam``).  The agent takes the m_1 of largest Q.  Ties prefer staying, then the lower
-location index.  With ``expect_top = 0`` (or a forecast passed in) it takes m_1 of the best
-open-loop candidate.
+location index.  With ``expect_top = 0``, a forecast passed in, or a gain function passed in (the
+CNN: one forward pass per query, and the stage asks hundreds) it takes m_1 of the best open-loop
+candidate.
 
 Only m_1 is executed, and it is checked against the shield of the value actually observed, so the
 look-ahead may be wrong about the target without any risk: the planner never leaves W.  With
@@ -148,7 +149,7 @@ class RecedingPlanner:
             branches += self._witness_branches(agent, value, past, set(first.tolist()))
         ranked = _select(branches, agent, len(branches))
         best = ranked[0]
-        if s.expect_top > 0 and s.horizon > 1 and not told:
+        if s.expect_top > 0 and s.horizon > 1 and not told and self.gain is self.views:
             best = self._closed_loop(agent, value_next, past, ranked, forecast, first)
         return Decision(goal=best.path[-1], path=best.path, reach_set=first,
                         gain=float(best.score), seconds=time.perf_counter() - t0)
