@@ -113,12 +113,12 @@ def test_layers_and_parents_follow_the_recursion(seed, h, w, va, vt, regions):
         R, S = [a], {v}
         depth = game.n + 1  # the layers R^1 .. R^(n+1) at most
         for j in range(1, game.n + 2):
-            S_next = {int(x) for l in R for s in S for x in game.env_successors(l, s)}
+            S_next = {int(x) for here in R for s in S for x in game.env_successors(here, s)}
             parent = {}
-            for l in R:  # ascending
-                for l2 in game.agent_successors(l).tolist():
-                    if l2 not in parent and all(W[l2, s] for s in S_next):
-                        parent[l2] = l
+            for here in R:  # ascending
+                for there in game.agent_successors(here).tolist():
+                    if there not in parent and all(W[there, s] for s in S_next):
+                        parent[there] = here
             R_next = sorted(parent)
             if not R_next or (j > 1 and R_next == R and S_next == S):
                 depth = j - 1
