@@ -37,9 +37,11 @@ target move (an expectimax of one chance level under the random-walk model of
 w the next observation and J*_(H-1)(m_1, w) the open-loop value of the best path of H - 1 steps
 from m_1 whose first step lies in Shield(m_1, w) (the forecast from w after it; beam
 ``expect_beam``).  The agent takes the m_1 of largest Q.  Ties prefer staying, then the lower
-location index.  With ``expect_top = 0``, a forecast passed in, or a gain function passed in (the
-CNN: one forward pass per query, and the stage asks hundreds) it takes m_1 of the best open-loop
-candidate.
+location index.  With ``expect_top = 0``, a forecast passed in, a gain function passed in (the
+CNN: one forward pass per query, and the stage asks hundreds), or a game whose branching per
+round (mean agent moves times mean target moves per location) exceeds ``expect_branching`` (the
+stage searches about expect_top x target-moves roots over the agent's moves, so its cost grows
+with that product: docs/planner.md) it takes m_1 of the best open-loop candidate.
 
 Only m_1 is executed, and it is checked against the shield of the value actually observed, so the
 look-ahead may be wrong about the target without any risk: the planner never leaves W.  With
@@ -72,8 +74,8 @@ from synth.region.winning import WinningRegion
 class RecedingSettings:
     """H (horizon), B (beam width), gamma (discount), theta (forecast threshold), and the
     closed-loop stage: how many first moves it values (0: off), the beam of each search after
-    the next observation, and the beam of each first move's own open-loop search that ranks
-    them."""
+    the next observation, the beam of each first move's own open-loop search that ranks them,
+    and the largest branching per round (agent moves x target moves) it runs on."""
 
     horizon: int = 6
     beam: int = 16
@@ -82,6 +84,7 @@ class RecedingSettings:
     expect_top: int = 8
     expect_beam: int = 8
     rank_beam: int = 4
+    expect_branching: float = 2000.0
 
     def __post_init__(self) -> None:
         if min(self.horizon, self.beam, self.expect_beam, self.rank_beam) < 1 \
@@ -118,6 +121,8 @@ class RecedingPlanner:
         self.cells = vantage_cells(game, vantage_map)
         self.views = views or ViewTable(vantage_map, self.cells, visibility)
         self.gain: WindowGain = self.views if gain is None else FunctionGain(gain, self.views)
+        arena = game.arena
+        self.branching = arena.agent_moves.nnz * arena.target_moves.nnz / max(1, game.n) ** 2
 
     def plan(self, agent: int, value_next: int, history: Sequence[int],
              first_moves: np.ndarray | None = None,
@@ -149,7 +154,8 @@ class RecedingPlanner:
             branches += self._witness_branches(agent, value, past, set(first.tolist()))
         ranked = _select(branches, agent, len(branches))
         best = ranked[0]
-        if s.expect_top > 0 and s.horizon > 1 and not told and self.gain is self.views:
+        if s.expect_top > 0 and s.horizon > 1 and not told and self.gain is self.views \
+                and self.branching <= s.expect_branching:
             best = self._closed_loop(agent, value_next, past, ranked, forecast, first)
         return Decision(goal=best.path[-1], path=best.path, reach_set=first,
                         gain=float(best.score), seconds=time.perf_counter() - t0)

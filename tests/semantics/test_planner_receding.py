@@ -257,6 +257,40 @@ def test_the_closed_loop_stage_changes_decisions():
     assert missed > 0
 
 
+def test_the_closed_loop_stage_stays_off_above_its_branching():
+    """Where agent moves x target moves per round exceed ``expect_branching`` the planner
+    decides as the open-loop one does, everywhere a closed-loop planner would differ."""
+    differs = 0
+    for seed in range(30):
+        found = small_game(seed, 5, 6, 2)
+        if found is None:
+            continue
+        grid, game, sol = found
+        wide = dict(horizon=3, beam=10_000, expect_beam=10_000, expect_top=10_000)
+        closed = RecedingPlanner(game, sol.winning, grid, None, K=3,
+                                 settings=RecedingSettings(**wide))
+        arena = game.arena
+        branching = arena.agent_moves.nnz * arena.target_moves.nnz / game.n ** 2
+        assert closed.branching == pytest.approx(branching)
+        capped = RecedingPlanner(game, sol.winning, grid, None, K=3,
+                                 settings=RecedingSettings(**wide,
+                                                           expect_branching=branching / 2))
+        open_loop = RecedingPlanner(game, sol.winning, grid, None, K=3,
+                                    settings=RecedingSettings(**{**wide, "expect_top": 0}))
+        rng = np.random.default_rng(seed)
+        agent, value = game.init_agent, int(game.init_values[0])
+        history = [agent]
+        for _ in range(3):
+            value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
+                                    if len(closed.shield.moves(agent, v))]))
+            got = capped.plan(agent, value, history).path
+            assert got == open_loop.plan(agent, value, history).path
+            differs += got[0] != closed.plan(agent, value, history).path[0]
+            agent = got[0]
+            history.append(agent)
+    assert differs > 0
+
+
 @settings(max_examples=15, deadline=None)
 @given(st.integers(0, 10_000), st.integers(1, 2))
 def test_next_values_are_the_random_walk_observed(seed, va):
