@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
+from synth.model.game import build_game
 from synth.model.generators import largest_component
 from synth.model.grid import GridMap
 
@@ -28,3 +31,21 @@ def random_grid(seed: int, h: int, w: int, density: float = 0.25) -> GridMap:
         density *= 0.7
     free = np.ones((h, w), dtype=bool)
     return GridMap(free, name=f"rand{seed}")
+
+
+def membership(grid: GridMap, arena) -> sp.csr_matrix:
+    """The (free cells x blocks) 0/1 matrix of an abstract arena's partition (any partition:
+    uniform blocks or the refinement's quadtree)."""
+    cells = grid.free_cells()
+    pos = np.searchsorted(cells, np.concatenate(arena.members))
+    blk = np.concatenate([np.full(len(m), b) for b, m in enumerate(arena.members)])
+    return sp.csr_matrix((np.ones(len(pos)), (pos, blk)), shape=(len(cells), arena.n))
+
+
+def with_arena(problem, arena):
+    """The problem with its abstract arena replaced (the game rebuilt on it)."""
+    g = problem.game
+    game = build_game(arena, k=g.k, agent_start=g.init_agent,
+                      target_start=g.target_start if len(g.target_start) > 1
+                      else int(g.target_start[0]), regions=g.regions, collision=g.collision)
+    return dataclasses.replace(problem, arena=arena, game=game)

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support import random_grid
+from support import membership, random_grid, with_arena
 
 from synth.check.claims import EXHAUSTIVE
 from synth.check.policy import CheckOptions, check_problem
@@ -25,7 +25,6 @@ from synth.compile.problem import build_problem, load_problem
 from synth.compile.spec import load_spec
 from synth.model.abstraction import label_partition, partition_arena
 from synth.model.arena import grid_arena
-from synth.model.game import build_game
 from synth.model.grid import GridMap, save_ascii
 from synth.refine.arena import ArenaBuilder
 from synth.refine.cegar import RefineOptions, refine
@@ -234,21 +233,6 @@ def test_random_non_uniform_abstractions_are_sound(seed, h, w, kind, va, objecti
     problem = load_problem(blocks_spec(grid, labels, va, objective))
     assert problem.game.n == label_partition(grid, labels).n
     soundness_only(problem)
-
-
-def membership(grid: GridMap, arena) -> sp.csr_matrix:
-    cells = grid.free_cells()
-    pos = np.searchsorted(cells, np.concatenate(arena.members))
-    blk = np.concatenate([np.full(len(m), b) for b, m in enumerate(arena.members)])
-    return sp.csr_matrix((np.ones(len(pos)), (pos, blk)), shape=(len(cells), arena.n))
-
-
-def with_arena(problem, arena):
-    g = problem.game
-    game = build_game(arena, k=g.k, agent_start=g.init_agent,
-                      target_start=g.target_start if len(g.target_start) > 1
-                      else int(g.target_start[0]), regions=g.regions, collision=g.collision)
-    return dataclasses.replace(problem, arena=arena, game=game)
 
 
 @settings(max_examples=10, deadline=None)

@@ -12,7 +12,7 @@ import pytest
 import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support import random_grid
+from support import membership, random_grid, with_arena
 
 from synth.check.claims import EXHAUSTIVE, NOT_CHECKED, SAMPLED, ClaimResult, verdict
 from synth.check.policy import CheckOptions, check_problem
@@ -23,7 +23,7 @@ from synth.check.soundness import (
     relation,
 )
 from synth.compile.problem import load_problem
-from synth.model.abstraction import block_arena, block_partition
+from synth.model.abstraction import block_arena
 from synth.model.arena import grid_arena
 from synth.model.game import block_regions, build_game
 from synth.model.generators import arena_map, city_map
@@ -145,15 +145,9 @@ def test_pair_counts_equal_brute_force(seed, wseed):
 
 
 # teeth: unsound rules are caught ------------------------------------------------------------
-def _membership(fine: GridMap, abstract):
-    block_of, _ = block_partition(fine, abstract.block)
-    n = len(block_of)
-    return sp.csr_matrix((np.ones(n), (np.arange(n), block_of)), shape=(n, abstract.n))
-
-
 def agent_moves_by_exists(fine: GridMap, abstract, va: int):
     """The unsound agent rule: A -> A' when *some* cell of A has a move into A'."""
-    P = _membership(fine, abstract)
+    P = membership(fine, abstract)
     fm = grid_arena(fine, va * abstract.block, 1).agent_moves.astype(float)
     moves = sp.csr_matrix((P.T @ fm @ P) > 0)
     moves.sort_indices()
@@ -162,18 +156,9 @@ def agent_moves_by_exists(fine: GridMap, abstract, va: int):
 
 def visibility_by_exists(fine: GridMap, abstract):
     """The unsound visibility rule: vis_psi(A, T) when *some* pair of cells sees each other."""
-    P = _membership(fine, abstract)
+    P = membership(fine, abstract)
     vis = grid_arena(fine, 1, 1).vis.astype(float)
     return dataclasses.replace(abstract, vis=np.asarray((P.T @ vis @ P) > 0))
-
-
-def with_arena(problem, arena):
-    """The problem with its abstract arena replaced (the game rebuilt on it)."""
-    g = problem.game
-    game = build_game(arena, k=g.k, agent_start=g.init_agent,
-                      target_start=g.target_start if len(g.target_start) > 1
-                      else int(g.target_start[0]), regions=g.regions, collision=g.collision)
-    return dataclasses.replace(problem, arena=arena, game=game)
 
 
 RULE = {"agent": "abstraction rule: agent moves (for all cells of the block)",
