@@ -320,21 +320,28 @@ def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[in
     if not values:
         search.not_tried.append(f"{parameter}: no value beyond {spec_value} to try")
         return
+
+    def attempt(j: int, left: str) -> bool | None:
+        """The verdict at ``values[j]``; None (``left`` listed as not tried, with why) when
+        the budget is spent or the trial gave no verdict."""
+        if deadline - time.perf_counter() <= MIN_START:
+            search.not_tried.append(f"{parameter}: {left} (budget spent)")
+            return None
+        tr = evaluate(problem, parameter, values[j], change(values[j]), deadline,
+                      search.trials, log)
+        if tr.realizable is None:
+            search.not_tried.append(f"{parameter}: {left} ({tr.note})")
+        return tr.realizable
+
     known: dict[int, bool] = {}
     i, step = 0, 1
     first_true = None
     while i < len(values):
-        if deadline - time.perf_counter() <= MIN_START:
-            search.not_tried.append(f"{parameter}: values from {values[i]} on (budget spent)")
+        realizable = attempt(i, f"values from {values[i]} on")
+        if realizable is None:
             break
-        tr = evaluate(problem, parameter, values[i], change(values[i]), deadline,
-                      search.trials, log)
-        if tr.realizable is None:
-            search.not_tried.append(f"{parameter}: values from {values[i]} on "
-                                    f"({tr.note})")
-            break
-        known[i] = tr.realizable
-        if tr.realizable:
+        known[i] = realizable
+        if realizable:
             first_true = i
             break
         i += step
@@ -350,17 +357,10 @@ def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[in
     hi = first_true
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if deadline - time.perf_counter() <= MIN_START:
-            search.not_tried.append(f"{parameter}: {values[lo + 1]}..{values[hi - 1]} "
-                                    "(budget spent)")
+        realizable = attempt(mid, f"{values[lo + 1]}..{values[hi - 1]}")
+        if realizable is None:
             break
-        tr = evaluate(problem, parameter, values[mid], change(values[mid]), deadline,
-                      search.trials, log)
-        if tr.realizable is None:
-            search.not_tried.append(f"{parameter}: {values[lo + 1]}..{values[hi - 1]} "
-                                    f"({tr.note})")
-            break
-        if tr.realizable:
+        if realizable:
             hi = mid
         else:
             lo = mid
