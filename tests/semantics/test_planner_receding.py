@@ -39,6 +39,18 @@ def small_game(seed: int, h: int = 5, w: int = 6, va: int = 2):
     return None
 
 
+def play(game, shield, seed: int, rounds: int, decide) -> None:
+    """``rounds`` rounds from the initial state: each a random observation (seeded) that the
+    shield can answer, then ``decide(agent, value, history)``, which returns the agent's move."""
+    rng = np.random.default_rng(seed)
+    agent, value = game.init_agent, int(game.init_values[0])
+    history = [agent]
+    for _ in range(rounds):
+        value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
+                                if len(shield.moves(agent, v))]))
+        agent = decide(agent, value, history)
+        history.append(agent)
+
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000), st.integers(2, 9), st.integers(2, 9), st.integers(0, 4),
        st.sampled_from([1, 2]))
@@ -149,16 +161,13 @@ def test_wide_beam_finds_the_best_path(seed, horizon, threshold):
     planner = RecedingPlanner(game, sol.winning, grid, None, K=2,
                               settings=RecedingSettings(horizon=horizon, beam=10_000,
                                                         threshold=threshold, expect_top=0))
-    rng = np.random.default_rng(seed)
-    agent, value = game.init_agent, int(game.init_values[0])
-    history = [agent]
-    for _ in range(4):
-        value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
-                                if len(planner.shield.moves(agent, v))]))
+
+    def decide(agent, value, history):
         d = planner.plan(agent, value, history)
         assert d.gain == pytest.approx(brute_force(planner, agent, value, history))
-        agent = d.path[0]
-        history.append(agent)
+        return d.path[0]
+
+    play(game, planner.shield, seed, 4, decide)
 
 
 def test_horizon_one_is_the_greedy_argmax_and_prefers_staying():
@@ -213,25 +222,22 @@ def test_closed_loop_value_is_the_expectimax(seed, horizon, threshold):
                                                         threshold=threshold,
                                                         expect_top=10_000,
                                                         expect_beam=10_000))
-    rng = np.random.default_rng(seed)
-    agent, value = game.init_agent, int(game.init_values[0])
-    history = [agent]
-    for _ in range(3):
-        value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
-                                if len(planner.shield.moves(agent, v))]))
+
+    def decide(agent, value, history):
         q = brute_closed_loop(planner, agent, value, history)
         d = planner.plan(agent, value, history)
         assert d.gain == pytest.approx(max(q.values()))
         assert q[d.path[0]] == pytest.approx(max(q.values()))
-        agent = d.path[0]
-        assert sol.winning[agent, value]
-        history.append(agent)
+        assert sol.winning[d.path[0], value]
+        return d.path[0]
+
+    play(game, planner.shield, seed, 3, decide)
 
 
 def test_the_closed_loop_stage_changes_decisions():
     """On small random games the open-loop choice (expect_top = 0) sometimes misses max Q; the
     planner with the closed-loop stage never does."""
-    missed = 0
+    missed = [0]
     for seed in range(30):
         found = small_game(seed, 5, 6, 2)
         if found is None:
@@ -242,25 +248,23 @@ def test_the_closed_loop_stage_changes_decisions():
                                     settings=RecedingSettings(**wide, expect_top=0))
         closed = RecedingPlanner(game, sol.winning, grid, None, K=3,
                                  settings=RecedingSettings(**wide, expect_top=10_000))
-        rng = np.random.default_rng(seed)
-        agent, value = game.init_agent, int(game.init_values[0])
-        history = [agent]
-        for _ in range(3):
-            value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
-                                    if len(closed.shield.moves(agent, v))]))
+
+        def decide(agent, value, history, closed=closed, open_loop=open_loop):
             q = brute_closed_loop(closed, agent, value, history)
             best = max(q.values())
-            missed += q[open_loop.plan(agent, value, history).path[0]] < best - 1e-9
-            agent = closed.plan(agent, value, history).path[0]
-            assert q[agent] == pytest.approx(best)
-            history.append(agent)
-    assert missed > 0
+            missed[0] += q[open_loop.plan(agent, value, history).path[0]] < best - 1e-9
+            move = closed.plan(agent, value, history).path[0]
+            assert q[move] == pytest.approx(best)
+            return move
+
+        play(game, closed.shield, seed, 3, decide)
+    assert missed[0] > 0
 
 
 def test_the_closed_loop_stage_stays_off_above_its_branching():
     """Where agent moves x target moves per round exceed ``expect_branching`` the planner
     decides as the open-loop one does, everywhere a closed-loop planner would differ."""
-    differs = 0
+    differs = [0]
     for seed in range(30):
         found = small_game(seed, 5, 6, 2)
         if found is None:
@@ -277,18 +281,15 @@ def test_the_closed_loop_stage_stays_off_above_its_branching():
                                                            expect_branching=branching / 2))
         open_loop = RecedingPlanner(game, sol.winning, grid, None, K=3,
                                     settings=RecedingSettings(**{**wide, "expect_top": 0}))
-        rng = np.random.default_rng(seed)
-        agent, value = game.init_agent, int(game.init_values[0])
-        history = [agent]
-        for _ in range(3):
-            value = int(rng.choice([v for v in game.env_successors(agent, value).tolist()
-                                    if len(closed.shield.moves(agent, v))]))
+
+        def decide(agent, value, history, closed=closed, capped=capped, open_loop=open_loop):
             got = capped.plan(agent, value, history).path
             assert got == open_loop.plan(agent, value, history).path
-            differs += got[0] != closed.plan(agent, value, history).path[0]
-            agent = got[0]
-            history.append(agent)
-    assert differs > 0
+            differs[0] += got[0] != closed.plan(agent, value, history).path[0]
+            return got[0]
+
+        play(game, closed.shield, seed, 3, decide)
+    assert differs[0] > 0
 
 
 @settings(max_examples=15, deadline=None)
