@@ -171,18 +171,20 @@ class BeliefGame:
         that is a nonempty submask of it (paper section IV-A: the hidden part of succ_t lies
         in succ_t)."""
         if value < self.n:
-            masks = self.__dict__.get("_successor_regions")
-            if masks is None:
-                tm = self.arena.target_moves
-                bits = _region_bits(self.regions)[tm.indices]
-                masks = np.zeros(self.n, dtype=np.uint64)
-                rows = np.flatnonzero(np.diff(tm.indptr) > 0)
-                if len(rows):
-                    masks[rows] = np.bitwise_or.reduceat(bits, tm.indptr[rows])
-                self.__dict__["_successor_regions"] = masks
-            return int(masks[value])
+            return int(self._cell_successor_regions[value])
         T = self.target_successors(value)
         return int(np.bitwise_or.reduce(_region_bits(self.regions[T]))) if T.any() else 0
+
+    @cached_property
+    def _cell_successor_regions(self) -> np.ndarray:
+        """:meth:`successor_regions` of every "seen at c" value, as uint64 masks."""
+        tm = self.arena.target_moves
+        bits = _region_bits(self.regions)[tm.indices]
+        masks = np.zeros(self.n, dtype=np.uint64)
+        rows = np.flatnonzero(np.diff(tm.indptr) > 0)
+        if len(rows):
+            masks[rows] = np.bitwise_or.reduceat(bits, tm.indptr[rows])
+        return masks
 
     # arrays that grow with the states, built on first use -----------------------------------
     @cached_property

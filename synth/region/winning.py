@@ -93,7 +93,9 @@ class SymbolicRegion:
         self._rows: dict[int, np.ndarray] = {}  # cofactor node -> its rows (values share them)
         self._col_bits = [v.bit(j) for v in codes.col_vars for j in range(v.nbits)]
         self._cubes: dict[int, object] = {}  # value -> the cube of its code
-        self._col_code_bits: np.ndarray | None = None  # (n_values, column bits)
+        self._col_code_bits = np.concatenate(  # (n_values, column bits): each value's code
+            [(codes.col_codes[:, [g]] - var.lo) >> np.arange(var.nbits) & 1
+             for g, var in enumerate(codes.col_vars)], axis=1).astype(bool)
         self._last_set: tuple[np.ndarray | None, object] = (None, bdd.false)
 
     def _points(self, agents: np.ndarray, values: np.ndarray) -> list[np.ndarray]:
@@ -150,10 +152,6 @@ class SymbolicRegion:
             new, union = values[~np.isin(values, last_values)], last_set
         else:
             new, union = values, self.bdd.false
-        if self._col_code_bits is None:
-            self._col_code_bits = np.concatenate(
-                [(self.codes.col_codes[:, [g]] - var.lo) >> np.arange(var.nbits) & 1
-                 for g, var in enumerate(self.codes.col_vars)], axis=1).astype(bool)
         for v in new.tolist():
             cube = self._cubes.get(v)
             if cube is None:
@@ -175,7 +173,7 @@ class SymbolicRegion:
         evaluated at every location and weighted by how many values share it; otherwise every
         state of the seen values is evaluated."""
         n = self.n
-        if columns_on_top(self.bdd, self.codes):
+        if self._on_top:
             node = column_cofactors(self._ev, self.codes, np.arange(n))
             uniq, counts = np.unique(node, return_counts=True)
             total = np.zeros(n)
