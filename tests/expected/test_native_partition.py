@@ -135,3 +135,32 @@ def test_recluster_after_reordering(slugs, tmp_path):
     assert same_region(tmp_path / "ref.dddmp", tmp_path / "w.dddmp")
     s, _ = run(slugs, spec, ["--staticOrder"])
     assert s["partition"]["reclusters"] == 0
+
+
+def test_shared_inputs_get_the_larger_env_budget(slugs, tmp_path):
+    """A primed input in most ENV_TRANS lines (a factory line's error inputs) clusters
+    ENV_TRANS with --sharedClusterNodes (default 20000); other specs and SYS_TRANS keep
+    --clusterNodes; the budget changes the clusters, never W."""
+    spec = tmp_path / "f.slugsin"
+    spec.write_text(factory.generate(4, 3, 2, 1))
+    r, _ = run(slugs, spec, [], tmp_path / "shared.dddmp")
+    p = r["partition"]
+    # err (1 bit), errpos (2 bits) and errtask (2 bits) occur in every task line
+    assert p["shared_inputs"] == 5
+    assert p["env_cluster_nodes"] == 20000 and p["cluster_nodes"] == 2000
+    assert len(p["env_clusters"]) < p["env_conjuncts"]
+    off, _ = run(slugs, spec, ["--sharedClusterNodes", "0"], tmp_path / "off.dddmp")
+    assert off["partition"]["env_cluster_nodes"] == 2000
+    assert off["partition"]["shared_inputs"] == 5
+    assert len(off["partition"]["env_clusters"]) > len(p["env_clusters"])
+    for key in ("realizable", "winning_all_encodings", "winning_valid_range"):
+        assert r[key] == off[key], key
+    assert same_region(tmp_path / "shared.dddmp", tmp_path / "off.dddmp")
+    err0, _ = run(slugs, spec, ["--sharedClusterNodes", "7"])
+    assert err0["partition"]["env_cluster_nodes"] == 7
+
+    plain = tmp_path / "p.slugsin"
+    plain.write_text(factory.generate(4, 3, 2, 0))  # no errors: no shared input
+    q, _ = run(slugs, plain, [])
+    assert q["partition"]["shared_inputs"] == 0
+    assert q["partition"]["env_cluster_nodes"] == 2000

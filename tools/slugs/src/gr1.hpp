@@ -30,6 +30,9 @@ struct GR1Options {
     bool frontier = false;       // distribute exists y' over the cox disjunction (slower on basicEvasion)
     bool partitioned = true;     // conjunctively partitioned rho_e and rho_s
     long clusterNodes = 2000;    // partition cluster budget (BDD nodes)
+    // ENV_TRANS budget where some primed input bit occurs in at least 8 of its lines and half
+    // of them (0: clusterNodes there too).
+    long sharedClusterNodes = 20000;
     bool earlyTermination = false;  // stop once the verdict is unrealizable; W over-approximated
     bool verdictOnly = false;       // the same stop, where no output needs W (counts unknown)
     bool gaussSeidel = true;
@@ -64,6 +67,7 @@ public:
     const BF &transEnv() const;
     const BF &transSys() const;
     PartitionedRelation envRel, sysRel;  // when opt.partitioned
+    int sharedInputs = 0;                // primed input bits shared by most ENV_TRANS lines
     std::vector<BF> envLive, sysLive;  // assumptions A_i, guarantees G_j (never empty)
     GR1Stats stats;
 

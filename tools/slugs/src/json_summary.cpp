@@ -114,6 +114,8 @@ void printJsonSummary(const Run &run, std::FILE *out) {
     s += ", \"partition\": {\"enabled\": " + std::string(g.opt.partitioned ? "true" : "false");
     if (g.opt.partitioned)
         s += ", \"cluster_nodes\": " + std::to_string(g.opt.clusterNodes) +
+             ", \"env_cluster_nodes\": " + std::to_string(g.envRel.budget()) +
+             ", \"shared_inputs\": " + std::to_string(g.sharedInputs) +
              ", \"env_conjuncts\": " + std::to_string(g.envRel.conjuncts()) +
              ", \"sys_conjuncts\": " + std::to_string(g.sysRel.conjuncts()) +
              ", \"env_clusters\": " + sizes(g.envRel.clusterSizes()) +

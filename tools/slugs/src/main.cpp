@@ -45,7 +45,9 @@ const char *kUsage =
     "Tuning (for benchmarks):\n"
     "  --noRecycling --frontier --jacobi\n"
     "  --monolithic (one BDD per transition relation; default: the TRANS lines kept as\n"
-    "  clusters of at most --clusterNodes N nodes, default 2000, with early quantification)\n"
+    "  clusters of at most --clusterNodes N nodes, default 2000, with early quantification;\n"
+    "  --sharedClusterNodes N, default 20000, for ENV_TRANS when a primed input occurs in\n"
+    "  most of its lines, 0: --clusterNodes there too)\n"
     "  --earlyTermination (W is then only an over-approximation when unrealizable)\n"
     "  --staticOrder / --noReorder (no dynamic reordering; default: sifting with each v/v'\n"
     "  pair kept adjacent) --reorderFirst NODES --reorderShare FRACTION --reorderVerbose\n"
@@ -114,6 +116,7 @@ int main(int argc, char **argv) {
         else if (a == "--monolithic") gopt.partitioned = false;
         else if (a == "--progress") progress = true;
         else if (a == "--clusterNodes") gopt.clusterNodes = parseNumber(a, value());
+        else if (a == "--sharedClusterNodes") gopt.sharedClusterNodes = parseNumber(a, value());
         else if (a == "--earlyTermination") gopt.earlyTermination = true;
         else if (a == "--verdictOnly") verdictOnly = true;
         else if (a == "--fullFixpoint") fullFixpoint = true;

@@ -136,6 +136,21 @@ bool PartitionedRelation::recluster() {
     return clusters_.size() < before;
 }
 
+std::vector<int> PartitionedRelation::sharedVariables(const std::vector<BF> &conjuncts,
+                                                      const std::vector<int> &quantified, int minCount) {
+    std::unordered_map<int, int> count;
+    for (int v : quantified) count[v] = 0;
+    for (const auto &c : conjuncts)
+        for (int v : supportVars(c)) {
+            auto it = count.find(v);
+            if (it != count.end()) ++it->second;
+        }
+    std::vector<int> shared;
+    for (int v : quantified)
+        if (count[v] >= minCount && 2 * static_cast<size_t>(count[v]) >= conjuncts.size()) shared.push_back(v);
+    return shared;
+}
+
 BF PartitionedRelation::andExists(const BF &T) const {
     BF acc = quantifyFirst_.isTrue() ? T : T.exists(quantifyFirst_);
     for (const auto &c : clusters_) acc = c.rel.andExists(acc, c.quantifyAfter);

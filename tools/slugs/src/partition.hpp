@@ -40,6 +40,13 @@ public:
                         const std::vector<int> &operand, long clusterNodes,
                         const std::vector<int> &labels = {});
 
+    // The variables of `quantified` that occur in at least `minCount` of the conjuncts and in
+    // half of them (inputs shared by most TRANS lines, as the error inputs of a factory line).
+    static std::vector<int> sharedVariables(const std::vector<BF> &conjuncts, const std::vector<int> &quantified,
+                                            int minCount);
+
+    long budget() const { return budget_; }
+
     BF andExists(const BF &T) const;       // exists Q. R & T
     BF impliesForall(const BF &E) const;   // forall Q. (R -> E)
     BF conjunction() const;                // R itself
