@@ -156,8 +156,15 @@ def test_shared_inputs_get_the_larger_env_budget(slugs, tmp_path):
     for key in ("realizable", "winning_all_encodings", "winning_valid_range"):
         assert r[key] == off[key], key
     assert same_region(tmp_path / "shared.dddmp", tmp_path / "off.dddmp")
-    err0, _ = run(slugs, spec, ["--sharedClusterNodes", "7"])
-    assert err0["partition"]["env_cluster_nodes"] == 7
+    seven, _ = run(slugs, spec, ["--sharedClusterNodes", "7"])
+    assert seven["partition"]["env_cluster_nodes"] == 7
+    # --clusterNodes alone holds for both relations; with --sharedClusterNodes each its own
+    alone, _ = run(slugs, spec, ["--clusterNodes", "0"])
+    assert alone["partition"]["env_cluster_nodes"] == 0
+    assert len(alone["partition"]["env_clusters"]) == alone["partition"]["env_conjuncts"]
+    both, _ = run(slugs, spec, ["--clusterNodes", "0", "--sharedClusterNodes", "30000"])
+    assert both["partition"]["env_cluster_nodes"] == 30000
+    assert both["partition"]["cluster_nodes"] == 0
 
     plain = tmp_path / "p.slugsin"
     plain.write_text(factory.generate(4, 3, 2, 0))  # no errors: no shared input

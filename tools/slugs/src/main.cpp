@@ -47,7 +47,7 @@ const char *kUsage =
     "  --monolithic (one BDD per transition relation; default: the TRANS lines kept as\n"
     "  clusters of at most --clusterNodes N nodes, default 2000, with early quantification;\n"
     "  --sharedClusterNodes N, default 20000, for ENV_TRANS when a primed input occurs in\n"
-    "  most of its lines, 0: --clusterNodes there too)\n"
+    "  most of its lines, 0: --clusterNodes there too, as when only --clusterNodes is given)\n"
     "  --earlyTermination (W is then only an over-approximation when unrealizable)\n"
     "  --staticOrder / --noReorder (no dynamic reordering; default: sifting with each v/v'\n"
     "  pair kept adjacent) --reorderFirst NODES --reorderShare FRACTION --reorderVerbose\n"
@@ -82,6 +82,7 @@ int main(int argc, char **argv) {
     Limits lim;
     std::vector<std::string> positional;
     bool nodesGiven = false, cacheGiven = false, firstGiven = false, progress = false;
+    bool clusterGiven = false, sharedGiven = false;
     bool verdictOnly = false, fullFixpoint = false;
     for (int i = 1; i < argc; ++i) {
         std::string a = argv[i];
@@ -115,8 +116,13 @@ int main(int argc, char **argv) {
         else if (a == "--partitioned") gopt.partitioned = true;
         else if (a == "--monolithic") gopt.partitioned = false;
         else if (a == "--progress") progress = true;
-        else if (a == "--clusterNodes") gopt.clusterNodes = parseNumber(a, value());
-        else if (a == "--sharedClusterNodes") gopt.sharedClusterNodes = parseNumber(a, value());
+        else if (a == "--clusterNodes") {
+            gopt.clusterNodes = parseNumber(a, value());
+            clusterGiven = true;
+        } else if (a == "--sharedClusterNodes") {
+            gopt.sharedClusterNodes = parseNumber(a, value());
+            sharedGiven = true;
+        }
         else if (a == "--earlyTermination") gopt.earlyTermination = true;
         else if (a == "--verdictOnly") verdictOnly = true;
         else if (a == "--fullFixpoint") fullFixpoint = true;
@@ -151,6 +157,8 @@ int main(int argc, char **argv) {
         else if (a.size() > 1 && a[0] == '-' && a != "-") usageError("unknown option '" + a + "'");
         else positional.push_back(a);
     }
+    // A budget given alone holds for both relations (a benchmark's --clusterNodes column).
+    if (clusterGiven && !sharedGiven) gopt.sharedClusterNodes = 0;
     if (positional.empty()) usageError("no input file given");
     if (positional.size() > 2) usageError("too many file arguments");
     opt.input = positional[0];
