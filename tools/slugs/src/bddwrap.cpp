@@ -40,10 +40,31 @@ int g_lowStreak = 0;    // reorderings in a row that gained little
 double g_lowGain = 0.1;
 int g_method = BDD_REORDER_SIFT;
 ReorderStats g_stats;
+// Work counted without a clock: nodes the operations created (the free nodes each garbage
+// collection found used up, plus the table's growth) and live nodes times variable blocks
+// over all siftings.
+double g_created = 0, g_siftWork = 0;
+long g_lastFree = 0;
+int g_blocks = 1;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-bool overCap() { return g_stats.seconds > g_free && g_stats.seconds > g_share * since(g_start); }
+// The time cap, counted in work rather than read from a clock, so that a spec gets the same
+// reorderings however busy the machine: seconds estimated from the nodes the operations
+// created and from the live nodes times blocks that sifting moved, at the rates measured on
+// the benchmark families (2-core machine: about 3 M created nodes and 8 M sifted node-blocks
+// per second; they vary 2-3x between specs, the cap is a heuristic either way).  With the
+// wall clock, a decision taken near the cap's boundary flipped from run to run and the run
+// then settled on another order (factory_7x5_4_10errors: 20-141 CPU seconds).
+constexpr double kCreatedPerSecond = 3e6, kSiftedPerSecond = 8e6;
+double reorderWorkSeconds() { return g_siftWork / kSiftedPerSecond; }
+double operationWorkSeconds() { return g_created / kCreatedPerSecond; }
+bool g_wallCap = false;  // --wallClockCap: the cap on the clock, as before
+bool overCap() {
+    if (g_wallCap) return g_stats.seconds > g_free && g_stats.seconds > g_share * since(g_start);
+    double r = reorderWorkSeconds();
+    return r > g_free && r > g_share * (r + operationWorkSeconds());
+}
 
 void onReorder(int pre) {
     if (pre) {
@@ -53,6 +74,7 @@ void onReorder(int pre) {
     }
     double dt = since(g_reorderStart);
     g_stats.seconds += dt;
+    g_siftWork += static_cast<double>(g_liveBefore) * g_blocks;
     ++g_stats.count;
     long after = bdd_getnodenum();
     double gain = g_liveBefore > 0 ? 1.0 - static_cast<double>(after) / g_liveBefore : 0;
@@ -78,8 +100,8 @@ void onReorder(int pre) {
     }
     g_next = after * factor;
     if (g_verbose)
-        std::fprintf(stderr, "reorder #%d: %d -> %ld nodes, %.3f s (total %.3f s at %.3f s), next at %ld\n",
-                     g_stats.count, g_liveBefore, after, dt, g_stats.seconds, since(g_start), g_next);
+        std::fprintf(stderr, "reorder #%d: %d -> %ld nodes, %.3f s (total %.3f s at %.3f s), next at %ld; created %.0f sift %.0f\n",
+                     g_stats.count, g_liveBefore, after, dt, g_stats.seconds, since(g_start), g_next, g_created, g_siftWork);
 }
 }  // namespace
 
@@ -112,8 +134,12 @@ static GcStats g_gc;
 
 const GcStats &bddGcStats() { return g_gc; }
 
+static void onResize(int oldSize, int newSize) { g_lastFree += newSize - oldSize; }
+
 static void onGc(int pre, bddGbcStat *st) {
     if (pre) return;
+    g_created += static_cast<double>(g_lastFree);
+    g_lastFree = st->freenodes;
     g_gc.count = st->num;
     g_gc.seconds = static_cast<double>(st->sumtime) / CLOCKS_PER_SEC;
     checkMemoryLimit();
@@ -135,7 +161,7 @@ void bddStart(int numVars, const BddSettings &s) {
     bdd_init(nodes, cache);
     bdd_error_hook(onBddError);
     bdd_gbc_hook(onGc);
-    bdd_resize_hook(nullptr);
+    bdd_resize_hook(onResize);
     bdd_reorder_verbose(0);
     if (deferRatio) {
         g_pendingRatio = s.cacheRatio;
@@ -153,12 +179,14 @@ void bddStart(int numVars, const BddSettings &s) {
         bdd_setmaxnodenum(static_cast<int>(cap));
     }
     bdd_setvarnum(numVars < 2 ? 2 : numVars);
+    g_lastFree = bdd_getallocnum();
     bdd_autoreorder(BDD_REORDER_NONE);
     g_start = Clock::now();
     g_share = s.reorderShare;
     g_free = s.reorderFreeSeconds;
     g_verbose = s.reorderVerbose;
     g_method = s.reorderMethod;
+    g_wallCap = s.wallClockCap;
     bdd_reorder_hook(onReorder);
 }
 
@@ -166,6 +194,7 @@ extern "C" void bdd_checkreorder(void);  // exported by libbdd, not declared in 
 
 void bddEnablePairReordering(int numPairs, long firstLive) {
     for (int k = 0; k < numPairs; ++k) bdd_intaddvarblock(2 * k, 2 * k + 1, BDD_REORDER_FIXED);
+    g_blocks = numPairs > 0 ? numPairs : 1;
     if (firstLive > 0) {
         // BuDDy's own first threshold is the initial table size; one reordering of the
         // (still empty) BDDs resets it to twice the live nodes, so that our threshold

@@ -105,6 +105,7 @@ struct BddSettings {
     double reorderShare = 0.5;   // reordering may take at most this share of the run time...
     double reorderFreeSeconds = 1.0;  // ...once it has used this many seconds
     bool reorderVerbose = false;
+    bool wallClockCap = false;   // the time cap on wall seconds (default: counted in work)
     int reorderMethod = BDD_REORDER_SIFT;
 };
 

@@ -51,6 +51,8 @@ const char *kUsage =
     "  --earlyTermination (W is then only an over-approximation when unrealizable)\n"
     "  --staticOrder / --noReorder (no dynamic reordering; default: sifting with each v/v'\n"
     "  pair kept adjacent) --reorderFirst NODES --reorderShare FRACTION --reorderVerbose\n"
+    "  --wallClockCap (the reordering time cap on wall seconds; default: estimated from the\n"
+    "  work done, so that a run does not depend on the machine's load)\n"
     "  --nodes N --cacheRatio N --maxIncrease N\n"
     "  --minFreeNodes PERCENT --growTo NODES (eager table growth, 0: off)\n";
 
@@ -127,6 +129,7 @@ int main(int argc, char **argv) {
         else if (a == "--verdictOnly") verdictOnly = true;
         else if (a == "--fullFixpoint") fullFixpoint = true;
         else if (a == "--reorder") bs.reorder = true;
+        else if (a == "--wallClockCap") bs.wallClockCap = true;
         else if (a == "--noReorder" || a == "--staticOrder") bs.reorder = false;
         else if (a == "--reorderFirst") {
             bs.reorderFirst = static_cast<int>(parseNumber(a, value()));
