@@ -124,3 +124,25 @@ def test_reordering_reported(slugs, tmp_path):
     assert r["reorder"]["seconds"] >= 0
     s = solve(slugs, spec, ["--noReorder"], tmp_path / "w2.dddmp")
     assert s["reorder"] == {"enabled": False, "count": 0, "seconds": 0.0, "capped": False}
+
+
+def reorderings(slugs: Path, spec: Path, flags: list[str]) -> tuple[list[str], dict]:
+    p = subprocess.run([str(slugs), "--json", "--reorderVerbose", *flags, str(spec)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    # "reorder #k: LIVE -> AFTER nodes, SECONDS s ...": the node counts, not the seconds
+    lines = [ln.split(",")[0] for ln in p.stderr.splitlines() if ln.startswith("reorder #")]
+    return lines, json.loads(p.stdout.strip().splitlines()[-1])["reorder"]
+
+
+def test_the_reordering_cap_counts_work(slugs, tmp_path):
+    """The time cap is estimated from the work done, not read from a clock (docs/native-solver.md,
+    "The cap counts work"): on a factory line where the cap binds, two runs of one spec make
+    the same reorderings at the same node counts."""
+    spec = tmp_path / "f.slugsin"
+    spec.write_text(factory.generate(5, 5, 3, 2))
+    flags: list[str] = []
+    first, r1 = reorderings(slugs, spec, flags)
+    second, r2 = reorderings(slugs, spec, flags)
+    assert len(first) >= 3 and r1["capped"]
+    assert first == second and r1["count"] == r2["count"] and r1["capped"] == r2["capped"]
