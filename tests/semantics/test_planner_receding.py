@@ -39,6 +39,12 @@ def small_game(seed: int, h: int = 5, w: int = 6, va: int = 2):
     return None
 
 
+def receding(grid, game, sol, K: int, gain=None, **settings) -> RecedingPlanner:
+    """The receding planner on a solved small game, ``settings`` its RecedingSettings."""
+    return RecedingPlanner(game, sol.winning, grid, gain, K=K,
+                           settings=RecedingSettings(**settings))
+
+
 def play(game, shield, seed: int, rounds: int, decide) -> None:
     """``rounds`` rounds from the initial state: each a random observation (seeded) that the
     shield can answer, then ``decide(agent, value, history)``, which returns the agent's move."""
@@ -79,8 +85,7 @@ def test_live_receding_gain_is_the_metric(seed, K):
     if found is None:
         return
     grid, game, sol = found
-    planner = RecedingPlanner(game, sol.winning, grid, None, K=K,
-                              settings=RecedingSettings(horizon=2, beam=3))
+    planner = receding(grid, game, sol, K=K, horizon=2, beam=3)
     ep = Episode(game, sol, grid, RecedingController(planner, sol), K=K, seed=seed)
     for _ in range(12):
         ep.step(random_target(ep, ep.rng))
@@ -158,9 +163,8 @@ def test_wide_beam_finds_the_best_path(seed, horizon, threshold):
     if found is None:
         return
     grid, game, sol = found
-    planner = RecedingPlanner(game, sol.winning, grid, None, K=2,
-                              settings=RecedingSettings(horizon=horizon, beam=10_000,
-                                                        threshold=threshold, expect_top=0))
+    planner = receding(grid, game, sol, K=2, horizon=horizon, beam=10_000, threshold=threshold,
+                       expect_top=0)
 
     def decide(agent, value, history):
         d = planner.plan(agent, value, history)
@@ -174,8 +178,7 @@ def test_horizon_one_is_the_greedy_argmax_and_prefers_staying():
     found = small_game(11)
     assert found is not None
     grid, game, sol = found
-    planner = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                              settings=RecedingSettings(horizon=1, beam=1))
+    planner = receding(grid, game, sol, K=3, horizon=1, beam=1)
     agent, value = game.init_agent, int(game.init_values[0])
     for v in game.env_successors(agent, value).tolist():
         safe = planner.shield.moves(agent, v)
@@ -217,11 +220,8 @@ def test_closed_loop_value_is_the_expectimax(seed, horizon, threshold):
     if found is None:
         return
     grid, game, sol = found
-    planner = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                              settings=RecedingSettings(horizon=horizon, beam=10_000,
-                                                        threshold=threshold,
-                                                        expect_top=10_000,
-                                                        expect_beam=10_000))
+    planner = receding(grid, game, sol, K=3, horizon=horizon, beam=10_000, threshold=threshold,
+                       expect_top=10_000, expect_beam=10_000)
 
     def decide(agent, value, history):
         q = brute_closed_loop(planner, agent, value, history)
@@ -244,10 +244,8 @@ def test_the_closed_loop_stage_changes_decisions():
             continue
         grid, game, sol = found
         wide = dict(horizon=3, beam=10_000, expect_beam=10_000)
-        open_loop = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                                    settings=RecedingSettings(**wide, expect_top=0))
-        closed = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                                 settings=RecedingSettings(**wide, expect_top=10_000))
+        open_loop = receding(grid, game, sol, K=3, **wide, expect_top=0)
+        closed = receding(grid, game, sol, K=3, **wide, expect_top=10_000)
 
         def decide(agent, value, history, closed=closed, open_loop=open_loop):
             q = brute_closed_loop(closed, agent, value, history)
@@ -271,16 +269,12 @@ def test_the_closed_loop_stage_stays_off_above_its_branching():
             continue
         grid, game, sol = found
         wide = dict(horizon=3, beam=10_000, expect_beam=10_000, expect_top=10_000)
-        closed = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                                 settings=RecedingSettings(**wide))
+        closed = receding(grid, game, sol, K=3, **wide)
         arena = game.arena
         branching = arena.agent_moves.nnz * arena.target_moves.nnz / game.n ** 2
         assert closed.branching == pytest.approx(branching)
-        capped = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                                 settings=RecedingSettings(**wide,
-                                                           expect_branching=branching / 2))
-        open_loop = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                                    settings=RecedingSettings(**{**wide, "expect_top": 0}))
+        capped = receding(grid, game, sol, K=3, **wide, expect_branching=branching / 2)
+        open_loop = receding(grid, game, sol, K=3, **{**wide, "expect_top": 0})
 
         def decide(agent, value, history, closed=closed, capped=capped, open_loop=open_loop):
             got = capped.plan(agent, value, history).path
@@ -377,8 +371,7 @@ def test_a_passed_gain_function_decides():
         out[goal] = 1.0
         return out * cand
 
-    planner = RecedingPlanner(game, sol.winning, grid, beacon, K=3,
-                              settings=RecedingSettings(horizon=1, beam=1))
+    planner = receding(grid, game, sol, K=3, gain=beacon, horizon=1, beam=1)
     d = planner.plan(game.init_agent, int(game.init_values[0]), [game.init_agent])
     assert tuple(arena.coords[d.path[0]]) == goal
 
@@ -406,8 +399,7 @@ def test_witness_paths_of_r_star_compete_with_certainty(seed, horizon):
     if found is None:
         return
     grid, game, sol = found
-    planner = RecedingPlanner(game, sol.winning, grid, None, K=3,
-                              settings=RecedingSettings(horizon=horizon, beam=2, expect_top=0))
+    planner = receding(grid, game, sol, K=3, horizon=horizon, beam=2, expect_top=0)
     agent, value = game.init_agent, int(game.init_values[0])
     R = maximal_reach_set(game, sol.winning, agent, value, max_depth=horizon)
     want = {}
