@@ -4,7 +4,6 @@
 #include <cstdio>
 
 namespace {
-constexpr int kSharedLines = 8;  // an input in at least this many ENV_TRANS lines (and half) is shared
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 }  // namespace
@@ -19,15 +18,8 @@ GR1Game::GR1Game(const Spec &s, const GR1Options &o) : spec(s), vm(s.vars), opt(
         notY.insert(notY.end(), primed.begin(), primed.end());
         std::vector<int> ys = vm.outputVars(true);
         primed.insert(primed.end(), ys.begin(), ys.end());
-        // Inputs shared by most ENV_TRANS lines (a factory line's error position and task) are
-        // quantified only after the last cluster, so every product of the forall x' chain
-        // carries the case split over their values: fewer, larger clusters carry it through
-        // fewer products (docs/native-solver.md, "The factory family").
-        std::vector<BF> envLines = conjuncts(S_ENV_TRANS);
-        sharedInputs = static_cast<int>(
-            PartitionedRelation::sharedVariables(envLines, vm.inputVars(true), kSharedLines).size());
-        long envBudget = sharedInputs > 0 && opt.sharedClusterNodes > 0 ? opt.sharedClusterNodes : opt.clusterNodes;
-        envRel = PartitionedRelation(envLines, vm.inputVars(true), notY, envBudget, lines(S_ENV_TRANS));
+        envRel = PartitionedRelation(conjuncts(S_ENV_TRANS), vm.inputVars(true), notY, opt.clusterNodes,
+                                     lines(S_ENV_TRANS), opt.sharedClusterNodes);
         sysRel = PartitionedRelation(conjuncts(S_SYS_TRANS), ys, primed, opt.clusterNodes, lines(S_SYS_TRANS));
         clusteredAt_ = bddReorderStats().count;
     } else {

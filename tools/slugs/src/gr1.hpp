@@ -67,7 +67,6 @@ public:
     const BF &transEnv() const;
     const BF &transSys() const;
     PartitionedRelation envRel, sysRel;  // when opt.partitioned
-    int sharedInputs = 0;                // primed input bits shared by most ENV_TRANS lines
     std::vector<BF> envLive, sysLive;  // assumptions A_i, guarantees G_j (never empty)
     GR1Stats stats;
 

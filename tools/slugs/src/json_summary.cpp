@@ -115,7 +115,7 @@ void printJsonSummary(const Run &run, std::FILE *out) {
     if (g.opt.partitioned)
         s += ", \"cluster_nodes\": " + std::to_string(g.opt.clusterNodes) +
              ", \"env_cluster_nodes\": " + std::to_string(g.envRel.budget()) +
-             ", \"shared_inputs\": " + std::to_string(g.sharedInputs) +
+             ", \"shared_inputs\": " + std::to_string(g.envRel.sharedVariables()) +
              ", \"env_conjuncts\": " + std::to_string(g.envRel.conjuncts()) +
              ", \"sys_conjuncts\": " + std::to_string(g.sysRel.conjuncts()) +
              ", \"env_clusters\": " + sizes(g.envRel.clusterSizes()) +

@@ -6,6 +6,8 @@
 
 namespace {
 
+constexpr size_t kSharedConjuncts = 8;  // a variable of Q in this many conjuncts (and half) is shared
+
 std::vector<int> supportVars(const BF &f) {
     BF sup(bdd_support(f.raw()));
     int *vars = nullptr;
@@ -61,7 +63,7 @@ std::vector<size_t> schedule(const std::vector<std::vector<int>> &sup, const std
 PartitionedRelation::PartitionedRelation(const std::vector<BF> &conjuncts,
                                          const std::vector<int> &quantified,
                                          const std::vector<int> &operand, long clusterNodes,
-                                         const std::vector<int> &labels)
+                                         const std::vector<int> &labels, long sharedNodes)
     : quantified_(quantified), budget_(clusterNodes), conjuncts_(static_cast<int>(conjuncts.size())) {
     std::vector<bool> isQ, present;
     for (int v : operand) {
@@ -74,6 +76,13 @@ PartitionedRelation::PartitionedRelation(const std::vector<BF> &conjuncts,
     }
     std::vector<std::vector<int>> sup;
     for (const auto &c : conjuncts) sup.push_back(supportVars(c));
+    std::unordered_map<int, size_t> uses;  // variable of Q -> conjuncts mentioning it
+    for (const auto &vs : sup)
+        for (int v : vs)
+            if (v < static_cast<int>(isQ.size()) && isQ[v]) ++uses[v];
+    for (const auto &[v, n] : uses)
+        if (n >= kSharedConjuncts && 2 * n >= conjuncts.size()) ++shared_;
+    if (shared_ > 0 && sharedNodes > 0) budget_ = sharedNodes;
     std::vector<BF> parts;
     std::vector<std::vector<int>> partLabels;
     for (size_t i : schedule(sup, isQ, present)) {
@@ -134,21 +143,6 @@ bool PartitionedRelation::recluster() {
     size_t before = clusters_.size();
     merge(parts, partLabels);
     return clusters_.size() < before;
-}
-
-std::vector<int> PartitionedRelation::sharedVariables(const std::vector<BF> &conjuncts,
-                                                      const std::vector<int> &quantified, int minCount) {
-    std::unordered_map<int, int> count;
-    for (int v : quantified) count[v] = 0;
-    for (const auto &c : conjuncts)
-        for (int v : supportVars(c)) {
-            auto it = count.find(v);
-            if (it != count.end()) ++it->second;
-        }
-    std::vector<int> shared;
-    for (int v : quantified)
-        if (count[v] >= minCount && 2 * static_cast<size_t>(count[v]) >= conjuncts.size()) shared.push_back(v);
-    return shared;
 }
 
 BF PartitionedRelation::andExists(const BF &T) const {

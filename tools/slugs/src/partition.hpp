@@ -36,15 +36,16 @@ public:
     // variables T or E is assumed to depend on (for the schedule only).  clusterNodes = 0
     // keeps every conjunct alone; a huge budget gives one cluster.
     // `labels[i]` names conjunct i (its line number) in clusterLabels().
+    // sharedNodes > 0: the budget where some variable of Q is shared, i.e. occurs in at least
+    // 8 of the conjuncts and in half of them (the error inputs of a factory line occur in
+    // every task line, so they are quantified only after the last cluster and every product
+    // of the chain carries the case split over their values: fewer, larger clusters carry it
+    // through fewer products; docs/native-solver.md, "The factory family").
     PartitionedRelation(const std::vector<BF> &conjuncts, const std::vector<int> &quantified,
                         const std::vector<int> &operand, long clusterNodes,
-                        const std::vector<int> &labels = {});
+                        const std::vector<int> &labels = {}, long sharedNodes = 0);
 
-    // The variables of `quantified` that occur in at least `minCount` of the conjuncts and in
-    // half of them (inputs shared by most TRANS lines, as the error inputs of a factory line).
-    static std::vector<int> sharedVariables(const std::vector<BF> &conjuncts, const std::vector<int> &quantified,
-                                            int minCount);
-
+    int sharedVariables() const { return shared_; }  // how many variables of Q are shared
     long budget() const { return budget_; }
 
     BF andExists(const BF &T) const;       // exists Q. R & T
@@ -73,4 +74,5 @@ private:
     std::vector<std::vector<int>> labels_;
     BF quantifyFirst_ = BF::t();  // Q_0
     int conjuncts_ = 0;
+    int shared_ = 0;
 };
