@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from synth.compile.problem import Problem
-from synth.model.game import BeliefGame
+from synth.model.game import BeliefGame, hidden_unit_counts
 from synth.solve.explicit import Solution, solve_gr1, solve_safety
 
 
@@ -72,22 +72,25 @@ def block_predicate(game: BeliefGame, block_of_cell: np.ndarray, n_blocks: int, 
                     ) -> np.ndarray:
     """p^psi_k on a concrete game: at most k blocks hold a possible, hidden target cell.
 
-    ``block_of_cell[l]`` is the block of the concrete location l; beliefs are sets of regions,
-    each region a union of whole blocks (the partition pulled back from the blocks).  A
-    concrete value "seen at c" hides at most one block, and k >= 1."""
+    ``block_of_cell[l]`` is the block (or unit: the spec's ``belief unit``) of the concrete
+    location l; beliefs are sets of regions (any partition, not necessarily of whole blocks).
+    A concrete value "seen at c" hides at most one block, and k >= 1.  The counts are
+    :func:`~synth.model.game.hidden_unit_counts`, the same function the abstract game's label
+    is computed with."""
+    del n_blocks  # the units are numbered by block_of_cell itself
     n = game.n
-    vis = game.arena.vis
-    onehot = np.zeros((n, n_blocks), dtype=np.float32)
-    onehot[np.arange(n), block_of_cell] = 1
-    not_fully_seen = ((~vis).astype(np.float32) @ onehot) > 0  # (agent, block)
     out = np.ones((n, game.n_values), dtype=bool)
-    region_of_block = np.zeros(n_blocks, dtype=np.int64)
-    region_of_block[block_of_cell] = game.regions
-    bits = np.left_shift(np.uint64(1), region_of_block.astype(np.uint64))
-    for i, mask in enumerate(game.beliefs):
-        in_belief = (bits & mask) != 0
-        out[:, n + i] = not_fully_seen[:, in_belief].sum(axis=1) <= k
+    counts = hidden_unit_counts(game.arena.vis, game.regions, game.n_regions, game.beliefs,
+                                block_of_cell)
+    out[:, n:] = counts <= k
     return out
+
+
+def unit_of(problem: Problem, block_of: np.ndarray) -> np.ndarray:
+    """The unit k counts (the spec's ``belief unit``; default the abstraction's blocks) of every
+    concrete location whose block is ``block_of[l]``."""
+    units = problem.game.units
+    return block_of if units is None else units[block_of]
 
 
 def concrete_label(problem: Problem, c: Conjunct, game: BeliefGame, block_of: np.ndarray
@@ -95,7 +98,7 @@ def concrete_label(problem: Problem, c: Conjunct, game: BeliefGame, block_of: np
     """The conjunct's label on the concrete game ``game`` whose location l lies in block
     ``block_of[l]`` of the problem's abstraction."""
     if c.k is not None:
-        return block_predicate(game, block_of, problem.game.n, c.k)
+        return block_predicate(game, unit_of(problem, block_of), problem.game.n, c.k)
     assert c.goal is not None
     mask = problem.goals[c.goal].mask[block_of]
     return np.repeat(mask[:, None], game.n_values, axis=1)

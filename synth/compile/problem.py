@@ -303,6 +303,58 @@ def _regions(spec: Spec, grid: GridMap, arena: Arena, res: _Resolver) -> np.ndar
     return regions
 
 
+def cell_units(spec: Spec, grid: GridMap) -> np.ndarray | None:
+    """The unit of every map cell under the spec's ``belief unit`` (a flat array over the map's
+    cells, -1 on obstacles), or None without the statement (k counts the game's locations).
+
+    ``block S``: the S x S blocks of the map (row-major, clipped at the edges); ``blocks
+    "FILE"``: a label image of the map; ``cells``: every map cell."""
+    if spec.unit is None:
+        return None
+    kind = spec.unit.value[0]  # type: ignore[index]
+    h, w = grid.shape
+    r, c = np.divmod(np.arange(h * w), w)
+    if kind == "cells":
+        out = np.arange(h * w, dtype=np.int64)
+    elif kind == "block":
+        s = int(spec.unit.value[1])  # type: ignore[index]
+        out = (r // s) * (-(-w // s)) + c // s
+    else:
+        labels = _load_labels(spec.base_dir / str(spec.unit.value[1]), spec,  # type: ignore
+                              spec.unit.pos, what="unit image")
+        if labels.shape != grid.shape:
+            lh, lw = labels.shape
+            raise spec.error(f"unit image is {lh} x {lw}, but the map is {h} x {w} (one label "
+                             "per map cell)", spec.unit.pos)
+        out = labels.ravel().astype(np.int64)
+    return np.where(grid.free.ravel(), out, -1)
+
+
+def location_units(spec: Spec, grid: GridMap, arena: Arena, res: _Resolver
+                   ) -> np.ndarray | None:
+    """The unit of every location (:func:`cell_units`); a location must lie inside one unit,
+    so that "a unit holds a hidden location" is exact (docs/semantics.md, "The unit of k")."""
+    units = cell_units(spec, grid)
+    if units is None:
+        return None
+    out = np.empty(arena.n, dtype=np.int64)
+    for i in range(arena.n):
+        u = np.unique(units[res.cells_of_location(i)])
+        if len(u) != 1 or u[0] < 0:
+            desc = ("a free cell without a unit label" if (u < 0).any() else
+                    f"{len(u)} units")
+            raise spec.error(f"the belief unit is finer than the abstraction: location "
+                             f"{i} ({_cells_text(res.cells_of_location(i), grid)}) meets {desc};"
+                             " every block must lie inside one unit", spec.unit.pos)
+        out[i] = u[0]
+    return out
+
+
+def _cells_text(cells: np.ndarray, grid: GridMap) -> str:
+    r, c = np.divmod(np.asarray(cells), grid.width)
+    return f"rows {r.min()}..{r.max()}, cols {c.min()}..{c.max()}"
+
+
 # the builder -----------------------------------------------------------------------------------
 def effective_speed(speed: int, free_cells: int, block: int | None) -> int:
     """The speed the arena is built with: a player never needs more than ``free_cells - 1``
@@ -408,9 +460,17 @@ def build_problem(spec: Spec) -> Problem:
 
 def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: VisibilityModel,
                      seconds: dict[str, float] | None = None,
-                     regions: np.ndarray | None = None) -> Problem:
+                     regions: np.ndarray | None = None, side: str = "must",
+                     units: np.ndarray | None = None) -> Problem:
     """The problem of ``spec`` on a given ``arena`` of ``grid`` (starts, goals, the belief
-    game); ``regions`` (a region per location) replaces the spec's belief partition."""
+    game); ``regions`` (a region per location) replaces the spec's belief partition, ``units``
+    (a unit per location) the spec's ``belief unit``.
+
+    ``side`` is the reading of the goals: ``"must"`` (the default, the agent's side of the
+    verdict: a goal holds on the blocks inside S) or ``"may"`` (the optimistic abstraction of
+    docs/semantics.md, "Both sides of the verdict": on the blocks meeting S)."""
+    if side not in ("must", "may"):
+        raise ValueError(f"side must be 'must' or 'may', got {side!r}")
     seconds = dict(seconds or {})
     block = spec_block(spec)
     if arena.n < 2:
@@ -430,7 +490,8 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
     target_locs = np.flatnonzero(res.meeting(target_cells))
     goals = []
     for g in spec.goals:
-        mask = res.inside(res.cell_mask(g.cells))
+        cells = res.cell_mask(g.cells)
+        mask = res.inside(cells) if side == "must" else res.meeting(cells)
         if not mask.any():
             what = ("free cell" if block is None else "whole block"
                     if arena.fine_shape == arena.shape else f"whole block of size {block}")
@@ -439,12 +500,14 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
         goals.append(AgentGoal(g.cells.text, mask, g.pos))
     if regions is None:
         regions = _regions(spec, grid, arena, res)
+    if units is None:
+        units = location_units(spec, grid, arena, res)
     collision = str(spec.collision.value) if spec.collision else "allowed"
 
     t0 = time.perf_counter()
     game = build_game(arena, k=spec.k, agent_start=agent_start,
                       target_start=target_locs if len(target_locs) > 1 else int(target_locs[0]),
-                      regions=regions, collision=collision)
+                      regions=regions, collision=collision, units=units)
     seconds["game"] = time.perf_counter() - t0
     sc = start_cell
     if sc.block:

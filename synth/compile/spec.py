@@ -170,6 +170,7 @@ class Spec:
     block: Value | None = None               # block size S, a BlocksFile, or value None (none)
     visibility: Value | None = None          # ("permissive" | "los", radius | None)
     partition: Value | None = None           # ("one",) | ("grid", r, c) | ("image", path)
+    unit: Value | None = None                # ("block", S) | ("blocks", path) | ("cells",)
     safety_k: Value | None = None            # G p_k
     liveness_k: Value | None = None          # GF p_k
     goals: list[Goal] = field(default_factory=list)
@@ -583,6 +584,18 @@ class _Collector:
             val = ("image", str(tok)[1:-1], _pos(tok))
         self.once("partition", "belief partition", Value(val, _pos(p)), pos)
 
+    def unit_block(self, ch: list, pos: Pos) -> None:
+        v = Value(int(ch[0]), _pos(ch[0]))
+        self.at_least(v, 1, "unit block size", "block size")
+        self.once("unit", "belief unit", Value(("block", int(v.value)), v.pos), pos)
+
+    def unit_blocks(self, ch: list, pos: Pos) -> None:
+        tok = ch[0]
+        self.once("unit", "belief unit", Value(("blocks", str(tok)[1:-1]), _pos(tok)), pos)
+
+    def unit_cells(self, ch: list, pos: Pos) -> None:
+        self.once("unit", "belief unit", Value(("cells",), pos), pos)
+
     def always_stmt(self, ch: list, pos: Pos) -> None:
         req = ch[0]
         if req.data in ("safety", "liveness"):
@@ -704,6 +717,7 @@ def _build(src: SourceText, tree: Tree) -> Spec:
         block=f.get("block"),  # type: ignore[arg-type]
         visibility=f.get("visibility"),  # type: ignore[arg-type]
         partition=f.get("partition"),  # type: ignore[arg-type]
+        unit=f.get("unit"),  # type: ignore[arg-type]
         safety_k=f.get("safety_k"),  # type: ignore[arg-type]
         liveness_k=f.get("liveness_k"),  # type: ignore[arg-type]
         goals=col.goals,

@@ -42,6 +42,8 @@ from synth.model.grid import GridMap
 from synth.model.pool import process_pool, resolve_workers
 from synth.model.visibility import VisibilityModel, permissive_fov, visible_from
 
+SIDES = ("must", "may")  # the agent's side of the verdict (the paper's rules) and the other
+
 
 @dataclass(frozen=True, eq=False)
 class Partition:
@@ -169,14 +171,24 @@ def partition_arena(
     target_reach: int,
     visibility: VisibilityModel | None = None,
     name: str | None = None,
+    side: str = "must",
 ) -> Arena:
     """The abstract arena of any partition (rules in module doc); ``agent_reach`` and
-    ``target_reach`` are the fine speeds (cells per step)."""
+    ``target_reach`` are the fine speeds (cells per step).
+
+    ``side="must"`` (default) is the paper's abstraction, harder for the agent than the map: a
+    win proves the spec.  ``side="may"`` flips every quantifier (agent moves "exists", target
+    moves "for all" cells, visibility "some pair"): easier for the agent than the map, so a
+    loss proves the spec unrealizable (docs/semantics.md, "Both sides of the verdict")."""
     check_speeds(agent_reach, target_reach)
+    if side not in SIDES:
+        raise GameError(f"side must be one of {SIDES}, got {side!r}")
+    agent_q, target_q = ("all", "any") if side == "must" else ("any", "all")
     members = part.members(grid)
-    agent_moves = partition_moves(grid, part, agent_reach, "all")
-    target_moves = partition_moves(grid, part, target_reach, "any")
-    vis = partition_visibility(grid, part.block_of_free, part.n, visibility)
+    agent_moves = partition_moves(grid, part, agent_reach, agent_q)
+    target_moves = partition_moves(grid, part, target_reach, target_q)
+    vis = partition_visibility(grid, part.block_of_free, part.n, visibility,
+                               "all" if side == "must" else "any")
     return Arena(
         shape=part.shape,
         coords=part.coords.copy(),
@@ -248,23 +260,26 @@ def partition_moves(grid: GridMap, part: Partition, reach: int, quantifier: str
 
 
 def partition_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
-                         visibility: VisibilityModel | None) -> np.ndarray:
-    """vis_psi(A, T) iff every free a in A sees every free t in T ("for all" rule).
+                         visibility: VisibilityModel | None, quantifier: str = "all"
+                         ) -> np.ndarray:
+    """vis_psi(A, T) iff every free a in A sees every free t in T ("for all" rule); with
+    ``quantifier="any"`` iff some free a in A sees some free t in T (the "may" side).
 
-    Per block A the visible sets V(a) of its cells are intersected on the grid; T is then fully
-    seen iff all its cells are in the intersection.  Memory stays O(fine cells), one field of view
-    per fine free cell.  ``SYNTH_WORKERS=2`` splits the blocks over two processes (same result).
+    Per block A the visible sets V(a) of its cells are intersected (united) on the grid; T is
+    then fully (partly) seen iff all (some of) its cells are in it.  Memory stays O(fine
+    cells), one field of view per fine free cell.  ``SYNTH_WORKERS=2`` splits the blocks over
+    two processes (same result).
     """
     workers = resolve_workers()
     if workers > 1 and nb >= 64:
         bounds = np.linspace(0, nb, 2 * workers + 1).astype(int)
-        jobs = [(grid, block_of_free, nb, visibility, int(lo), int(hi))
+        jobs = [(grid, block_of_free, nb, visibility, int(lo), int(hi), quantifier)
                 for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
         with process_pool(workers) as pool:
             vis = np.concatenate(pool.map(_visibility_job, jobs))
     else:
-        vis = _visibility_rows(grid, block_of_free, nb, visibility, 0, nb)
-    return vis & vis.T
+        vis = _visibility_rows(grid, block_of_free, nb, visibility, 0, nb, quantifier)
+    return vis & vis.T if quantifier == "all" else vis | vis.T
 
 
 def _visibility_job(args: tuple) -> np.ndarray:
@@ -272,7 +287,8 @@ def _visibility_job(args: tuple) -> np.ndarray:
 
 
 def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
-                     visibility: VisibilityModel | None, lo: int, hi: int) -> np.ndarray:
+                     visibility: VisibilityModel | None, lo: int, hi: int,
+                     quantifier: str = "all") -> np.ndarray:
     """Rows ``lo:hi`` of vis_psi (see :func:`partition_visibility`)."""
     cells = grid.free_cells()
     order = np.argsort(block_of_free, kind="stable")
@@ -292,8 +308,12 @@ def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
         stop = starts[b + 1] if b + 1 < nb else len(cells)
         acc = seen(starts[b])
         for i in range(starts[b] + 1, stop):
-            acc &= seen(i)
-        vis[b - lo] = np.logical_and.reduceat(acc.ravel()[ordered_cells], starts)
+            if quantifier == "all":
+                acc &= seen(i)
+            else:
+                acc |= seen(i)
+        reduce = np.logical_and if quantifier == "all" else np.logical_or
+        vis[b - lo] = reduce.reduceat(acc.ravel()[ordered_cells], starts)
     return vis
 
 

@@ -20,7 +20,10 @@ current, pre-move location l_a):
     then the agent moves l_a -> l_a' in succ_a(l_a), knowing the new value.
 
 ``p_k`` holds in (l_a, v) iff |gamma(v) minus V(l_a)| <= k (and, under the ``forbidden``
-collision rule, not gamma(v) = {l_a}: the target is known to stand on the agent's cell).
+collision rule, not gamma(v) = {l_a}: the target is known to stand on the agent's cell).  With
+*units* (``units[l]``, the unit of location l; the spec's ``belief unit``, docs/spec-language.md)
+the count is of units instead of locations: p_k holds iff at most k units hold a location of
+gamma(v) hidden from l_a.  Without units every location is its own unit.
 Only beliefs that can actually arise are values: the closure of alpha(T minus V(l)) over all
 states, seeded with the initial knowledge.
 
@@ -70,6 +73,7 @@ class BeliefGame:
     init_values: np.ndarray
     target_start: np.ndarray = field(repr=False)
     chunk: int = 256
+    units: np.ndarray | None = field(default=None, repr=False)
 
     # sizes -------------------------------------------------------------------------------------
     @property
@@ -419,8 +423,12 @@ def environment_successors(vis: np.ndarray, steps: _TargetSteps, closure: Belief
 
 
 def belief_hidden_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int,
-                         beliefs: np.ndarray) -> np.ndarray:
-    """|gamma(b) minus V(l)| for every location l and belief b, an (n, nb) int32 matrix."""
+                         beliefs: np.ndarray, units: np.ndarray | None = None) -> np.ndarray:
+    """The hidden count of every location l and belief b, an (n, nb) int32 matrix:
+    |gamma(b) minus V(l)| in locations, or with ``units`` (a unit per location) the number of
+    units holding a location of gamma(b) minus V(l) (:func:`hidden_unit_counts`)."""
+    if units is not None:
+        return hidden_unit_counts(vis, regions, n_regions, beliefs, units)
     n = vis.shape[0]
     out = np.zeros((n, len(beliefs)), dtype=np.int32)
     if len(beliefs):
@@ -431,6 +439,38 @@ def belief_hidden_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int,
         member = ((beliefs[:, None] >> np.arange(n_regions, dtype=np.uint64)[None, :])
                   & np.uint64(1))
         out[:] = hidden_per_region @ member.astype(np.int64).T  # (agent, belief)
+    return out
+
+
+def hidden_unit_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int,
+                       beliefs: np.ndarray, units: np.ndarray) -> np.ndarray:
+    """For every location l (rows of ``vis``) and belief b: the number of units u such that
+    some location t of gamma(b) with ``units[t] == u`` is hidden from l.
+
+    Per region q the units holding a hidden location of q are one boolean (l, unit) matrix
+    H_q (one matrix product); a belief's units are the union of H_q over its regions, counted
+    by a popcount of packed bits.  ``vis`` may be rectangular (agents x locations)."""
+    n = vis.shape[0]
+    out = np.zeros((n, len(beliefs)), dtype=np.int32)
+    if not len(beliefs):
+        return out
+    units = np.asarray(units, dtype=np.int64)
+    _, units = np.unique(units, return_inverse=True)
+    n_units = int(units.max()) + 1
+    packed = []
+    for q in range(n_regions):
+        cols = np.flatnonzero(regions == q)
+        onehot = np.zeros((len(cols), n_units), dtype=np.float32)
+        onehot[np.arange(len(cols)), units[cols]] = 1
+        hit = ((~vis[:, cols]).astype(np.float32) @ onehot) > 0  # (agent, unit)
+        packed.append(np.packbits(hit, axis=1))
+    popcount = np.array([bin(i).count("1") for i in range(256)], dtype=np.int32)
+    for i, mask in enumerate(beliefs):
+        qs = [q for q in range(n_regions) if int(mask) >> q & 1]
+        acc = packed[qs[0]].copy()
+        for q in qs[1:]:
+            acc |= packed[q]
+        out[:, i] = popcount[acc].sum(axis=1)
     return out
 
 
@@ -467,11 +507,13 @@ def build_game(
     regions: np.ndarray | None = None,
     collision: str = "allowed",
     chunk: int = 256,
+    units: np.ndarray | None = None,
 ) -> BeliefGame:
     """Build the belief game IR of ``arena`` (see the module docstring for the semantics).
 
     ``regions[l]`` is the region of location l (default: one region); ``target_start`` a location
-    or a set of locations ("anywhere in it").
+    or a set of locations ("anywhere in it"); ``units[l]`` the unit k counts location l in
+    (default: every location its own unit).
     """
     n = arena.n
     if k < 1:
@@ -503,15 +545,23 @@ def build_game(
         seeds.add(start_mask)
     closure = belief_closure(vis, tm, regions, seeds)
     beliefs = closure.beliefs
-    belief_hidden = belief_hidden_counts(vis, regions, m, beliefs)
+    if units is not None:
+        units = np.asarray(units, dtype=np.int64)
+        if units.shape != (n,) or units.min() < 0:
+            raise GameError("units must assign a unit index >= 0 to every location")
+        if len(np.unique(units)) == n:
+            units = None  # every location its own unit: the plain count
+    belief_hidden = belief_hidden_counts(vis, regions, m, beliefs, units)
     init_values = initial_values(vis, agent_start, tstart, bits, beliefs)
 
     for arr in (beliefs, belief_hidden, init_values, regions, tstart):
         arr.setflags(write=False)
+    if units is not None:
+        units.setflags(write=False)
     return BeliefGame(
         arena=arena, regions=regions, n_regions=m, k=k, collision=collision, beliefs=beliefs,
         belief_hidden=belief_hidden, init_agent=int(agent_start), init_values=init_values,
-        target_start=tstart, chunk=chunk,
+        target_start=tstart, chunk=chunk, units=units,
     )
 
 

@@ -32,6 +32,8 @@ def save_game(game: BeliefGame, path: str | os.PathLike) -> None:
         init_agent=np.asarray(game.init_agent), init_values=game.init_values,
         target_start=game.target_start, name=np.asarray(game.arena.name),
     )
+    if game.units is not None:
+        arrays["units"] = game.units
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
@@ -51,4 +53,5 @@ def load_game(path: str | os.PathLike) -> BeliefGame:
         collision=str(d["collision"]), beliefs=d["beliefs"], belief_hidden=d["belief_hidden"],
         init_agent=int(d["init_agent"]),
         init_values=d["init_values"], target_start=d["target_start"],
+        units=d.get("units"),
     )

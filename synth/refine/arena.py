@@ -44,6 +44,7 @@ class ArenaBuilder:
         self._am = fine.agent_moves.tocsr()
         self._tm = fine.target_moves.tocsr()
         self._seen: dict[Leaf, np.ndarray] = {}
+        self._seen_any: dict[Leaf, np.ndarray] = {}
         self._zone_a: dict[Leaf, np.ndarray] = {}
         self._zone_t: dict[Leaf, np.ndarray] = {}
         self.computed = 0  # leaves whose S and Z were computed (the others were reused)
@@ -59,7 +60,9 @@ class ArenaBuilder:
         if leaf in self._seen:
             return
         cells = self.leaf_cells(leaf)
-        self._seen[leaf] = np.logical_and.reduce(self.fine.vis[cells], axis=0)
+        rows = self.fine.vis[cells]
+        self._seen[leaf] = np.logical_and.reduce(rows, axis=0)
+        self._seen_any[leaf] = np.logical_or.reduce(rows, axis=0)
         self._zone_a[leaf] = np.unique(self._am[cells].indices)
         self._zone_t[leaf] = np.unique(self._tm[cells].indices)
         self.computed += 1
@@ -67,13 +70,18 @@ class ArenaBuilder:
     def forget(self, keep: list[Leaf]) -> None:
         """Drop what is known about leaves not in ``keep`` (memory)."""
         k = set(keep)
-        for d in (self._seen, self._zone_a, self._zone_t):
+        for d in (self._seen, self._seen_any, self._zone_a, self._zone_t):
             for leaf in [x for x in d if x not in k]:
                 del d[leaf]
 
-    def arena(self, tree: Quadtree, name: str) -> tuple[Arena, np.ndarray]:
+    def arena(self, tree: Quadtree, name: str, side: str = "must") -> tuple[Arena, np.ndarray]:
         """The abstract arena of ``tree`` and ``block_of_leaf`` (blocks numbered as by
-        :func:`~synth.model.abstraction.label_partition`)."""
+        :func:`~synth.model.abstraction.label_partition`).  ``side="may"`` flips the
+        quantifiers (agent "exists", target "for all", visibility "some pair"), as
+        :func:`~synth.model.abstraction.partition_arena` does: A -> B for the agent iff A meets
+        Z_a(B), for the target iff A lies inside Z_t(B); vis(A, T) iff T meets S_any(A), the
+        cells some cell of A sees."""
+        must = side == "must"
         part, block_of_leaf = tree.partition()
         nb = part.n
         for leaf in tree.leaves:
@@ -85,20 +93,27 @@ class ArenaBuilder:
         rows_a, cols_a, rows_t, cols_t = [], [], [], []
         for b in range(nb):
             leaf = tree.leaves[leaf_of_block[b]]
-            ca = np.bincount(block_of[self._zone_a[leaf]], minlength=nb)
-            src = np.flatnonzero(ca == sizes)
-            rows_a.append(src)
-            cols_a.append(np.full(len(src), b))
-            src = np.unique(block_of[self._zone_t[leaf]])
-            rows_t.append(src)
-            cols_t.append(np.full(len(src), b))
+            inside_a = np.bincount(block_of[self._zone_a[leaf]], minlength=nb)
+            inside_t = np.bincount(block_of[self._zone_t[leaf]], minlength=nb)
+            # "for all": every cell of the source is in the zone; "exists": some cell is
+            src_a = np.flatnonzero(inside_a == sizes if must else inside_a > 0)
+            src_t = np.flatnonzero(inside_t > 0 if must else inside_t == sizes)
+            rows_a.append(src_a)
+            cols_a.append(np.full(len(src_a), b))
+            rows_t.append(src_t)
+            cols_t.append(np.full(len(src_t), b))
         agent = _csr(rows_a, cols_a, nb)
         target = _csr(rows_t, cols_t, nb)
         order = np.argsort(block_of, kind="stable")
         starts = np.searchsorted(block_of[order], np.arange(nb))
-        seen = np.stack([self._seen[tree.leaves[leaf_of_block[b]]] for b in range(nb)])
-        vis = np.logical_and.reduceat(seen[:, order], starts, axis=1)
-        vis &= vis.T
+        known = self._seen if must else self._seen_any
+        seen = np.stack([known[tree.leaves[leaf_of_block[b]]] for b in range(nb)])
+        if must:
+            vis = np.logical_and.reduceat(seen[:, order], starts, axis=1)
+            vis &= vis.T
+        else:
+            vis = np.logical_or.reduceat(seen[:, order], starts, axis=1)
+            vis |= vis.T
         arena = Arena(shape=part.shape, coords=part.coords.copy(), agent_moves=agent,
                       target_moves=target, vis=vis, name=name, block=1,
                       fine_shape=self.grid.shape, members=part.members(self.grid))

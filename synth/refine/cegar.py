@@ -1,29 +1,30 @@
-"""Counterexample-guided refinement (CEGAR) of the spatial and the belief abstraction.
+"""Counterexample-guided refinement (CEGAR) with both sides of the verdict.
 
 References: E. Clarke, O. Grumberg, S. Jha, Y. Lu, H. Veith, "Counterexample-guided abstraction
-refinement", CAV 2000 (the loop); S. Bharadwaj, R. Dimitrova, U. Topcu, "Synthesis of
-Surveillance Strategies via Belief Abstraction", CDC 2018, Algorithm 1 (refining the belief
-partition from counterexamples); S. Bharadwaj, R. Ly, B. Wu, R. Tsai, U. Topcu, "Strategy
-Synthesis for Surveillance-Evasion Games with Learning-Enabled Visibility Optimization", CDC 2019,
-section VI (the spatial abstraction refined here).
+refinement", CAV 2000 (the loop); L. de Alfaro, P. Roy, "Solving games via three-valued
+abstraction refinement", CONCUR 2007, and T. Henzinger, R. Jhala, R. Majumdar,
+"Counterexample-guided control", ICALP 2003 (may and must abstractions of a game, refined where
+they disagree); S. Bharadwaj, R. Dimitrova, U. Topcu, "Synthesis of Surveillance Strategies via
+Belief Abstraction", CDC 2018, Algorithm 1 (refining the belief partition); S. Bharadwaj, R. Ly,
+B. Wu, R. Tsai, U. Topcu, CDC 2019, section VI (the spatial abstraction refined here).
 
-One round on a quadtree of blocks (:mod:`synth.refine.quadtree`) and a belief partition (a region
-per leaf):
+Each round, on a quadtree of blocks (:mod:`synth.refine.quadtree`), solves two abstract games of
+the **user's requirement** (k counted in the spec's own unit, docs/semantics.md "The unit of
+k"):
 
-1. the abstract arena of the leaves (:class:`synth.refine.arena.ArenaBuilder`, reusing every
-   block that did not change) and the problem of the spec on it
-   (:func:`synth.compile.problem.assemble_problem`);
-2. solve it (the explicit solver); realizable: stop;
-3. the target's counter-tree from a losing initial state (:mod:`synth.explain.counterplay`) and
-   what it relies on (:mod:`synth.refine.blame`): split the blamed blocks into quadrants; if no
-   block is blamed, split the blamed belief regions (at most 64 regions); if nothing is blamed,
-   split every block the counter-tree visits; if no block can be split and no region either, the
-   abstraction has reached the fine map along the counterexample: stop.
+1. the **must** game (the paper's rules; :func:`round_game` with ``side="must"``): every
+   initial state won proves the spec realizable;
+2. the **may** game (every quantifier flipped): a losing initial state proves the spec
+   unrealizable; the target's strategy is played out on the fine map
+   (:mod:`synth.refine.concrete`) and must end in a concrete violation;
+3. otherwise the two disagree: the must game's counter-tree from its losing initial state
+   (won in the may game) is blamed (:mod:`synth.refine.blame`), the blamed blocks are split
+   (:func:`split_step`), and the split is closed under the agent's moves
+   (:func:`agent_consistent`), so that no won state becomes a lost one.
 
-Every refined game is again an abstraction of the same concrete game (any partition satisfies
-the theorem of docs/semantics.md), so a realizable refinement is a concrete win of the spec; k
-counts blocks of the refined partition, which only makes the requirement stricter
-(docs/refinement.md).
+The loop ends with a proved verdict or at a limit the user set (rounds, blocks, seconds, the
+explicit solver's states); belief regions are split only when asked (``split_regions``), since
+that changes the concrete game (docs/refinement.md).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from synth.compile.problem import Problem, assemble_problem, effective_speeds, load_blocks
 from synth.errors import SynthError
@@ -43,11 +45,13 @@ from synth.model.cache import cached_arena
 from synth.model.game import MAX_REGIONS
 from synth.refine.arena import ArenaBuilder
 from synth.refine.blame import FineFacts, agent_alternatives, blame_tree, visited_blocks
+from synth.refine.concrete import ConcreteCounterPlay, concrete_counterplay
 from synth.refine.quadtree import Quadtree
 from synth.refine.specfile import refined_spec
 from synth.solve.explicit import Solution, solve_problem
 
 EXPLICIT_LIMIT = 10_000_000  # states up to which a round is solved (the explicit solver)
+ENDINGS = ("realizable", "unrealizable", "limit")
 
 
 @dataclass
@@ -55,13 +59,18 @@ class RefineOptions:
     """Limits of the loop: rounds, locations of the refined game, seconds (None: no limit),
     the size of each round's counter-tree, and ``extra_trees``: counter-trees from that many
     further losing states per round (drawn at random, seeded by the round; a quarter of the
-    tree limit each), whose spatial blame is split too (more blocks per round, fewer rounds)."""
+    tree limit each), whose spatial blame is split too (more blocks per round, fewer rounds).
+    ``split_regions`` lets the loop split belief regions (a finer concrete game: the guarantee
+    is then on the exact belief game, docs/refinement.md); ``may`` solves the may game (off:
+    the loop can only prove realizability)."""
 
     max_rounds: int = 60
     max_locations: int | None = None
     seconds: float | None = None
     tree_limit: int = 3000
     extra_trees: int = 0
+    split_regions: bool = False
+    may: bool = True
 
 
 @dataclass
@@ -72,8 +81,11 @@ class RoundReport:
     states: int
     realizable: bool
     winning_states: int
+    may_realizable: bool | None = None
+    may_winning_states: int | None = None
     split_blocks: int = 0
     split_regions: int = 0
+    closure_blocks: int = 0
     why: dict[str, int] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
 
@@ -83,10 +95,12 @@ class RoundReport:
 
 @dataclass
 class Refinement:
-    """The loop's result: the last round's problem and solution, the quadtree and the region of
-    every leaf, one report per round, and why it stopped."""
+    """The loop's result: the last round's must problem and solution (the refined spec's game),
+    its may counterpart, the quadtree and the region of every leaf, one report per round, the
+    ending (:data:`ENDINGS`) and why it stopped, and on ``unrealizable`` the concrete
+    counter-play that validates it."""
 
-    realizable: bool
+    realizable: bool | None
     problem: Problem
     solution: Solution
     tree: Quadtree
@@ -97,6 +111,10 @@ class Refinement:
     fine_speeds: tuple[int, int]
     unit: int | None
     history: list[list] = field(default_factory=list)  # the leaves of every round's quadtree
+    ending: str = "limit"
+    may_problem: Problem | None = None
+    may_solution: Solution | None = None
+    counterplay: ConcreteCounterPlay | None = None
 
     def block_labels(self) -> np.ndarray:
         """The leaf of every map cell (-1 on obstacles)."""
@@ -119,20 +137,34 @@ def _start_tree(problem: Problem) -> Quadtree:
     return Quadtree.uniform(grid, problem.block or 1)
 
 
-def _leaf_regions(problem: Problem, tree: Quadtree) -> np.ndarray:
-    """The region of every leaf: that of the original location holding the leaf's first cell."""
+def _loc_of_cell(problem: Problem) -> np.ndarray:
     grid, arena = problem.grid, problem.arena
-    loc_of_cell = -np.ones(grid.height * grid.width, dtype=np.int64)
+    out = -np.ones(grid.height * grid.width, dtype=np.int64)
     if arena.members is None:
-        loc_of_cell[arena.coords[:, 0] * grid.width + arena.coords[:, 1]] = np.arange(arena.n)
+        out[arena.coords[:, 0] * grid.width + arena.coords[:, 1]] = np.arange(arena.n)
     else:
         for i, m in enumerate(arena.members):
-            loc_of_cell[m] = i
+            out[m] = i
+    return out
+
+
+def _leaf_regions(problem: Problem, tree: Quadtree) -> np.ndarray:
+    """The region of every leaf: that of the original location holding the leaf's first cell."""
+    grid = problem.grid
+    loc_of_cell = _loc_of_cell(problem)
     out = np.empty(tree.n, dtype=np.int64)
     for j, (r0, c0, h, w) in enumerate(tree.leaves):
         sub = np.argwhere(grid.free[r0:r0 + h, c0:c0 + w])[0]
         out[j] = problem.game.regions[loc_of_cell[(r0 + sub[0]) * grid.width + c0 + sub[1]]]
     return _normalized(out)
+
+
+def cell_units(problem: Problem) -> np.ndarray:
+    """The unit the spec counts k in, for every map cell (-1 on obstacles): the spec's own
+    ``belief unit``, else its abstraction's location (docs/semantics.md, "The unit of k")."""
+    loc = _loc_of_cell(problem)
+    units = problem.game.units
+    return loc if units is None else np.where(loc >= 0, units[np.maximum(loc, 0)], -1)
 
 
 def _normalized(regions: np.ndarray) -> np.ndarray:
@@ -161,6 +193,226 @@ def check_refinable(problem: Problem) -> None:
     _start_tree(problem)
 
 
+@dataclass
+class _Loop:
+    """What every round shares: the original problem, the fine arena and its speeds, the
+    incremental arena builder, the refined spec the rounds' games are assembled from, and the
+    unit of every map cell."""
+
+    problem: Problem
+    fine: Arena
+    speeds: tuple[int, int]
+    builder: ArenaBuilder
+    spec: object
+    units: np.ndarray
+    options: RefineOptions
+    log: Callable[[str], None]
+    t_start: float
+
+    @property
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.t_start
+
+
+@dataclass
+class _Round:
+    """One round's games: the must problem and solution, the may ones (None when the must game
+    decided, or the may side is off), and the block of every leaf."""
+
+    tree: Quadtree
+    leaf_regions: np.ndarray
+    must: Problem
+    must_sol: Solution
+    leaf_of_block: np.ndarray
+    may: Problem | None = None
+    may_sol: Solution | None = None
+
+
+def round_game(loop: _Loop, tree: Quadtree, leaf_regions: np.ndarray, name: str,
+               side: str) -> tuple[Problem, np.ndarray]:
+    """The spec's game on the blocks of ``tree`` (``side`` "must" or "may") and
+    ``leaf_of_block``; the regions are the leaves', k keeps the spec's unit."""
+    arena, block_of_leaf = loop.builder.arena(tree, name, side=side)
+    leaf_of_block = np.empty(arena.n, dtype=np.int64)
+    leaf_of_block[block_of_leaf] = np.arange(tree.n)
+    p = assemble_problem(loop.spec, loop.problem.grid, arena, loop.problem.visibility,  # type: ignore[arg-type]
+                         regions=leaf_regions[leaf_of_block], side=side)
+    return p, leaf_of_block
+
+
+def solve_round(loop: _Loop, i: int, tree: Quadtree, leaf_regions: np.ndarray,
+                rep: RoundReport) -> _Round:
+    """Steps 1 and 2: the must game, and the may game when the must game is not won."""
+    t0 = time.perf_counter()
+    must, leaf_of_block = round_game(loop, tree, leaf_regions, f"{loop.problem.grid.name}/"
+                                     f"refined{i}", "must")
+    _check_size(loop, must)
+    t1 = time.perf_counter()
+    sol = solve_problem(must)
+    rep.locations, rep.regions, rep.states = must.game.n, must.game.n_regions, must.game.n_states
+    rep.realizable, rep.winning_states = bool(sol.realizable), int(sol.winning_states)
+    rep.seconds.update(arena=t1 - t0, solve=time.perf_counter() - t1)
+    out = _Round(tree, leaf_regions, must, sol, leaf_of_block)
+    if sol.realizable or not loop.options.may:
+        return out
+    t2 = time.perf_counter()
+    may, _ = round_game(loop, tree, leaf_regions, f"{loop.problem.grid.name}/may{i}", "may")
+    _check_size(loop, may)
+    out.may, out.may_sol = may, solve_problem(may)
+    rep.may_realizable = bool(out.may_sol.realizable)
+    rep.may_winning_states = int(out.may_sol.winning_states)
+    rep.seconds["may"] = time.perf_counter() - t2
+    return out
+
+
+class _TooLarge(Exception):
+    pass
+
+
+def _check_size(loop: _Loop, p: Problem) -> None:
+    if p.game.n_states > EXPLICIT_LIMIT:
+        raise _TooLarge(f"the refined game has {p.game.n_states:,} states, over the explicit "
+                        f"solver's limit of {EXPLICIT_LIMIT:,}")
+
+
+def validate_unrealizable(loop: _Loop, r: _Round) -> ConcreteCounterPlay | None:
+    """The may game's counter-strategy played on the fine map (:mod:`synth.refine.concrete`)."""
+    assert r.may is not None and r.may_sol is not None
+    grid = loop.problem.grid
+    cells = grid.free_cells()
+    r0, c0 = loop.problem.agent_start_cell
+    agent = int(np.searchsorted(cells, r0 * grid.width + c0))
+    return concrete_counterplay(r.may, r.may_sol, loop.fine, cells, loop.units[cells], agent)
+
+
+def split_step(loop: _Loop, r: _Round, i: int, rep: RoundReport) -> tuple[set[int], np.ndarray]:
+    """Step 3: the leaves to split (and the regions, when allowed) from the must game's
+    counter-tree at its losing initial state (module docstring)."""
+    game, tree = r.must.game, r.tree
+    strategy = TargetStrategy(r.must_sol)
+    start = losing_initial_state(strategy)
+    assert start is not None
+    ctree = counter_tree(strategy, start, limit=loop.options.tree_limit)
+    cells = [loop.builder.pos[m] for m in r.must.arena.members]
+    facts = FineFacts(loop.fine, cells)
+    labels = _labels(r.must)
+    blame = blame_tree(game, facts, ctree, labels)
+    if loop.options.extra_trees:
+        rng = np.random.default_rng(i)
+        losing = np.argwhere(~r.must_sol.winning[:, :game.n])
+        for j in rng.choice(len(losing), size=min(loop.options.extra_trees, len(losing)),
+                            replace=False):
+            a, v = (int(x) for x in losing[j])
+            extra = blame_tree(game, facts, counter_tree(strategy, (a, v),
+                               limit=loop.options.tree_limit // 4), labels)
+            for b, why in extra.blocks.items():
+                blame.add(b, why)
+    lob = r.leaf_of_block
+
+    def splittable(blocks) -> set[int]:
+        return {int(lob[b]) for b in blocks if tree.splittable(int(lob[b]))}
+
+    leaves = splittable(blame.blocks)
+    for b, why in blame.blocks.items():
+        if tree.splittable(int(lob[b])):
+            rep.why[why] = rep.why.get(why, 0) + 1
+    leaf_regions = r.leaf_regions
+    if not leaves and loop.options.split_regions and blame.regions \
+            and game.n_regions < MAX_REGIONS:
+        leaf_regions, rep.split_regions = _split_regions(leaf_regions, lob, blame.regions)
+    if leaves or rep.split_regions:
+        return leaves, leaf_regions
+    for why, blocks in (
+            ("visited by the counter-plays (nothing else blamed)", visited_blocks(ctree, game.n)),
+            ("an agent move of the counter-plays ends in it (nothing else blamed)",
+             agent_alternatives(game, ctree)),
+            ("an agent location where the may and must games disagree", _disagreement(r))):
+        leaves = splittable(blocks)
+        if leaves:
+            rep.why[why] = len(leaves)
+            return leaves, leaf_regions
+    return set(), leaf_regions
+
+
+def _disagreement(r: _Round) -> set[int]:
+    """The blocks of the states "agent at A, target seen at T" won in the may game and lost in
+    the must game (both games number the seen values alike)."""
+    if r.may_sol is None:
+        return set()
+    n = r.must.game.n
+    diff = r.may_sol.winning[:, :n] & ~r.must_sol.winning[:, :n]
+    a, t = np.nonzero(diff)
+    return {int(x) for x in np.concatenate([a, t])}
+
+
+def agent_consistent(loop: _Loop, old: _Round, tree: Quadtree, limit: int = 32
+                     ) -> tuple[Quadtree, int]:
+    """Close a split under the agent's moves, so that no state the old must game wins is lost
+    in the new one (docs/semantics.md, "Splits never lose a won state").  Returns the tree and
+    the number of blocks split for it.
+
+    A new block a inside the old block A needs, for every value w' the target can move to from
+    a state (A, w) of the old W, a must move into a new block inside some old block B with
+    (B, w') in the old W (the old strategy's answer; for GR(1) objectives, every old move
+    A -> B, since a strategy there needs its ranks, not only W).  Where a has none it is split
+    (a single cell always has one), until no block is left without.  With P the (new block x
+    old block) inclusion and M the new must moves: a has (M P W_old)[a, w'] > 0 and needs
+    Req[A, w']."""
+    old_game, old_W = old.must.game, old.must_sol.winning
+    if _is_safety(loop.problem):
+        need_old = _successor_values(old_game, old_W)  # (old block x old value)
+        answer = old_W
+    else:
+        need_old = old.must.arena.agent_moves.astype(np.float32)  # (old block x old block)
+        answer = np.eye(old.must.arena.n, dtype=bool)
+    old_label = old.tree.label_grid()
+    old_block_of_leaf = np.empty(old.tree.n, dtype=np.int64)
+    old_block_of_leaf[old.leaf_of_block] = np.arange(len(old.leaf_of_block))
+    answer32 = answer.astype(np.float32)
+    extra = 0
+    for _ in range(limit):
+        arena, block_of_leaf = loop.builder.arena(tree, "closure", side="must")
+        first = np.array([_first_free(tree, leaf) for leaf in tree.leaves])
+        owner = old_block_of_leaf[old_label[first[:, 0], first[:, 1]]]
+        n_new, n_old = arena.n, old.must.arena.n
+        owner_of_block = np.empty(n_new, dtype=np.int64)
+        owner_of_block[block_of_leaf] = owner
+        P = sp.csr_matrix((np.ones(n_new, dtype=np.float32), (np.arange(n_new),
+                           owner_of_block)), shape=(n_new, n_old))
+        reach_old = (arena.agent_moves.astype(np.float32) @ P).toarray()  # (new, old block)
+        has = (reach_old @ answer32) > 0
+        need = np.asarray(need_old[owner_of_block].todense() if sp.issparse(need_old)
+                          else need_old[owner_of_block]) > 0
+        bad = np.flatnonzero((need & ~has).any(axis=1))
+        leaf_of_block = np.empty(n_new, dtype=np.int64)
+        leaf_of_block[block_of_leaf] = np.arange(tree.n)
+        split = {int(leaf_of_block[a]) for a in bad if tree.splittable(int(leaf_of_block[a]))}
+        if not split:
+            return tree, extra
+        tree, _ = tree.split(split)
+        extra += len(split)
+    return tree, extra
+
+
+def _successor_values(game, W: np.ndarray) -> np.ndarray:
+    """Req[A, w']: the value w' is an environment successor of some state (A, w) in W."""
+    nv = game.n_values
+    states = np.flatnonzero(W.ravel())
+    ptr, succ = game.env_ptr, game.env_succ
+    counts = ptr[states + 1] - ptr[states]
+    idx = np.repeat(ptr[states], counts) + (np.arange(counts.sum())
+                                            - np.repeat(np.cumsum(counts) - counts, counts))
+    out = np.zeros((game.n, nv), dtype=bool)
+    out[np.repeat(states // nv, counts), succ[idx]] = True
+    return out
+
+
+def _first_free(tree: Quadtree, leaf: tuple[int, int, int, int]) -> tuple[int, int]:
+    r0, c0, h, w = leaf
+    r, c = np.argwhere(tree.grid.free[r0:r0 + h, c0:c0 + w])[0]
+    return int(r0 + r), int(c0 + c)
+
+
 def refine(problem: Problem, options: RefineOptions | None = None,
            log: Callable[[str], None] | None = None) -> Refinement:
     """The CEGAR loop of the module docstring from ``problem``'s own abstraction."""
@@ -173,115 +425,95 @@ def refine(problem: Problem, options: RefineOptions | None = None,
     fine, speeds = fine_arena(problem)
     log(f"  the fine arena: {fine.n:,} cells at speeds {speeds[0]} / {speeds[1]} "
         f"({time.perf_counter() - t0:.1f} s)")
-    builder = ArenaBuilder(grid, fine)
-    tree = _start_tree(problem)
-    leaf_regions = _leaf_regions(problem, tree)
     spatial = problem.block is not None
     spec_r, _ = refined_spec(problem, speeds, "refined.blocks.png" if spatial else None, None,
                              spec.base_dir)
+    loop = _Loop(problem, fine, speeds, ArenaBuilder(grid, fine), spec_r, cell_units(problem),
+                 options, log, t_start)
+    tree = _start_tree(problem)
+    leaf_regions = _leaf_regions(problem, tree)
     max_locations = options.max_locations or grid.n_free
     rounds: list[RoundReport] = []
     history: list[list] = []
-    prev: tuple | None = None
+    last: _Round | None = None
+
+    def done(ending: str, stopped: str, r: _Round, play=None) -> Refinement:
+        realizable = {"realizable": True, "unrealizable": False}.get(ending)
+        return Refinement(realizable, r.must, r.must_sol, r.tree, r.leaf_regions, rounds,
+                          stopped, time.perf_counter() - t_start, speeds,
+                          None if problem.block is None else (problem.block or 1),
+                          history[:len(rounds)], ending, r.may, r.may_sol, play)
+
     for i in range(options.max_rounds):
-        t0 = time.perf_counter()
-        arena, block_of_leaf = builder.arena(tree, f"{grid.name}/refined{i}")
-        history.append(list(tree.leaves))
-        leaf_of_block = np.empty(arena.n, dtype=np.int64)
-        leaf_of_block[block_of_leaf] = np.arange(tree.n)
-        regions = leaf_regions[leaf_of_block]
-        p_i = assemble_problem(spec_r, grid, arena, problem.visibility, regions=regions)
-        t1 = time.perf_counter()
-        if p_i.game.n_states > EXPLICIT_LIMIT:
-            rep = RoundReport(i, arena.n, p_i.game.n_regions, p_i.game.n_states, False, 0,
-                              seconds={"arena": t1 - t0})
-            stopped = (f"the refined game has {p_i.game.n_states:,} states, over the explicit "
-                       f"solver's limit of {EXPLICIT_LIMIT:,}")
-            if prev is None:
-                raise SynthError(f"synth refine: {stopped}", file=spec.file)
-            rounds.append(rep)
-            return _done(False, prev, rounds, stopped, t_start, speeds, problem, history)
-        sol = solve_problem(p_i)
-        t2 = time.perf_counter()
-        rep = RoundReport(i, arena.n, p_i.game.n_regions, p_i.game.n_states,
-                          bool(sol.realizable), sol.winning_states,
-                          seconds={"arena": t1 - t0, "solve": t2 - t1})
+        rep = RoundReport(i, tree.n, 0, 0, False, 0)
+        try:
+            r = solve_round(loop, i, tree, leaf_regions, rep)
+        except _TooLarge as exc:
+            if last is None:
+                raise SynthError(f"synth refine: {exc}", file=spec.file) from None
+            return done("limit", str(exc), last)
         rounds.append(rep)
-        prev = (p_i, sol, tree, leaf_regions)
-        head = (f"  round {i}: {arena.n:,} blocks, {p_i.game.n_regions} region"
-                f"{'s' if p_i.game.n_regions > 1 else ''}, {p_i.game.n_states:,} states: ")
-        if sol.realizable:
-            log(head + f"realizable ({sol.winning_states:,} winning states)")
-            return _done(True, prev, rounds, "realizable", t_start, speeds, problem, history)
-        elapsed = time.perf_counter() - t_start
-        if options.seconds is not None and elapsed > options.seconds:
-            log(head + "unrealizable; out of time")
-            return _done(False, prev, rounds, f"out of time ({options.seconds:g} s)", t_start,
-                         speeds, problem, history)
-        strategy = TargetStrategy(sol)
-        start = losing_initial_state(strategy)
-        assert start is not None
-        ctree = counter_tree(strategy, start, limit=options.tree_limit)
-        cells = [builder.pos[m] for m in arena.members]
-        facts = FineFacts(fine, cells)
-        blame = blame_tree(p_i.game, facts, ctree, _labels(p_i))
-        if options.extra_trees:
-            rng = np.random.default_rng(i)
-            W = sol.winning
-            n = p_i.game.n
-            losing = np.argwhere(~W[:, :n])
-            for j in rng.choice(len(losing), size=min(options.extra_trees, len(losing)),
-                                replace=False):
-                a, v = (int(x) for x in losing[j])  # a losing state "seen at v"
-                extra = blame_tree(p_i.game, facts, counter_tree(strategy, (a, v),
-                                   limit=options.tree_limit // 4), _labels(p_i))
-                for b, why in extra.blocks.items():
-                    blame.add(b, why)
-        leaves = {int(leaf_of_block[b]) for b in blame.blocks}
-        leaves = {x for x in leaves if tree.splittable(x)}
-        for b, why in blame.blocks.items():
-            if tree.splittable(int(leaf_of_block[b])):
-                rep.why[why] = rep.why.get(why, 0) + 1
-        if not leaves and blame.regions and p_i.game.n_regions < MAX_REGIONS:
-            leaf_regions, done = _split_regions(leaf_regions, leaf_of_block, blame.regions)
-            rep.split_regions = done
+        history.append(list(tree.leaves))
+        last = r
+        head = (f"  round {i}: {rep.locations:,} blocks, {rep.regions} region"
+                f"{'s' if rep.regions > 1 else ''}, {rep.states:,} states: ")
+        if r.must_sol.realizable:
+            log(head + f"realizable, proved by the must game ({rep.winning_states:,} winning "
+                f"states; {_secs(rep):.1f} s)")
+            return done("realizable", "realizable: every initial state of the must game wins",
+                        r)
+        if r.may_sol is not None and not r.may_sol.realizable:
+            play = validate_unrealizable(loop, r)
+            if play is not None and play.validated:
+                log(head + f"unrealizable, proved by the may game; the target's strategy "
+                    f"played on the fine map ends in a violation after {len(play.rounds)} "
+                    f"rounds ({_secs(rep):.1f} s)")
+                return done("unrealizable", "unrealizable: an initial state of the may game "
+                            "loses, and its counter-play on the fine map ends in a violation",
+                            r, play)
+            if play is not None and not _is_safety(problem):
+                log(head + "unrealizable, proved by the may game (a liveness counter-strategy:"
+                    " its lasso is not replayed on the fine map)")
+                return done("unrealizable", "unrealizable: an initial state of the may game "
+                            "loses (a liveness counter-strategy; the proof, docs/semantics.md)",
+                            r, play)
+            raise SynthError("internal error: the may game's counter-play did not validate on "
+                             f"the fine map ({'; '.join(play.problems) if play else 'none'})",
+                             file=spec.file)
+        if options.seconds is not None and loop.elapsed > options.seconds:
+            log(head + "undecided; out of time")
+            return done("limit", f"out of time ({options.seconds:g} s)", r)
+        t2 = time.perf_counter()
+        leaves, leaf_regions = split_step(loop, r, i, rep)
         if not leaves and not rep.split_regions:
-            visited = visited_blocks(ctree, arena.n)
-            leaves = {int(leaf_of_block[b]) for b in visited}
-            leaves = {x for x in leaves if tree.splittable(x)}
-            if leaves:
-                rep.why["visited by the counter-plays (nothing else blamed)"] = len(leaves)
-            else:
-                leaves = {int(leaf_of_block[b]) for b in agent_alternatives(p_i.game, ctree)}
-                leaves = {x for x in leaves if tree.splittable(x)}
-                if leaves:
-                    rep.why["an agent move of the counter-plays ends in it (nothing else "
-                            "blamed)"] = len(leaves)
-        rep.seconds["blame"] = time.perf_counter() - t2
-        if not leaves and not rep.split_regions:
-            log(head + "unrealizable; nothing left to refine along the counterexample")
-            return _done(False, prev, rounds, "every block the counter-plays visit or the "
-                         "agent could move to from them is a single map cell, and no belief "
-                         "region is blamed: the counterexample is concrete in its blocks (the "
-                         "rest of the map may still be coarse)", t_start, speeds, problem,
-                         history)
+            log(head + "undecided; nothing left to split")
+            return done("limit", "the must and may games disagree but no block the "
+                        "counterexample relies on can be split", r)
         if leaves:
             new_tree, _ = tree.split(leaves)
+            new_tree, rep.closure_blocks = agent_consistent(loop, r, new_tree)
             if new_tree.n > max_locations:
-                log(head + f"unrealizable; the next round would have {new_tree.n:,} blocks")
-                return _done(False, prev, rounds, f"the next refinement would have "
-                             f"{new_tree.n:,} blocks, over the limit of {max_locations:,}",
-                             t_start, speeds, problem, history)
+                log(head + f"undecided; the next round would have {new_tree.n:,} blocks")
+                return done("limit", f"the next refinement would have {new_tree.n:,} blocks, "
+                            f"over the limit of {max_locations:,}", r)
             leaf_regions = _inherit(tree, new_tree, leaf_regions)
             tree = new_tree
             rep.split_blocks = len(leaves)
-        log(head + f"unrealizable; split {rep.split_blocks} blocks, {rep.split_regions} "
-            f"regions ({rep.seconds['arena'] + rep.seconds['solve'] + rep.seconds['blame']:.1f}"
-            " s)")
-        builder.forget(tree.leaves)
-    assert prev is not None
-    return _done(False, prev, rounds, f"{options.max_rounds} rounds", t_start, speeds,
-                 problem, history)
+        rep.seconds["blame"] = time.perf_counter() - t2
+        log(head + f"must loses, may wins; split {rep.split_blocks} blocks (+"
+            f"{rep.closure_blocks} for the agent's moves), {rep.split_regions} regions "
+            f"({_secs(rep):.1f} s)")
+        loop.builder.forget(tree.leaves)
+    assert last is not None
+    return done("limit", f"{options.max_rounds} rounds", last)
+
+
+def _secs(rep: RoundReport) -> float:
+    return sum(rep.seconds.values())
+
+
+def _is_safety(problem: Problem) -> bool:
+    return problem.objective == "G" and not problem.goals
 
 
 def _labels(p: Problem) -> list[tuple[np.ndarray, int]]:
@@ -323,14 +555,5 @@ def _split_regions(leaf_regions: np.ndarray, leaf_of_block: np.ndarray,
     return _normalized(out), done
 
 
-def _done(realizable: bool, prev: tuple, rounds: list[RoundReport], stopped: str,
-          t_start: float, speeds: tuple[int, int], problem: Problem,
-          history: list[list]) -> Refinement:
-    p_i, sol, tree, leaf_regions = prev
-    return Refinement(realizable, p_i, sol, tree, leaf_regions, rounds, stopped,
-                      time.perf_counter() - t_start, speeds,
-                      None if problem.block is None else (problem.block or 1),
-                      history[:len(rounds)])
-
-
-__all__ = ["RefineOptions", "Refinement", "RoundReport", "check_refinable", "refine"]
+__all__ = ["ENDINGS", "RefineOptions", "Refinement", "RoundReport", "agent_consistent",
+           "check_refinable", "refine"]

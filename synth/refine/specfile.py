@@ -117,6 +117,11 @@ def spec_text(spec: Spec, header: list[str] | None = None) -> str:
             lines.append(f"belief partition grid {p[1]} x {p[2]}")  # type: ignore[index]
         else:
             lines.append(f'belief partition image "{p[1]}"')  # type: ignore[index]
+    if spec.unit is not None:
+        u = spec.unit.value
+        lines.append({"block": lambda: f"belief unit block {u[1]}",  # type: ignore[index]
+                      "blocks": lambda: f'belief unit blocks "{u[1]}"',  # type: ignore[index]
+                      "cells": lambda: "belief unit cells"}[u[0]]())  # type: ignore[index]
     for name, cs in spec.regions.items():
         lines.append(f"region {name} = {cell_set_text(cs.terms)}")
     if spec.safety_k is not None:
@@ -236,12 +241,32 @@ def refined_spec(problem: Problem, speeds: tuple[int, int], blocks_name: str | N
     abstraction = (Value(BlocksFile(blocks_name, None), None) if blocks_name else
                    spec.block if block is None else Value(None, None))
     out = dataclasses.replace(
-        spec, map_path=Value(map_path, None), block=abstraction,
+        spec, map_path=Value(map_path, None), block=abstraction, unit=original_unit(
+            problem, final_dir),
         agent_speed=Value(speeds[0], None), target_speed=Value(speeds[1], None),
         agent_start=agent_start,
         target_start=cells_of_problem_set(spec.target_start, problem),
         partition=partition, regions=regions, goals=goals, planner=planner)
     return out, notes
+
+
+def original_unit(problem: Problem, final_dir: Path) -> Value:
+    """The unit the original spec counts k in, as a ``belief unit`` of map cells: its own
+    statement (a path made relative to ``final_dir``), else its abstraction's blocks (``block
+    S``, the blocks image, or ``cells`` without an abstraction).  A refined spec read back with
+    it has exactly the original requirement (docs/semantics.md, "The unit of k")."""
+    spec = problem.spec
+    u = None if spec.unit is None else spec.unit.value
+    if u is None:
+        if problem.blocks_file is not None:
+            u = ("blocks", str(problem.blocks_file))
+        else:
+            u = ("cells",) if problem.block is None else ("block", problem.block)
+    elif u[0] == "blocks":  # type: ignore[index]
+        u = ("blocks", str(spec.base_dir / str(u[1])))  # type: ignore[index]
+    if u[0] == "blocks":  # type: ignore[index]
+        u = ("blocks", _rel(Path(str(u[1])), final_dir))  # type: ignore[index]
+    return Value(u, None)
 
 
 def write_refined(spec: Spec, out_dir: Path, final_dir: Path, name: str,
