@@ -47,5 +47,6 @@ def with_arena(problem, arena):
     g = problem.game
     game = build_game(arena, k=g.k, agent_start=g.init_agent,
                       target_start=g.target_start if len(g.target_start) > 1
-                      else int(g.target_start[0]), regions=g.regions, collision=g.collision)
+                      else int(g.target_start[0]), regions=g.regions, collision=g.collision,
+                      units=g.units)
     return dataclasses.replace(problem, arena=arena, game=game)

@@ -5,8 +5,10 @@ Writes into DIR (default ``out/NAME/refine``, as ``synth explain`` uses ``out/NA
 ``refined.surv`` (a spec: ``synth solve`` and ``synth check`` read it), ``refined.blocks.png``
 beside it (the blocks, one colour each), ``refined.regions.png`` when the belief partition has
 more than one region, the pictures ``refine_blocks.png`` and ``refine_rounds.png``,
-``refine.json`` and ``report.md``.  The rounds' progress goes to stderr.  Exit 0 whichever the
-verdict (as ``synth solve``).
+``refine.json`` and ``report.md``, and on a proved ``unrealizable`` ``counterplay.json`` and
+``counterplay.png``.  The rounds' progress goes to stderr.  Exit 0 whichever the ending
+(realizable, unrealizable or a limit, as ``synth solve``); 1 when the refined spec read back
+disagrees with the loop's game.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import argparse
 from pathlib import Path
 
 from synth.cli.common import (
+    EXIT_CHECK_FAILED,
     EXIT_OK,
     add_spec_args,
     bounded_float,
@@ -48,6 +51,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "states (default 0: the initial state's only)")
     p.add_argument("--no-spec-check", action="store_true",
                    help="do not read the refined spec back and solve it")
+    p.add_argument("--split-regions", action="store_true",
+                   help="also split belief regions (a finer concrete game: the guarantee is "
+                        "then on the exact belief game, docs/refinement.md)")
+    p.add_argument("--must-only", action="store_true",
+                   help="solve the must game only (no may game: only realizable is proved)")
 
 
 def default_dest(args: argparse.Namespace, problem) -> Path:
@@ -64,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
     check_refinable(problem)
     dest = default_dest(args, problem)
     opts = RefineOptions(max_rounds=args.max_rounds, max_locations=args.max_locations,
-                         seconds=args.seconds, extra_trees=args.extra_trees)
+                         seconds=args.seconds, extra_trees=args.extra_trees,
+                         split_regions=args.split_regions, may=not args.must_only)
     with output_folder(dest, "--out" if args.out else "the output folder") as out:
         res = refine_run(problem, out.path, log=say, options=opts, final_dir=out.dest,
                          check_spec=not args.no_spec_check)
@@ -77,10 +86,17 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(result)
     else:
-        verdict = "realizable" if result["realizable"] else "unrealizable"
+        verdict = {"realizable": "realizable (proved)", "unrealizable": "unrealizable (proved)",
+                   "limit": "no verdict (a limit)"}[result["ending"]]
         plural = "s" if result["regions"] != 1 else ""
         print(f"{args.spec}: {verdict} after {result['rounds']} rounds: "
               f"{result['locations']:,} blocks, {result['regions']} region{plural} "
               f"({result['seconds']:.1f} s); stopped: {result['stopped']}")
         print(f"refined spec: {result['spec']}")
+        if result["counterplay"]:
+            print(f"counter-play on the fine map: {result['counterplay']}")
+    if not res.spec_agrees:
+        say(f"{args.spec}: the refined spec read back disagrees with the refinement's game "
+            "(verdict, initial states or winning region): not trusted")
+        return EXIT_CHECK_FAILED
     return EXIT_OK

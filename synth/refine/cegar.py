@@ -61,8 +61,9 @@ class RefineOptions:
     further losing states per round (drawn at random, seeded by the round; a quarter of the
     tree limit each), whose spatial blame is split too (more blocks per round, fewer rounds).
     ``split_regions`` lets the loop split belief regions (a finer concrete game: the guarantee
-    is then on the exact belief game, docs/refinement.md); ``may`` solves the may game (off:
-    the loop can only prove realizability)."""
+    is then on the exact belief game, docs/refinement.md, and the may game, whose beliefs are
+    the spec's regions, proves nothing there, so it is not solved); ``may`` solves the may game
+    (off: the loop can only prove realizability)."""
 
     max_rounds: int = 60
     max_locations: int | None = None
@@ -215,7 +216,7 @@ class _Loop:
 
 
 @dataclass
-class _Round:
+class RoundGames:
     """One round's games: the must problem and solution, the may ones (None when the must game
     decided, or the may side is off), and the block of every leaf."""
 
@@ -241,7 +242,7 @@ def round_game(loop: _Loop, tree: Quadtree, leaf_regions: np.ndarray, name: str,
 
 
 def solve_round(loop: _Loop, i: int, tree: Quadtree, leaf_regions: np.ndarray,
-                rep: RoundReport) -> _Round:
+                rep: RoundReport) -> RoundGames:
     """Steps 1 and 2: the must game, and the may game when the must game is not won."""
     t0 = time.perf_counter()
     must, leaf_of_block = round_game(loop, tree, leaf_regions, f"{loop.problem.grid.name}/"
@@ -252,9 +253,9 @@ def solve_round(loop: _Loop, i: int, tree: Quadtree, leaf_regions: np.ndarray,
     rep.locations, rep.regions, rep.states = must.game.n, must.game.n_regions, must.game.n_states
     rep.realizable, rep.winning_states = bool(sol.realizable), int(sol.winning_states)
     rep.seconds.update(arena=t1 - t0, solve=time.perf_counter() - t1)
-    out = _Round(tree, leaf_regions, must, sol, leaf_of_block)
-    if sol.realizable or not loop.options.may:
-        return out
+    out = RoundGames(tree, leaf_regions, must, sol, leaf_of_block)
+    if sol.realizable or not loop.options.may or loop.options.split_regions:
+        return out  # split regions: the may game with the spec's regions proves nothing
     t2 = time.perf_counter()
     may, _ = round_game(loop, tree, leaf_regions, f"{loop.problem.grid.name}/may{i}", "may")
     _check_size(loop, may)
@@ -275,7 +276,7 @@ def _check_size(loop: _Loop, p: Problem) -> None:
                         f"solver's limit of {EXPLICIT_LIMIT:,}")
 
 
-def validate_unrealizable(loop: _Loop, r: _Round) -> ConcreteCounterPlay | None:
+def validate_unrealizable(loop: _Loop, r: RoundGames) -> ConcreteCounterPlay | None:
     """The may game's counter-strategy played on the fine map (:mod:`synth.refine.concrete`)."""
     assert r.may is not None and r.may_sol is not None
     grid = loop.problem.grid
@@ -285,7 +286,7 @@ def validate_unrealizable(loop: _Loop, r: _Round) -> ConcreteCounterPlay | None:
     return concrete_counterplay(r.may, r.may_sol, loop.fine, cells, loop.units[cells], agent)
 
 
-def split_step(loop: _Loop, r: _Round, i: int, rep: RoundReport) -> tuple[set[int], np.ndarray]:
+def split_step(loop: _Loop, r: RoundGames, i: int, rep: RoundReport) -> tuple[set[int], np.ndarray]:
     """Step 3: the leaves to split (and the regions, when allowed) from the must game's
     counter-tree at its losing initial state (module docstring)."""
     game, tree = r.must.game, r.tree
@@ -334,7 +335,7 @@ def split_step(loop: _Loop, r: _Round, i: int, rep: RoundReport) -> tuple[set[in
     return set(), leaf_regions
 
 
-def _disagreement(r: _Round) -> set[int]:
+def _disagreement(r: RoundGames) -> set[int]:
     """The blocks of the states "agent at A, target seen at T" won in the may game and lost in
     the must game (both games number the seen values alike)."""
     if r.may_sol is None:
@@ -345,8 +346,8 @@ def _disagreement(r: _Round) -> set[int]:
     return {int(x) for x in np.concatenate([a, t])}
 
 
-def agent_consistent(loop: _Loop, old: _Round, tree: Quadtree, limit: int = 32
-                     ) -> tuple[Quadtree, int]:
+def agent_consistent(builder: ArenaBuilder, old: RoundGames, tree: Quadtree,
+                     safety: bool = True, limit: int = 32) -> tuple[Quadtree, int]:
     """Close a split under the agent's moves, so that no state the old must game wins is lost
     in the new one (docs/semantics.md, "Splits never lose a won state").  Returns the tree and
     the number of blocks split for it.
@@ -359,7 +360,7 @@ def agent_consistent(loop: _Loop, old: _Round, tree: Quadtree, limit: int = 32
     old block) inclusion and M the new must moves: a has (M P W_old)[a, w'] > 0 and needs
     Req[A, w']."""
     old_game, old_W = old.must.game, old.must_sol.winning
-    if _is_safety(loop.problem):
+    if safety:
         need_old = _successor_values(old_game, old_W)  # (old block x old value)
         answer = old_W
     else:
@@ -371,7 +372,7 @@ def agent_consistent(loop: _Loop, old: _Round, tree: Quadtree, limit: int = 32
     answer32 = answer.astype(np.float32)
     extra = 0
     for _ in range(limit):
-        arena, block_of_leaf = loop.builder.arena(tree, "closure", side="must")
+        arena, block_of_leaf = builder.arena(tree, "closure", side="must")
         first = np.array([_first_free(tree, leaf) for leaf in tree.leaves])
         owner = old_block_of_leaf[old_label[first[:, 0], first[:, 1]]]
         n_new, n_old = arena.n, old.must.arena.n
@@ -435,9 +436,9 @@ def refine(problem: Problem, options: RefineOptions | None = None,
     max_locations = options.max_locations or grid.n_free
     rounds: list[RoundReport] = []
     history: list[list] = []
-    last: _Round | None = None
+    last: RoundGames | None = None
 
-    def done(ending: str, stopped: str, r: _Round, play=None) -> Refinement:
+    def done(ending: str, stopped: str, r: RoundGames, play=None) -> Refinement:
         realizable = {"realizable": True, "unrealizable": False}.get(ending)
         return Refinement(realizable, r.must, r.must_sol, r.tree, r.leaf_regions, rounds,
                           stopped, time.perf_counter() - t_start, speeds,
@@ -491,7 +492,8 @@ def refine(problem: Problem, options: RefineOptions | None = None,
                         "counterexample relies on can be split", r)
         if leaves:
             new_tree, _ = tree.split(leaves)
-            new_tree, rep.closure_blocks = agent_consistent(loop, r, new_tree)
+            new_tree, rep.closure_blocks = agent_consistent(loop.builder, r, new_tree,
+                                                            _is_safety(problem))
             if new_tree.n > max_locations:
                 log(head + f"undecided; the next round would have {new_tree.n:,} blocks")
                 return done("limit", f"the next refinement would have {new_tree.n:,} blocks, "
@@ -500,7 +502,8 @@ def refine(problem: Problem, options: RefineOptions | None = None,
             tree = new_tree
             rep.split_blocks = len(leaves)
         rep.seconds["blame"] = time.perf_counter() - t2
-        log(head + f"must loses, may wins; split {rep.split_blocks} blocks (+"
+        may = "" if rep.may_realizable is None else ", may wins"
+        log(head + f"must loses{may}; split {rep.split_blocks} blocks (+"
             f"{rep.closure_blocks} for the agent's moves), {rep.split_regions} regions "
             f"({_secs(rep):.1f} s)")
         loop.builder.forget(tree.leaves)
@@ -555,5 +558,6 @@ def _split_regions(leaf_regions: np.ndarray, leaf_of_block: np.ndarray,
     return _normalized(out), done
 
 
-__all__ = ["ENDINGS", "RefineOptions", "Refinement", "RoundReport", "agent_consistent",
+__all__ = ["ENDINGS", "RefineOptions", "Refinement", "RoundGames", "RoundReport",
+           "agent_consistent", "cell_units",
            "check_refinable", "refine"]

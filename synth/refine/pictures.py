@@ -111,6 +111,46 @@ def render_rounds(grid: GridMap, rounds: list[np.ndarray], captions: list[str], 
     return _save(fig, path)
 
 
+def render_counterplay(grid: GridMap, labels: np.ndarray, play, path: Path, title: str) -> Path:
+    """The may game's counter-play on the fine map (:mod:`synth.refine.concrete`): the agent's
+    cells (blue line), the target's (orange; hollow where it is hidden from the agent), and the
+    final belief's cells hidden from the agent in red."""
+    s = _scale(grid, 640)
+    img = block_image(grid, labels, s).copy()
+    if play.final_belief is not None:
+        cells = grid.free_cells()
+        mask = np.zeros(grid.height * grid.width, dtype=bool)
+        mask[cells[play.final_belief]] = True
+        for r, c in np.argwhere(mask.reshape(grid.shape)):
+            img[r * s:(r + 1) * s, c * s:(c + 1) * s] = (img[r * s:(r + 1) * s,
+                                                               c * s:(c + 1) * s] // 2
+                                                           + np.array([120, 0, 0], np.uint8))
+    fig, ax = plt.subplots(figsize=(7, 7))
+    ax.imshow(img, interpolation="nearest")
+    agent = [r.agent for r in play.rounds] + ([play.rounds[-1].agent_next] if play.rounds else [])
+    if play.start is not None and not agent:
+        agent = [play.start[0]]
+    if agent:
+        ar = np.array(agent, dtype=float)
+        ax.plot((ar[:, 1] + 0.5) * s, (ar[:, 0] + 0.5) * s, "-o", color=AGENT, markersize=4,
+                label="agent")
+    target = ([play.start[1]] if play.start is not None and play.start[1] is not None else []) \
+        + [r.target_next for r in play.rounds]
+    if target:
+        tr = np.array(target, dtype=float)
+        ax.plot((tr[:, 1] + 0.5) * s, (tr[:, 0] + 0.5) * s, "-", color=TARGET, label="target")
+        seen = [True] + [r.seen_next for r in play.rounds] if play.start and play.start[1] \
+            else [r.seen_next for r in play.rounds]
+        for (r, c), vis in zip(target, seen, strict=False):
+            ax.plot([(c + 0.5) * s], [(r + 0.5) * s], "o", color=TARGET, markersize=5,
+                    markerfacecolor=TARGET if vis else "none")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="lower right", fontsize=8, framealpha=0.8)
+    return _save(fig, path)
+
+
 def _changed(cur: np.ndarray, nxt: np.ndarray) -> np.ndarray:
     """Cells whose block of ``cur`` is not a block of ``nxt`` (it was split)."""
     free = cur >= 0
@@ -122,4 +162,4 @@ def _changed(cur: np.ndarray, nxt: np.ndarray) -> np.ndarray:
     return out
 
 
-__all__ = ["block_image", "render_blocks", "render_rounds"]
+__all__ = ["block_image", "render_blocks", "render_counterplay", "render_rounds"]

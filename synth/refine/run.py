@@ -5,8 +5,10 @@
 blocks (and regions) label images (:mod:`synth.refine.specfile`), reads the written spec back
 and solves it to confirm that it is the game the loop solved (same locations, same verdict, the
 same winning states up to the numbering of beliefs), and draws the blocks over the map
-(:mod:`synth.refine.pictures`).  Reading of k: the refined spec counts k in blocks of the
-refined partition, a requirement at least as strict as the original's (docs/refinement.md).
+(:mod:`synth.refine.pictures`).  Reading of k: the refined spec says ``belief unit`` in the
+original's own unit, so it means exactly the original requirement (docs/semantics.md, "The unit
+of k").  On ``unrealizable`` the may game's counter-play on the fine map is written as
+``counterplay.json`` and drawn as ``counterplay.png``.
 """
 
 from __future__ import annotations
@@ -19,8 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from synth.compile.problem import Problem, build_problem
+from synth.model.grid import atomic_write_bytes
 from synth.refine.cegar import Refinement, RefineOptions, refine
-from synth.refine.pictures import render_blocks, render_rounds
+from synth.refine.pictures import render_blocks, render_counterplay, render_rounds
 from synth.refine.quadtree import Quadtree
 from synth.refine.specfile import refined_spec, write_refined
 
@@ -61,9 +64,23 @@ class RefineResult:
             spec = dataclasses.replace(spec, map_path=Value(str(self.map_path), None))
         return build_problem(spec)
 
+    counterplay_path: Path | None = None
+
     @property
-    def realizable(self) -> bool:
+    def realizable(self) -> bool | None:
         return self.refinement.realizable
+
+    @property
+    def ending(self) -> str:
+        return self.refinement.ending
+
+    @property
+    def spec_agrees(self) -> bool:
+        """The written spec read back has the loop's verdict, initial states and W (True when
+        the check was skipped: nothing to disagree with)."""
+        c = self.spec_check
+        return c is None or bool(c["same_winning_region"] and c["same_verdict"]
+                                 and c["same_initial_states"])
 
     @property
     def reached_fine_map(self) -> bool:
@@ -75,7 +92,15 @@ class RefineResult:
         r = self.refinement
         game = r.problem.game
         return {
-            "realizable": bool(r.realizable),
+            "realizable": r.realizable,
+            "ending": r.ending,
+            "counterplay": None if self.counterplay_path is None else str(self.counterplay_path),
+            "counterplay_validated": None if r.counterplay is None else r.counterplay.validated,
+            "may": None if r.may_problem is None else {
+                "locations": int(r.may_problem.game.n),
+                "states": int(r.may_problem.game.n_states),
+                "realizable": bool(r.may_solution.realizable),  # type: ignore[union-attr]
+                "winning_states": int(r.may_solution.winning_states)},  # type: ignore[union-attr]
             "locations": int(game.n),
             "regions": int(game.n_regions),
             "rounds": len(r.rounds),
@@ -89,7 +114,7 @@ class RefineResult:
             "reached_fine_map": self.reached_fine_map,
             "states": int(game.n_states),
             "winning_states": int(r.solution.winning_states),
-            "k_counts": "blocks of the refined partition",
+            "k_counts": "the original spec's unit (belief unit " + _unit_text(r) + ")",
             "fine_speeds": list(r.fine_speeds),
             "original": self.original,
             "history": [rep.to_json() for rep in r.rounds],
@@ -101,9 +126,13 @@ class RefineResult:
         """A report section: the verdict, why the loop stopped, the rounds, the files."""
         r = self.refinement
         o = self.original
-        verdict = "realizable" if r.realizable else "still unrealizable"
+        verdict = {"realizable": "realizable (proved by the must game)",
+                   "unrealizable": "unrealizable (proved by the may game)",
+                   "limit": "no verdict (a limit)"}[r.ending]
         lines = [
             "## Refinement (CEGAR)", "",
+            "Each round solves the must game (a win proves the spec) and the may game (a loss "
+            "proves it unrealizable; docs/semantics.md).", "",
             f"From {o['abstraction']} ({o['locations']:,} locations, {o['regions']} "
             f"region{'s' if o['regions'] != 1 else ''}): **{verdict}** after "
             f"{len(r.rounds)} round{'s' if len(r.rounds) != 1 else ''} with "
@@ -111,22 +140,30 @@ class RefineResult:
             f"{'s' if r.problem.game.n_regions != 1 else ''} ({r.seconds:.1f} s); stopped: "
             f"{r.stopped}." + (" Every block is now a single map cell (the fine map)."
                                if self.reached_fine_map else ""), "",
-            "k counts blocks of the refined partition, at least as strict as the original "
-            "reading (docs/refinement.md).", "",
-            "| round | blocks | regions | states | verdict | split blocks | split regions | "
-            "seconds |", "|---|---|---|---|---|---|---|---|"]
+            f"k counts the original spec's unit ({_unit_text(r)}), on every round: the "
+            "refined spec's requirement is the original one (docs/semantics.md).", "",
+            "| round | blocks | regions | states | must | may | split blocks | for the agent's "
+            "moves | split regions | seconds |", "|---|---|---|---|---|---|---|---|---|---|"]
         for rep in r.rounds:
+            may = {None: "-", True: "wins", False: "loses"}[rep.may_realizable]
             lines.append(f"| {rep.round} | {rep.locations:,} | {rep.regions} | {rep.states:,} | "
-                         f"{'realizable' if rep.realizable else 'unrealizable'} | "
-                         f"{rep.split_blocks} | {rep.split_regions} | "
+                         f"{'wins' if rep.realizable else 'loses'} | {may} | "
+                         f"{rep.split_blocks} | {rep.closure_blocks} | {rep.split_regions} | "
                          f"{sum(rep.seconds.values()):.1f} |")
+        if r.counterplay is not None:
+            cp = r.counterplay
+            lines += ["", f"Counter-play on the fine map (`{self.counterplay_path}`): "
+                      f"{len(cp.rounds)} rounds against the agent's best defence, ending with "
+                      f"{cp.hidden_units} hidden units > k = {cp.k}: "
+                      f"{'validated' if cp.validated else 'NOT validated'}."]
         lines += ["", f"Refined spec: `{self.spec_path}`"]
         if self.spec_check is not None:
             c = self.spec_check
             lines.append(f"(read back and solved: {c['locations']:,} locations, "
                          f"{'realizable' if c['realizable'] else 'unrealizable'}, "
-                         f"{c['winning_states']:,} winning states; same winning region as the "
-                         f"loop's: {'yes' if c['same_winning_region'] else 'NO'})")
+                         f"{c['winning_states']:,} winning states; the same verdict, initial "
+                         f"states and winning region as the loop's: "
+                         f"{'yes' if self.spec_agrees else 'NO'})")
         else:
             lines.append("(not read back and solved: skipped)")
         for note in self.notes:
@@ -168,13 +205,31 @@ def check_written_spec(path: Path, refinement: Refinement, map_path: Path | None
     p = build_problem(spec)
     sol = solve_problem(p)
     mine = refinement.problem
-    same = (p.game.n == mine.game.n
-            and bool((p.arena.coords == mine.arena.coords).all())
-            and canonical_winning(p, sol.winning)
-            == canonical_winning(mine, refinement.solution.winning))
+    same_locs = (p.game.n == mine.game.n and bool((p.arena.coords == mine.arena.coords).all()))
+    same = same_locs and canonical_winning(p, sol.winning) \
+        == canonical_winning(mine, refinement.solution.winning)
+    init = same_locs and _canonical_states(p, p.game.initial_states()) \
+        == _canonical_states(mine, mine.game.initial_states())
     return {"locations": int(p.game.n), "regions": int(p.game.n_regions),
             "realizable": bool(sol.realizable), "winning_states": int(sol.winning_states),
-            "same_winning_region": bool(same), "seconds": time.perf_counter() - t0}
+            "same_winning_region": bool(same),
+            "same_verdict": bool(sol.realizable) == bool(refinement.solution.realizable),
+            "same_initial_states": bool(init), "seconds": time.perf_counter() - t0}
+
+
+def _canonical_states(problem: Problem, states) -> set[tuple[int, bytes]]:
+    game = problem.game
+    return {(int(a), np.packbits(game.gamma(int(v))).tobytes() + bytes([int(v < game.n)]))
+            for a, v in states}
+
+
+def _unit_text(r: Refinement) -> str:
+    u = r.problem.spec.unit
+    if u is None:
+        return "the abstraction's blocks"
+    v = u.value
+    return {"block": lambda: f"block {v[1]}", "blocks": lambda: f'blocks "{v[1]}"',  # type: ignore
+            "cells": lambda: "cells"}[v[0]]()  # type: ignore[index]
 
 
 def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = None,
@@ -205,9 +260,9 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
     header = [f"Refined from {problem.spec.file or 'a spec'} by synth refine "
               f"(docs/refinement.md): {ref.problem.game.n} blocks, "
               f"{ref.problem.game.n_regions} region(s), "
-              f"{'realizable' if ref.realizable else 'unrealizable'}.",
-              "Speeds are in map cells; k counts blocks of the refined partition." if spatial
-              else "No spatial abstraction: k counts map cells; the belief partition is refined."]
+              f"must game {'realizable' if ref.solution.realizable else 'unrealizable'} "
+              f"(ending: {ref.ending}).",
+              "Speeds are in map cells; k counts the original spec's unit (belief unit)."]
     header += [f"Note: {n}" for n in notes]
     files = write_refined(spec, out_dir, final_dir, NAME, blocks, regions, header)
     spec_check = None
@@ -215,16 +270,31 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
     if check_spec:
         log("  reading the refined spec back and solving it")
         spec_check = check_written_spec(files.spec, ref, map_path)
-        if not spec_check["same_winning_region"]:  # pragma: no cover - a bug, said loudly
-            notes.append("the written spec's winning region differs from the loop's")
+        if not (spec_check["same_winning_region"] and spec_check["same_verdict"]
+                and spec_check["same_initial_states"]):
+            notes.append("the written spec read back differs from the loop's game (verdict, "
+                         "initial states or winning region): the refinement is not trusted")
     drawn = _pictures(problem, ref, out_dir) if pictures else []
+    cp_path = None
+    if ref.counterplay is not None:
+        import json
+
+        cp_path = out_dir / "counterplay.json"
+        atomic_write_bytes(cp_path, json.dumps(ref.counterplay.to_json(), indent=1).encode())
+        if pictures:
+            drawn.append(render_counterplay(
+                ref.problem.grid, ref.tree.label_grid(), ref.counterplay,
+                out_dir / "counterplay.png",
+                f"the may game's counter-play on the fine map: {len(ref.counterplay.rounds)} "
+                f"rounds,\n{ref.counterplay.hidden_units} hidden units > k = "
+                f"{ref.counterplay.k} at the end (red: the belief's hidden cells)"))
 
     def final(p: Path | None) -> Path | None:
         return None if p is None else final_dir / Path(p).relative_to(out_dir)
 
     return RefineResult(ref, _describe(problem), final(files.spec), final(files.blocks),
                         final(files.regions), [final(p) for p in drawn], spec_check, notes,
-                        time.perf_counter() - t_start, files.spec, map_path)
+                        time.perf_counter() - t_start, files.spec, map_path, final(cp_path))
 
 
 def _split_cells(first: np.ndarray, last: np.ndarray) -> np.ndarray:
@@ -239,7 +309,7 @@ def _split_cells(first: np.ndarray, last: np.ndarray) -> np.ndarray:
 
 def _pictures(problem: Problem, ref: Refinement, out_dir: Path) -> list[Path]:
     grid = ref.problem.grid
-    verdict = "realizable" if ref.realizable else "unrealizable"
+    verdict = ref.ending if ref.ending != "limit" else "no verdict (a limit)"
     first = Quadtree(grid, ref.history[0], ref.tree.unit) if ref.history else ref.tree
     split = _split_cells(first.label_grid(), ref.tree.label_grid())
     out = [render_blocks(
@@ -251,7 +321,9 @@ def _pictures(problem: Problem, ref: Refinement, out_dir: Path) -> list[Path]:
     if len(ref.history) > 1:
         labels = [Quadtree(grid, leaves, ref.tree.unit).label_grid() for leaves in ref.history]
         captions = [f"round {rep.round}: {rep.locations:,} blocks, "
-                    f"{'realizable' if rep.realizable else 'unrealizable'}"
+                    f"must {'wins' if rep.realizable else 'loses'}"
+                    + ("" if rep.may_realizable is None else
+                       f", may {'wins' if rep.may_realizable else 'loses'}")
                     for rep in ref.rounds]
         out.append(render_rounds(grid, labels, captions, out_dir / "refine_rounds.png"))
     return out

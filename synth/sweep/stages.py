@@ -64,7 +64,8 @@ def build(task: PointTask) -> tuple[object, dict]:
 
     ref = refine(problem)
     ref.problem.seconds["refine"] = ref.seconds
-    return ref.problem, {"refine_rounds": len(ref.rounds), "refine_stopped": ref.stopped}
+    return ref.problem, {"refine_rounds": len(ref.rounds), "refine_stopped": ref.stopped,
+                         "refine_ending": ref.ending}
 
 
 def problem_figures(problem) -> dict:

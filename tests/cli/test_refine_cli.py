@@ -33,9 +33,9 @@ def synth(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def spec(tmp_path_factory) -> Path:
-    """A 12 x 12 map where block 2 is unrealizable and a refinement is realizable (the example
-    of tests/semantics/test_refine.py)."""
-    grid = random_grid(11, 12, 12, 0.25)
+    """A 12 x 12 map where block 2 is unrealizable and the refinement proves the spec
+    realizable after several rounds (without splitting belief regions)."""
+    grid = random_grid(51, 12, 12, 0.25)
     cells = np.argwhere(grid.free)
     d = tmp_path_factory.mktemp("spec")
     save_ascii(grid, d / "map.txt")
@@ -57,10 +57,12 @@ def test_json_files_and_progress(refined):
     for key in ("realizable", "locations", "regions", "rounds", "seconds", "spec", "blocks",
                 "pictures", "stopped", "reached_fine_map", "history", "spec_check"):
         assert key in res
-    assert res["realizable"] is True and res["stopped"] == "realizable"
+    assert res["realizable"] is True and res["ending"] == "realizable"
+    assert res["counterplay"] is None
     assert res["rounds"] == len(res["history"]) > 1
     assert res["spec"] == str(out / "refined.surv")
     assert res["spec_check"]["same_winning_region"] is True
+    assert res["spec_check"]["same_verdict"] and res["spec_check"]["same_initial_states"]
     names = {p.name for p in out.iterdir()}
     assert {"refined.surv", "refined.blocks.png", "refine_blocks.png", "refine_rounds.png",
             "refine.json", "report.md"} <= names
@@ -113,6 +115,26 @@ def test_default_out_and_an_existing_out(spec, tmp_path, capsys):
                  "--no-spec-check"]) == 0
     assert (keep / "mine.txt").read_text() == "x" and (keep / "refined.surv").exists()
     assert not [p for p in keep.iterdir() if p.name.endswith(".partial")]
+
+
+def test_a_written_spec_that_disagrees_exits_1(spec, tmp_path, monkeypatch, capsys):
+    """The refined spec read back with another verdict, initial states or W is not a success:
+    exit 1, the JSON says so in spec_check, and a line on stderr names the disagreement."""
+    import synth.refine.run as refine_run
+
+    real = refine_run.check_written_spec
+
+    def wrong(*a, **k):
+        out = real(*a, **k)
+        return out | {"same_verdict": False}
+
+    monkeypatch.setattr(refine_run, "check_written_spec", wrong)
+    rc = main(["refine", str(spec), "--out", str(tmp_path / "o"), "--json"])
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert "disagrees" in err
+    assert json.loads((tmp_path / "o" / "refine.json").read_text())["spec_check"][
+        "same_verdict"] is False
 
 
 @pytest.mark.parametrize("case", ["missing_spec", "bad_map", "forbidden"])

@@ -151,38 +151,74 @@ def canonical(problem, winning: np.ndarray) -> set:
 
 
 def example_11() -> GridMap:
-    """A 12 x 12 random map where block 2 is unrealizable and a refinement is realizable after
-    splitting blocks and a belief region."""
+    """A 12 x 12 random map where block 2 is unrealizable, the concrete game too (the may game
+    proves it at once), and a refinement with belief-region splits is realizable."""
     return random_grid(11, 12, 12, 0.25)
 
 
-def test_refinement_reaches_a_realizable_spec_and_the_written_spec_is_that_game():
+def concrete_spec(spec_path: Path, unit: int, va: int, vt: int) -> Path:
+    """The concrete game of a ``block unit`` spec written by :func:`write_spec`: no abstraction,
+    the fine speeds, k counted in the original blocks (``belief unit block unit``)."""
+    text = spec_path.read_text()
+    text = text.replace(f"abstraction block {unit}", "abstraction none")
+    text = text.replace(f"agent speed {va} ", f"agent speed {va * unit} ")
+    text = text.replace(f"target speed {vt} ", f"target speed {vt * unit} ")
+    text = text.replace("belief partition", f"belief unit block {unit}\nbelief partition")
+    out = spec_path.with_name("concrete.surv")
+    out.write_text(text)
+    return out
+
+
+def test_unrealizable_is_proved_with_a_concrete_counterplay():
+    grid = example_11()
+    spec_path = write_spec(grid, "block 2", va=2, vt=1, partition="one")
+    truth = solve_problem(load_problem(concrete_spec(spec_path, 2, 2, 1)))
+    assert not truth.realizable
+    out = Path(tempfile.mkdtemp(prefix="refine-out-")) / "r"
+    out.mkdir()
+    res = run(load_problem(spec_path), out)
+    ref = res.refinement
+    assert ref.ending == "unrealizable" and res.realizable is False
+    assert ref.counterplay is not None and ref.counterplay.validated
+    assert ref.counterplay.hidden_units > ref.counterplay.k
+    j = res.to_json()
+    assert j["ending"] == "unrealizable" and j["realizable"] is False
+    assert j["counterplay"] and Path(j["counterplay"]).exists()
+    assert (out / "counterplay.png").exists()
+    assert res.spec_agrees
+
+
+def test_region_splits_reach_a_realizable_spec_and_the_written_spec_is_that_game():
+    """With ``split_regions`` (a finer belief partition: the exact belief game's guarantee) the
+    loop reaches a realizable spec; the written spec is that game."""
     grid = example_11()
     spec_path = write_spec(grid, "block 2", va=2, vt=1, partition="one")
     problem = load_problem(spec_path)
     assert not solve_problem(problem).realizable
     out = Path(tempfile.mkdtemp(prefix="refine-out-")) / "r"
     out.mkdir()
-    res = run(problem, out)
+    res = run(problem, out, options=RefineOptions(split_regions=True))
     ref = res.refinement
-    assert res.realizable and ref.stopped == "realizable"
+    assert res.realizable and ref.ending == "realizable"
+    assert all(r.may_realizable is None for r in ref.rounds)  # no may game with region splits
     assert any(r.split_blocks for r in ref.rounds) and any(r.split_regions for r in ref.rounds)
     assert ref.problem.game.n_regions > 1 and res.regions_path is not None
-    assert res.spec_check is not None and res.spec_check["same_winning_region"]
+    assert res.spec_check is not None and res.spec_agrees
     # read back independently: same locations, verdict and W
     written = build_problem(load_spec(res.spec_path))
     sol = solve_problem(written)
     assert sol.realizable
     assert (written.arena.coords == ref.problem.arena.coords).all()
     assert canonical(written, sol.winning) == canonical(ref.problem, ref.solution.winning)
+    assert written.spec.unit is not None and written.spec.unit.value == ("block", 2)
     # the refined abstraction is sound, every claim exhaustive
     chk = check_problem(written, CheckOptions(plays=0))
     assert chk["sound"] is True, chk
     assert all(c["status"] == EXHAUSTIVE for c in chk["claims"])
-    # k reading: counting refined blocks is at least as strict as counting the original ones
     j = res.to_json()
-    assert j["k_counts"] == "blocks of the refined partition"
-    assert {"realizable", "locations", "regions", "rounds", "seconds", "spec"} <= set(j)
+    assert j["k_counts"].startswith("the original spec's unit")
+    assert {"realizable", "ending", "counterplay", "locations", "regions", "rounds", "seconds",
+            "spec"} <= set(j)
 
 
 @settings(max_examples=5, deadline=None)
@@ -275,7 +311,7 @@ def test_the_concrete_game_refutes_a_broken_non_uniform_visibility():
     grid = example_11()
     problem = load_problem(write_spec(grid, "block 2", va=2, vt=1))
     res = run(problem, Path(tempfile.mkdtemp(prefix="refine-out-")), check_spec=False,
-              pictures=False)
+              pictures=False, options=RefineOptions(split_regions=True))
     written = build_problem(load_spec(res.spec_path))
     P = membership(grid, written.arena)
     vis = np.asarray((P.T @ grid_arena(grid, 1, 1).vis.astype(float) @ P) > 0)
@@ -295,7 +331,9 @@ def test_a_sweep_point_with_the_refined_abstraction():
     figures = run_point(PointTask(str(spec), None, (("block", "refined"),), ("check",),
                                   backend="explicit", check=(("plays", 0),)))
     ref = refine(load_problem(spec))
-    assert figures["block"] == "refined" and figures["realizable"] is True
+    assert ref.ending == "unrealizable"  # proved by the may game (the must game loses)
+    assert figures["block"] == "refined" and figures["realizable"] is False
+    assert figures["refine_ending"] == "unrealizable"
     assert figures["locations"] == ref.problem.game.n
     assert figures["winning_states"] == ref.solution.winning_states
     assert figures["refine_rounds"] == len(ref.rounds) and figures["refine_stopped"] == ref.stopped
