@@ -63,7 +63,10 @@ class RefineOptions:
     ``split_regions`` lets the loop split belief regions (a finer concrete game: the guarantee
     is then on the exact belief game, docs/refinement.md, and the may game, whose beliefs are
     the spec's regions, proves nothing there, so it is not solved); ``may`` solves the may game
-    (off: the loop can only prove realizability)."""
+    (off: the loop can only prove realizability).  ``fine_after``: after that many undecided
+    rounds, when the fine map's game fits the explicit solver, the next round is the fine map
+    itself (every block one cell: the must and the may game are both the concrete game, so it
+    decides); None: never."""
 
     max_rounds: int = 60
     max_locations: int | None = None
@@ -72,6 +75,7 @@ class RefineOptions:
     extra_trees: int = 0
     split_regions: bool = False
     may: bool = True
+    fine_after: int | None = 10
 
 
 @dataclass
@@ -256,6 +260,10 @@ def solve_round(loop: _Loop, i: int, tree: Quadtree, leaf_regions: np.ndarray,
     out = RoundGames(tree, leaf_regions, must, sol, leaf_of_block)
     if sol.realizable or not loop.options.may or loop.options.split_regions:
         return out  # split regions: the may game with the spec's regions proves nothing
+    if tree.n == loop.problem.grid.n_free:  # the fine map: the may game is the must game
+        out.may, out.may_sol = must, sol
+        rep.may_realizable, rep.may_winning_states = False, int(sol.winning_states)
+        return out
     t2 = time.perf_counter()
     may, _ = round_game(loop, tree, leaf_regions, f"{loop.problem.grid.name}/may{i}", "may")
     _check_size(loop, may)
@@ -485,12 +493,19 @@ def refine(problem: Problem, options: RefineOptions | None = None,
             log(head + "undecided; out of time")
             return done("limit", f"out of time ({options.seconds:g} s)", r)
         t2 = time.perf_counter()
-        leaves, leaf_regions = split_step(loop, r, i, rep)
-        if not leaves and not rep.split_regions:
+        fine_next = _go_fine(loop, i, rep) and tree.n < grid.n_free
+        leaves, leaf_regions = split_step(loop, r, i, rep) if not fine_next \
+            else (set(), leaf_regions)
+        if not leaves and not rep.split_regions and not fine_next:
             log(head + "undecided; nothing left to split")
             return done("limit", "the must and may games disagree but no block the "
                         "counterexample relies on can be split", r)
-        if leaves:
+        if fine_next:
+            new_tree = Quadtree.cells(grid)
+            leaf_regions = _inherit(tree, new_tree, leaf_regions)
+            rep.why["undecided rounds: the next round is the fine map"] = new_tree.n
+            tree = new_tree
+        elif leaves:
             new_tree, _ = tree.split(leaves)
             new_tree, rep.closure_blocks = agent_consistent(loop.builder, r, new_tree,
                                                             _is_safety(problem))
@@ -503,12 +518,27 @@ def refine(problem: Problem, options: RefineOptions | None = None,
             rep.split_blocks = len(leaves)
         rep.seconds["blame"] = time.perf_counter() - t2
         may = "" if rep.may_realizable is None else ", may wins"
-        log(head + f"must loses{may}; split {rep.split_blocks} blocks (+"
+        if fine_next:
+            log(head + f"must loses{may}; {i + 1} undecided rounds: the next round is the fine "
+                f"map ({tree.n:,} cells, {_secs(rep):.1f} s)")
+        else:
+            log(head + f"must loses{may}; split {rep.split_blocks} blocks (+"
             f"{rep.closure_blocks} for the agent's moves), {rep.split_regions} regions "
-            f"({_secs(rep):.1f} s)")
+                f"({_secs(rep):.1f} s)")
         loop.builder.forget(tree.leaves)
     assert last is not None
     return done("limit", f"{options.max_rounds} rounds", last)
+
+
+def _go_fine(loop: _Loop, i: int, rep: RoundReport) -> bool:
+    """After ``fine_after`` undecided rounds, go to the fine map when its game fits the explicit
+    solver (estimated from this round's values per location)."""
+    after = loop.options.fine_after
+    if after is None or i + 1 < after:
+        return False
+    n = loop.problem.grid.n_free
+    values = rep.states / max(rep.locations, 1) - rep.locations + n
+    return n * values <= EXPLICIT_LIMIT and n <= (loop.options.max_locations or n)
 
 
 def _secs(rep: RoundReport) -> float:

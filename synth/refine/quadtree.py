@@ -46,6 +46,12 @@ class Quadtree:
         return cls(grid, [lf for lf in leaves if _has_free(grid, lf)], block)
 
     @classmethod
+    def cells(cls, grid: GridMap) -> Quadtree:
+        """The finest quadtree: one leaf per free cell (the fine map itself)."""
+        r, c = np.nonzero(grid.free)
+        return cls(grid, [(int(a), int(b), 1, 1) for a, b in zip(r, c, strict=True)], 1)
+
+    @classmethod
     def from_labels(cls, grid: GridMap, labels: np.ndarray, unit: int = 1) -> Quadtree | None:
         """The quadtree whose leaves are the blocks of a label grid, when every block is the
         free part of a rectangle that holds no other block's cell (else None)."""
