@@ -178,7 +178,7 @@ def _explain_and_refine(problem, out, summary: dict, sections: list[str]):
     ex = explain(problem, out.path, log=say)
     summary["explanation"] = ex.to_json(out.final)
     sections.append(ex.markdown())
-    say("[3/6] refining the abstraction until it is realizable (CEGAR)")
+    say("[3/6] refining the abstraction until its verdict is proved (CEGAR: must and may games)")
     try:
         res = refine_run(problem, out.path, log=say, final_dir=out.dest)
     except SynthError as exc:  # e.g. the forbidden collision rule: said, not fatal
@@ -187,4 +187,9 @@ def _explain_and_refine(problem, out, summary: dict, sections: list[str]):
         return None
     summary["refinement"] = res.to_json()
     sections.append(res.markdown())
+    say(f"[3/6] refinement ending: {res.ending}"
+        + {"realizable": " (proved by the must game; the job goes on with the refined spec)",
+           "unrealizable": " (proved by the may game; counter-play on the fine map: "
+                           f"{res.counterplay_path})",
+           "limit": f" (no verdict: {res.refinement.stopped})"}[res.ending])
     return res.problem if res.realizable else None
