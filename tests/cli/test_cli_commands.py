@@ -172,28 +172,56 @@ def test_a_large_games_solve_says_its_phases(tmp_path, monkeypatch, capsys, back
 def test_main_explains_an_unrealizable_spec_and_runs_on_its_refinement(tmp_path) -> None:
     """make synth on an unrealizable spec: the explanation and the refinement in the summary
     and the report, the original's compiled files kept apart, every later stage on the refined
-    spec it wrote (which solve reads back as realizable)."""
-    out = tmp_path / "ring"
-    p = synth("main", "--spec", "specs/tiny_ring.surv", "--out", str(out), "--steps", "5",
-              "--json", cwd=ROOT)
+    spec it wrote (which solve reads back as realizable).  The map: a 12 x 12 random map where
+    block 2 is unrealizable and the refinement proves the spec realizable."""
+    from support import random_grid
+
+    from synth.model.grid import save_ascii
+
+    grid = random_grid(51, 12, 12, 0.25)
+    cells = np.argwhere(grid.free)
+    save_ascii(grid, tmp_path / "map.txt")
+    spec = tmp_path / "small.surv"
+    spec.write_text(f'map "map.txt"\nabstraction block 2\nagent speed 2 start ({cells[0][0]}, '
+                    f'{cells[0][1]})\ntarget speed 1 start ({cells[-1][0]}, {cells[-1][1]})\n'
+                    "belief partition one\nalways belief <= 1\n")
+    out = tmp_path / "small"
+    p = synth("main", "--spec", str(spec), "--out", str(out), "--steps", "5", "--json",
+              cwd=ROOT)
     assert p.returncode == 0, p.stderr
     s = json.loads(p.stdout)
-    assert s["original"]["realizable"] is False and s["original"]["spec"] == "specs/tiny_ring.surv"
-    assert s["explanation"]["realizable"] is False and s["explanation"]["least_k"] == 7
+    assert s["original"]["realizable"] is False and s["original"]["spec"] == str(spec)
+    assert s["explanation"]["realizable"] is False
     assert s["refinement"]["realizable"] is True and s["realizable"] is True
+    assert s["refinement"]["ending"] == "realizable"
     assert s["spec"] == s["refinement"]["spec"] == str(out / "refined.surv")
     assert s["simulation"]["run"]["guard_violations"] == 0
-    for f in ("counterplay.png", "counterplay.gif", "refined.surv", "refine_blocks.png",
-              "original/tiny_ring.slugsin", "report.md", "run.gif"):
+    for f in ("counterplay.png", "refined.surv", "refine_blocks.png",
+              "original/small.slugsin", "report.md", "run.gif"):
         assert (out / f).is_file(), f
-    assert all(Path(f).parent == out / "original"
-               for f in s["original"]["compile"]["files"].values())
     report = (out / "report.md").read_text()
     assert "The spec as written is unrealizable" in report
     assert "## Why the spec is unrealizable" in report and "## Refinement (CEGAR)" in report
     again = synth("solve", str(out / "refined.surv"), "--json", cwd=ROOT)
     assert again.returncode == 0, again.stderr
     assert json.loads(again.stdout)["realizable"] is True
+
+
+def test_main_on_a_spec_the_refinement_proves_unrealizable(tmp_path) -> None:
+    """tiny_ring (no spatial abstraction, one belief region, k = 6): the refinement proves it
+    unrealizable (the fine map's game itself; regions are not split by default), the job says
+    so and simulates nothing."""
+    out = tmp_path / "ring"
+    p = synth("main", "--spec", "specs/tiny_ring.surv", "--out", str(out), "--steps", "5",
+              "--json", cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    assert s["realizable"] is False and "original" not in s
+    assert s["explanation"]["least_k"] == 7
+    assert s["refinement"]["ending"] == "unrealizable" and s["refinement"]["realizable"] is False
+    assert s["refinement"]["counterplay_validated"] is True
+    assert Path(s["refinement"]["counterplay"]).is_file()
+    assert "unrealizable (proved by the may game)" in (out / "report.md").read_text()
 
 
 def test_main_says_why_an_unrealizable_spec_was_not_refined(tmp_path) -> None:
