@@ -33,6 +33,20 @@ def random_grid(seed: int, h: int, w: int, density: float = 0.25) -> GridMap:
     return GridMap(free, name=f"rand{seed}")
 
 
+def random_tree(grid: GridMap, rng: np.random.Generator, unit: int, splits: int):
+    """A quadtree of ``unit`` blocks with ``splits`` rounds of 1-3 random leaves split."""
+    from synth.refine.quadtree import Quadtree
+
+    tree = Quadtree.uniform(grid, unit)
+    for _ in range(splits):
+        cand = [i for i in range(tree.n) if tree.splittable(i)]
+        if not cand:
+            break
+        pick = rng.choice(cand, size=min(len(cand), 1 + int(rng.integers(3))), replace=False)
+        tree, _ = tree.split({int(i) for i in pick})
+    return tree
+
+
 def membership(grid: GridMap, arena) -> sp.csr_matrix:
     """The (free cells x blocks) 0/1 matrix of an abstract arena's partition (any partition:
     uniform blocks or the refinement's quadtree)."""

@@ -68,8 +68,7 @@ def abstract_label(problem: Problem, c: Conjunct) -> np.ndarray:
     return np.repeat(problem.goals[c.goal].mask[:, None], game.n_values, axis=1)
 
 
-def block_predicate(game: BeliefGame, block_of_cell: np.ndarray, n_blocks: int, k: int
-                    ) -> np.ndarray:
+def block_predicate(game: BeliefGame, block_of_cell: np.ndarray, k: int) -> np.ndarray:
     """p^psi_k on a concrete game: at most k blocks hold a possible, hidden target cell.
 
     ``block_of_cell[l]`` is the block (or unit: the spec's ``belief unit``) of the concrete
@@ -77,7 +76,6 @@ def block_predicate(game: BeliefGame, block_of_cell: np.ndarray, n_blocks: int, 
     A concrete value "seen at c" hides at most one block, and k >= 1.  The counts are
     :func:`~synth.model.game.hidden_unit_counts`, the same function the abstract game's label
     is computed with."""
-    del n_blocks  # the units are numbered by block_of_cell itself
     n = game.n
     out = np.ones((n, game.n_values), dtype=bool)
     counts = hidden_unit_counts(game.arena.vis, game.regions, game.n_regions, game.beliefs,
@@ -98,7 +96,7 @@ def concrete_label(problem: Problem, c: Conjunct, game: BeliefGame, block_of: np
     """The conjunct's label on the concrete game ``game`` whose location l lies in block
     ``block_of[l]`` of the problem's abstraction."""
     if c.k is not None:
-        return block_predicate(game, unit_of(problem, block_of), problem.game.n, c.k)
+        return block_predicate(game, unit_of(problem, block_of), c.k)
     assert c.goal is not None
     mask = problem.goals[c.goal].mask[block_of]
     return np.repeat(mask[:, None], game.n_values, axis=1)

@@ -294,7 +294,7 @@ def check_soundness(fine: GridMap, block: int, agent_speed: int, target_speed: i
     w_psi = solve_objective(game_psi, [(kind, game_psi.p(kk)) for kind, kk in ks]).winning
     arena = grid_arena(fine, agent_speed * block, target_speed * block, visibility)
     conc = concrete_counterpart(fine, game_psi, arena)
-    labels = [(kind, block_predicate(conc.game, conc.block_of, conc.n_blocks, kk))
+    labels = [(kind, block_predicate(conc.game, conc.block_of, kk))
               for kind, kk in ks]
     w = solve_objective(conc.game, labels).winning
     pc = related_pairs(w_psi, w, relation(game_psi, conc), conc.block_of)

@@ -298,6 +298,7 @@ def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
     vis = np.zeros((hi - lo, nb), dtype=bool)
     free = grid.free
     direct = visibility is None or (visibility.model == "permissive" and visibility.radius is None)
+    combine = np.logical_and if quantifier == "all" else np.logical_or  # "for all" / "some"
 
     def seen(i: int) -> np.ndarray:
         if direct:  # the hot path: tcod straight, masked to free cells below
@@ -308,12 +309,8 @@ def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
         stop = starts[b + 1] if b + 1 < nb else len(cells)
         acc = seen(starts[b])
         for i in range(starts[b] + 1, stop):
-            if quantifier == "all":
-                acc &= seen(i)
-            else:
-                acc |= seen(i)
-        reduce = np.logical_and if quantifier == "all" else np.logical_or
-        vis[b - lo] = reduce.reduceat(acc.ravel()[ordered_cells], starts)
+            combine(acc, seen(i), out=acc)
+        vis[b - lo] = combine.reduceat(acc.ravel()[ordered_cells], starts)
     return vis
 
 

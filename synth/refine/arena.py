@@ -21,6 +21,8 @@ and dilations).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -48,6 +50,7 @@ class ArenaBuilder:
         self._zone_a: dict[Leaf, np.ndarray] = {}
         self._zone_t: dict[Leaf, np.ndarray] = {}
         self.computed = 0  # leaves whose S and Z were computed (the others were reused)
+        self._last: tuple[tuple, Arena, np.ndarray] | None = None  # the last arena built
 
     def leaf_cells(self, leaf: Leaf) -> np.ndarray:
         """The positions (in free-cell order) of the leaf's free cells."""
@@ -81,6 +84,10 @@ class ArenaBuilder:
         :func:`~synth.model.abstraction.partition_arena` does: A -> B for the agent iff A meets
         Z_a(B), for the target iff A lies inside Z_t(B); vis(A, T) iff T meets S_any(A), the
         cells some cell of A sees."""
+        key = (tuple(tree.leaves), side)
+        if self._last is not None and self._last[0] == key:  # e.g. the closed split's tree
+            _, arena, block_of_leaf = self._last
+            return dataclasses.replace(arena, name=name), block_of_leaf
         must = side == "must"
         part, block_of_leaf = tree.partition()
         nb = part.n
@@ -117,6 +124,7 @@ class ArenaBuilder:
         arena = Arena(shape=part.shape, coords=part.coords.copy(), agent_moves=agent,
                       target_moves=target, vis=vis, name=name, block=1,
                       fine_shape=self.grid.shape, members=part.members(self.grid))
+        self._last = (key, arena, block_of_leaf)
         return arena, block_of_leaf
 
 

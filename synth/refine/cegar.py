@@ -37,7 +37,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from synth.compile.problem import Problem, assemble_problem, effective_speeds, load_blocks
+from synth.compile.problem import (
+    Problem,
+    assemble_problem,
+    effective_speeds,
+    load_blocks,
+)
+from synth.compile.problem import cell_units as spec_cell_units
+from synth.compile.spec import Spec
 from synth.errors import SynthError
 from synth.explain.counterplay import TargetStrategy, counter_tree, losing_initial_state
 from synth.model.arena import Arena, grid_arena
@@ -166,10 +173,10 @@ def _leaf_regions(problem: Problem, tree: Quadtree) -> np.ndarray:
 
 def cell_units(problem: Problem) -> np.ndarray:
     """The unit the spec counts k in, for every map cell (-1 on obstacles): the spec's own
-    ``belief unit``, else its abstraction's location (docs/semantics.md, "The unit of k")."""
-    loc = _loc_of_cell(problem)
-    units = problem.game.units
-    return loc if units is None else np.where(loc >= 0, units[np.maximum(loc, 0)], -1)
+    ``belief unit`` (:func:`synth.compile.problem.cell_units`), else its abstraction's location
+    (docs/semantics.md, "The unit of k")."""
+    units = spec_cell_units(problem.spec, problem.grid)
+    return _loc_of_cell(problem) if units is None else units
 
 
 def _normalized(regions: np.ndarray) -> np.ndarray:
@@ -208,7 +215,7 @@ class _Loop:
     fine: Arena
     speeds: tuple[int, int]
     builder: ArenaBuilder
-    spec: object
+    spec: Spec
     units: np.ndarray
     options: RefineOptions
     log: Callable[[str], None]
@@ -238,9 +245,8 @@ def round_game(loop: _Loop, tree: Quadtree, leaf_regions: np.ndarray, name: str,
     """The spec's game on the blocks of ``tree`` (``side`` "must" or "may") and
     ``leaf_of_block``; the regions are the leaves', k keeps the spec's unit."""
     arena, block_of_leaf = loop.builder.arena(tree, name, side=side)
-    leaf_of_block = np.empty(arena.n, dtype=np.int64)
-    leaf_of_block[block_of_leaf] = np.arange(tree.n)
-    p = assemble_problem(loop.spec, loop.problem.grid, arena, loop.problem.visibility,  # type: ignore[arg-type]
+    leaf_of_block = _inverse(block_of_leaf)
+    p = assemble_problem(loop.spec, loop.problem.grid, arena, loop.problem.visibility,
                          regions=leaf_regions[leaf_of_block], side=side)
     return p, leaf_of_block
 
@@ -355,7 +361,7 @@ def _disagreement(r: RoundGames) -> set[int]:
 
 
 def agent_consistent(builder: ArenaBuilder, old: RoundGames, tree: Quadtree,
-                     safety: bool = True, limit: int = 32) -> tuple[Quadtree, int]:
+                     safety: bool = True) -> tuple[Quadtree, int]:
     """Close a split under the agent's moves, so that no state the old must game wins is lost
     in the new one (docs/semantics.md, "Splits never lose a won state").  Returns the tree and
     the number of blocks split for it.
@@ -375,11 +381,10 @@ def agent_consistent(builder: ArenaBuilder, old: RoundGames, tree: Quadtree,
         need_old = old.must.arena.agent_moves.astype(np.float32)  # (old block x old block)
         answer = np.eye(old.must.arena.n, dtype=bool)
     old_label = old.tree.label_grid()
-    old_block_of_leaf = np.empty(old.tree.n, dtype=np.int64)
-    old_block_of_leaf[old.leaf_of_block] = np.arange(len(old.leaf_of_block))
+    old_block_of_leaf = _inverse(old.leaf_of_block)
     answer32 = answer.astype(np.float32)
     extra = 0
-    for _ in range(limit):
+    while True:  # ends: every pass splits a leaf, and single cells are not split
         arena, block_of_leaf = builder.arena(tree, "closure", side="must")
         first = np.array([_first_free(tree, leaf) for leaf in tree.leaves])
         owner = old_block_of_leaf[old_label[first[:, 0], first[:, 1]]]
@@ -393,14 +398,12 @@ def agent_consistent(builder: ArenaBuilder, old: RoundGames, tree: Quadtree,
         need = np.asarray(need_old[owner_of_block].todense() if sp.issparse(need_old)
                           else need_old[owner_of_block]) > 0
         bad = np.flatnonzero((need & ~has).any(axis=1))
-        leaf_of_block = np.empty(n_new, dtype=np.int64)
-        leaf_of_block[block_of_leaf] = np.arange(tree.n)
+        leaf_of_block = _inverse(block_of_leaf)
         split = {int(leaf_of_block[a]) for a in bad if tree.splittable(int(leaf_of_block[a]))}
         if not split:
             return tree, extra
         tree, _ = tree.split(split)
         extra += len(split)
-    return tree, extra
 
 
 def _successor_values(game, W: np.ndarray) -> np.ndarray:
@@ -413,6 +416,13 @@ def _successor_values(game, W: np.ndarray) -> np.ndarray:
                                             - np.repeat(np.cumsum(counts) - counts, counts))
     out = np.zeros((game.n, nv), dtype=bool)
     out[np.repeat(states // nv, counts), succ[idx]] = True
+    return out
+
+
+def _inverse(perm: np.ndarray) -> np.ndarray:
+    """The inverse of a permutation (block_of_leaf <-> leaf_of_block)."""
+    out = np.empty(len(perm), dtype=np.int64)
+    out[perm] = np.arange(len(perm))
     return out
 
 
@@ -523,7 +533,7 @@ def refine(problem: Problem, options: RefineOptions | None = None,
                 f"map ({tree.n:,} cells, {_secs(rep):.1f} s)")
         else:
             log(head + f"must loses{may}; split {rep.split_blocks} blocks (+"
-            f"{rep.closure_blocks} for the agent's moves), {rep.split_regions} regions "
+                f"{rep.closure_blocks} for the agent's moves), {rep.split_regions} regions "
                 f"({_secs(rep):.1f} s)")
         loop.builder.forget(tree.leaves)
     assert last is not None

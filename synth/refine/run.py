@@ -180,11 +180,7 @@ def _describe(problem: Problem) -> dict:
 def canonical_winning(problem: Problem, winning: np.ndarray) -> set[tuple[int, bytes]]:
     """The winning states as (agent location, the locations of the knowledge) pairs: a reading
     of W that does not depend on how the game numbers its beliefs."""
-    game = problem.game
-    out = set()
-    for a, v in np.argwhere(winning):
-        out.add((int(a), np.packbits(game.gamma(int(v))).tobytes() + bytes([int(v < game.n)])))
-    return out
+    return _canonical_states(problem, np.argwhere(winning))
 
 
 def check_written_spec(path: Path, refinement: Refinement, map_path: Path | None = None
@@ -218,6 +214,7 @@ def check_written_spec(path: Path, refinement: Refinement, map_path: Path | None
 
 
 def _canonical_states(problem: Problem, states) -> set[tuple[int, bytes]]:
+    """States (agent, value) as (agent, the locations of the knowledge, seen or not)."""
     game = problem.game
     return {(int(a), np.packbits(game.gamma(int(v))).tobytes() + bytes([int(v < game.n)]))
             for a, v in states}

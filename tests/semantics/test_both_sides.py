@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support import random_grid
+from support import random_grid, random_tree
 
 from synth.compile.problem import assemble_problem, load_problem
 from synth.compile.spec import parse_spec
@@ -25,8 +25,15 @@ from synth.model.arena import grid_arena
 from synth.model.game import hidden_unit_counts
 from synth.model.grid import GridMap, save_ascii
 from synth.refine.arena import ArenaBuilder
-from synth.refine.cegar import RefineOptions, RoundGames, agent_consistent, refine
+from synth.refine.cegar import (
+    RefineOptions,
+    RoundGames,
+    _leaf_regions,
+    agent_consistent,
+    refine,
+)
 from synth.refine.quadtree import Quadtree
+from synth.refine.specfile import refined_spec
 from synth.solve.explicit import solve_problem
 
 SPEC = """map "map.txt"
@@ -67,31 +74,12 @@ def concrete_truth(problem, c_path: Path) -> bool:
     return bool(solve_problem(conc).realizable)
 
 
-def random_tree(grid: GridMap, rng: np.random.Generator, unit: int, splits: int) -> Quadtree:
-    tree = Quadtree.uniform(grid, unit)
-    for _ in range(splits):
-        cand = [i for i in range(tree.n) if tree.splittable(i)]
-        if not cand:
-            break
-        pick = rng.choice(cand, size=min(len(cand), 1 + int(rng.integers(3))), replace=False)
-        tree, _ = tree.split({int(i) for i in pick})
-    return tree
-
-
 def tree_game(problem, builder: ArenaBuilder, tree: Quadtree, side: str):
     """The spec's game on the blocks of ``tree`` with k in the spec's own blocks, as the
     refinement builds it."""
-    from synth.refine.cegar import _leaf_regions
-    from synth.refine.specfile import refined_spec
-
-    spec_r, _ = refined_spec(problem, (1, 1), "x.png", None, problem.spec.base_dir)
-    import dataclasses
-
-    from synth.compile.spec import Value
-    va, vt = (int(problem.spec.agent_speed.value) * problem.block,
+    speeds = (int(problem.spec.agent_speed.value) * problem.block,
               int(problem.spec.target_speed.value) * problem.block)
-    spec_r = dataclasses.replace(spec_r, agent_speed=Value(va, None),
-                                 target_speed=Value(vt, None))
+    spec_r, _ = refined_spec(problem, speeds, "x.png", None, problem.spec.base_dir)
     arena, block_of_leaf = builder.arena(tree, "t", side=side)
     leaf_of_block = np.empty(arena.n, dtype=np.int64)
     leaf_of_block[block_of_leaf] = np.arange(tree.n)

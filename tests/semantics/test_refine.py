@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support import membership, random_grid, with_arena
+from support import membership, random_grid, random_tree, with_arena
 
 from synth.check.claims import EXHAUSTIVE
 from synth.check.policy import CheckOptions, check_problem
@@ -54,17 +54,6 @@ def write_spec(grid: GridMap, abstraction: str, va: int = 2, vt: int = 1,
                                 ac=cells[0][1], tr=cells[-1][0], tc=cells[-1][1],
                                 partition=partition, objective=objective))
     return path
-
-
-def random_tree(grid: GridMap, rng: np.random.Generator, unit: int, splits: int) -> Quadtree:
-    tree = Quadtree.uniform(grid, unit)
-    for _ in range(splits):
-        cand = [i for i in range(tree.n) if tree.splittable(i)]
-        if not cand:
-            break
-        pick = rng.choice(cand, size=min(len(cand), 1 + int(rng.integers(3))), replace=False)
-        tree, _ = tree.split({int(i) for i in pick})
-    return tree
 
 
 # the quadtree's arena ------------------------------------------------------------------------
