@@ -248,10 +248,10 @@ def _load_labels(path: Path, spec: Spec, pos: Pos | None, what: str = "region im
     if path.is_dir():
         raise spec.error(f"{what} is a folder: {path}", pos)
     if path.suffix.lower() == ".png":
-        from synth.model.grid import read_png_array
+        from synth.model.grid import read_png_labels
 
         try:
-            arr = read_png_array(path, grey=False)
+            arr = read_png_labels(path)
         except MapError as exc:
             raise spec.error(f"{what} {path}: {exc.message}", pos) from None
         if arr.ndim == 3:

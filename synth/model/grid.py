@@ -9,7 +9,9 @@ File formats
   ``;`` are comments and are skipped (their line numbers still count in error messages).
 * PNG occupancy images: grey value ``>= threshold`` is free, anything darker is an obstacle.  The
   default threshold 254 follows the paper's authors (white 255 = free; DESIGN / reference maps
-  README).  Colour images are converted to luminance first.
+  README).  Colour images are converted to luminance first, 16-bit samples are read at their
+  high byte and transparent pixels are composited over white (:func:`read_png_grey`), so the
+  threshold means the same darkness in every PNG mode.
 
 Files are checked by content: a ``.png`` must hold PNG data and a text map must not hold image or
 binary data; a leading UTF-8 byte-order mark is accepted; at most :data:`MAX_MAP_CELLS` cells.
@@ -204,17 +206,37 @@ def load_ascii(path: str | os.PathLike) -> GridMap:
 
 
 # PNG ----------------------------------------------------------------------------------------
-def read_png_array(path: str | os.PathLike, grey: bool = True) -> np.ndarray:
-    """The pixels of a PNG file (luminance with ``grey``, else as stored: L/I/P, or RGBA).
+#: PNG colour types (IHDR byte 9) by name, for messages.
+PNG_COLOUR_TYPES = {0: "grey", 2: "RGB", 3: "palette", 4: "grey + alpha", 6: "RGBA"}
 
-    The content must be PNG whatever the name says (a JPEG named ``.png`` would turn its
-    compression noise into obstacles), and at most :data:`MAX_MAP_CELLS` pixels; both are
-    checked before any pixel is decoded.  Failures are :class:`MapError`."""
-    import warnings
 
-    from PIL import Image, UnidentifiedImageError
+@dataclass(frozen=True)
+class PngHeader:
+    """The PNG image header (IHDR): size, bits per sample and colour type."""
 
-    path = str(path)
+    width: int
+    height: int
+    depth: int
+    colour_type: int
+
+
+def png_header(path: str | os.PathLike) -> PngHeader:
+    """The IHDR of a PNG file, read from its first 33 bytes (nothing is decoded).
+
+    The header is the authority on the sample depth: Pillow opens 16-bit grey as mode ``I;16``
+    but 16-bit colour as 8-bit ``RGB``/``RGBA`` (the high byte of each sample)."""
+    with open(path, "rb") as fh:
+        head = fh.read(33)
+    if len(head) < 33 or head[12:16] != b"IHDR":
+        raise MapError("unreadable PNG image: no image header (IHDR) after the signature",
+                       file=str(path))
+    w, h = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+    return PngHeader(w, h, head[24], head[25])
+
+
+def _open_checked(path: str):
+    """Check that ``path`` holds PNG data (whatever its name says) of at most
+    :data:`MAX_MAP_CELLS` pixels, before any pixel is decoded; return its header."""
     try:
         kind = sniff(path)
     except FileNotFoundError:
@@ -226,28 +248,94 @@ def read_png_array(path: str | os.PathLike, grey: bool = True) -> np.ndarray:
     if kind != "PNG":
         what = f"{kind} data" if kind else "no PNG data"
         raise MapError(f"named .png but holds {what} (maps are PNG or ASCII text)", file=path)
+    header = png_header(path)
+    if header.width * header.height > MAX_MAP_CELLS:
+        raise MapError(f"the image is {header.width} x {header.height} pixels; at most "
+                       f"{MAX_MAP_CELLS:,} cells are supported", file=path)
+    return header
+
+
+def _decode(path: str, read):
+    """Run ``read(img)`` on the opened image; decoder failures become :class:`MapError`."""
+    import warnings
+
+    from PIL import Image, UnidentifiedImageError
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             with Image.open(path) as img:
-                w, h = img.size
-                if w * h > MAX_MAP_CELLS:
-                    raise MapError(f"the image is {w} x {h} pixels; at most {MAX_MAP_CELLS:,} "
-                                   "cells are supported", file=path)
-                if grey:
-                    return np.asarray(img.convert("L"), dtype=np.uint8)
-                return np.asarray(img.convert("RGBA") if img.mode not in ("L", "I", "P")
-                                  else img)
+                return read(img)
     except Image.DecompressionBombError as exc:
         raise MapError(f"the image is too large to decode ({exc})", file=path) from None
     except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as exc:
         raise MapError(f"unreadable PNG image: {exc}", file=path) from None
 
 
+def read_png_grey(path: str | os.PathLike) -> np.ndarray:
+    """The darkness of every pixel of a PNG map as grey on the 8-bit scale 0..255 (float).
+
+    Every PNG mode means the same darkness at the same threshold:
+
+    * grey at 1, 2, 4 or 8 bits: the sample scaled to 0..255 (a 2-bit 3 is 255);
+    * 16-bit grey: the sample's high byte (``v >> 8``), the reading Pillow gives 16-bit colour,
+      so a 16-bit grey and a 16-bit RGB pixel of the same value agree (Pillow's own conversion
+      of 16-bit grey to 8 bits clips every value above 255 to white: a dark pillar became floor);
+    * colour (RGB, palette): luminance ``(299 R + 587 G + 114 B) / 1000`` (ITU-R 601);
+    * alpha (RGBA, grey + alpha, palette or grey with a transparent entry): composited over
+      white, so a transparent pixel is background (free) and an opaque one keeps its grey.
+    """
+    path = str(path)
+    header = _open_checked(path)
+
+    def read(img) -> np.ndarray:
+        if img.mode.startswith("I"):
+            arr = np.asarray(img).astype(np.int64)
+            if header.depth == 16:
+                arr = arr >> 8
+            if "transparency" in img.info:
+                raise MapError("a 16-bit grey map with a transparent grey value (tRNS) is not "
+                               "supported; save it without transparency", file=path)
+            return arr.astype(np.float64)
+        has_alpha = img.mode in ("RGBA", "LA", "PA") or "transparency" in img.info
+        if not has_alpha:
+            return np.asarray(img.convert("L"), dtype=np.float64)
+        rgba = img.convert("RGBA")
+        luma = np.asarray(rgba.convert("RGB").convert("L"), dtype=np.float64)
+        alpha = np.asarray(rgba, dtype=np.float64)[..., 3] / 255.0
+        return luma * alpha + 255.0 * (1.0 - alpha)
+
+    return _decode(path, read)
+
+
+def read_png_labels(path: str | os.PathLike) -> np.ndarray:
+    """The pixels of a PNG label image as stored: one integer per pixel for grey (8 or 16 bit,
+    every 16-bit value its own label) and palette images (the palette index), an ``(h, w, 4)``
+    RGBA array for colour.  16-bit colour cannot be read faithfully (Pillow keeps the high byte
+    of each sample, so colours that differ only in the low byte would merge into one label):
+    refused with a :class:`MapError`."""
+    path = str(path)
+    header = _open_checked(path)
+    if header.depth == 16 and header.colour_type != 0:
+        kind = PNG_COLOUR_TYPES.get(header.colour_type, f"colour type {header.colour_type}")
+        raise MapError(f"a 16-bit {kind} label image cannot be read faithfully (its colours "
+                       "would be cut to 8 bits and could merge); save it with 8-bit channels "
+                       "or as 16-bit grey", file=path)
+
+    def read(img) -> np.ndarray:
+        if img.mode.startswith("I"):
+            return np.asarray(img).astype(np.int64)
+        if img.mode in ("1", "L", "P"):
+            return np.asarray(img).astype(np.int64)
+        return np.asarray(img.convert("RGBA"))
+
+    return _decode(path, read)
+
+
 def load_png(path: str | os.PathLike, threshold: int = PNG_FREE_THRESHOLD) -> GridMap:
     """Load an occupancy image: luminance >= ``threshold`` is free."""
     path = str(path)
-    grey = read_png_array(path)
+    grey = read_png_grey(path)
     free = grey >= threshold
     if not free.any():
         raise MapError(f"the map image has no free cell (threshold {threshold})", file=path)
