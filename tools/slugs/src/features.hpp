@@ -47,8 +47,25 @@ struct Run {
     std::chrono::steady_clock::time_point start;
 };
 
-// Opens the output file (or stdout); throws std::runtime_error("Error: ...") on failure.
-std::FILE *openOutput(const std::string &path);
+// Output paths checked before the solve (outputs.cpp); throws std::runtime_error("Error: ...").
+void checkOutputs(const Options &opt);
+// An output file (or stdout for "" and "-"): a regular file is written to a temporary file
+// beside it and renamed into place by commit(), which checks every write; without commit()
+// the temporary file is removed and the target left as it was.
+class OutputFile {
+public:
+    explicit OutputFile(const std::string &path);
+    ~OutputFile();
+    OutputFile(const OutputFile &) = delete;
+    OutputFile &operator=(const OutputFile &) = delete;
+    std::FILE *get() const { return f_; }
+    void commit(const std::string &what);
+private:
+    std::string path_, tmp_;
+    std::FILE *f_ = nullptr;
+};
+// Flushes stdout; throws when anything written to it was lost.
+void checkStdout(const char *what);
 
 void writeWinningRegion(const Run &run, const std::string &path);
 void writeSymbolicStrategy(const Run &run, const std::string &path);

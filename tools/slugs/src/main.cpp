@@ -184,6 +184,7 @@ int main(int argc, char **argv) {
     auto start = std::chrono::steady_clock::now();
     Phases phases;
     try {
+        checkOutputs(opt);
         Spec spec = parseSlugsin(opt.input);
         phases.lap("parse");
         if (progress)
@@ -247,18 +248,18 @@ int main(int argc, char **argv) {
         if (!opt.winningRegionFile.empty()) writeWinningRegion(run, opt.winningRegionFile);
         if (run.realizable && !opt.symbolicStrategyFile.empty()) writeSymbolicStrategy(run, opt.symbolicStrategyFile);
         if (run.realizable && opt.explicitStrategy) {
-            std::FILE *f = openOutput(opt.outputFile);
-            writeExplicitStrategy(run, f);
-            if (f != stdout) std::fclose(f);
+            OutputFile out(opt.outputFile);
+            writeExplicitStrategy(run, out.get());
+            out.commit("the explicit strategy");
         }
         if (!run.realizable && opt.counterStrategy) {
-            std::FILE *f = openOutput(opt.outputFile);
-            writeCounterStrategy(run, f);
-            if (f != stdout) std::fclose(f);
+            OutputFile out(opt.outputFile);
+            writeCounterStrategy(run, out.get());
+            out.commit("the counter-strategy");
         }
         run.phases.lap("output");
         if (opt.jsonSummary) printJsonSummary(run, stdout);
-        std::fflush(stdout);
+        checkStdout("the results");
         int code = lim.distinctExitCodes ? (run.realizable ? EXIT_REALIZABLE : EXIT_UNREALIZABLE) : EXIT_OK;
         std::_Exit(code);  // skip destructors of BDD handles: BuDDy's tables are released by exit
     } catch (const std::exception &e) {

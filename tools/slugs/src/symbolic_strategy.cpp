@@ -37,8 +37,8 @@ void writeSymbolicStrategy(const Run &run, const std::string &path) {
     std::vector<std::string> comments{"# Num goals: " + std::to_string(s.goals)};
     for (size_t i = 0; i < dv.names.size(); ++i)
         comments.push_back("#\t" + std::to_string(i) + ": " + dv.names[i]);
-    std::FILE *f = openOutput(path);
-    bool ok = writeDddmp(f, S, dv, false, comments);
-    if (f != stdout) ok = (std::fclose(f) == 0) && ok;
-    if (!ok) throw std::runtime_error("Error: could not write the symbolic strategy to '" + path + "'.");
+    OutputFile out(path);
+    if (!writeDddmp(out.get(), S, dv, false, comments))
+        throw std::runtime_error("Error: could not write the symbolic strategy to '" + path + "'.");
+    out.commit("the symbolic strategy");
 }
