@@ -11,6 +11,9 @@ A *claim* is one statement about a problem that the checker can confirm or refut
 
 Every claim ends with one status, earned by what actually ran:
 
+* ``certified``: proved by a certificate that an independent checker verified in one step
+  (:mod:`synth.check.certificate`: a set shown inductive, with ranks for goals), with the number
+  of states it covers;
 * ``exhaustive``: checked on every case the claim covers (every state of W; every related pair of
   states), with the number of cases;
 * ``sampled``: checked along concrete plays only (plays x steps, and how the plays were chosen):
@@ -19,8 +22,8 @@ Every claim ends with one status, earned by what actually ran:
 
 A claim that was checked also says whether it ``held``; a violated claim carries a concrete
 counter-play.  The verdict over all claims (:func:`verdict`) is ``sound = True`` only when every
-claim was checked exhaustively and held, ``False`` when some claim was violated, and ``None``
-(unchecked) otherwise.
+claim was certified or checked exhaustively and held, ``False`` when some claim was violated,
+and ``None`` (unchecked) otherwise.
 
 Each claim is checked by trying its *methods* in order (:data:`Method`): a method returns a
 :class:`ClaimResult` or a :class:`Skip` saying why it does not apply, and the first result wins.
@@ -33,8 +36,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-EXHAUSTIVE, SAMPLED, NOT_CHECKED = "exhaustive", "sampled", "not checked"
-STATUSES = (EXHAUSTIVE, SAMPLED, NOT_CHECKED)
+CERTIFIED, EXHAUSTIVE = "certified", "exhaustive"
+SAMPLED, NOT_CHECKED = "sampled", "not checked"
+STATUSES = (CERTIFIED, EXHAUSTIVE, SAMPLED, NOT_CHECKED)
+PROOFS = (CERTIFIED, EXHAUSTIVE)  # the statuses that prove a claim
 # the keys a claim's ``cases`` may have (they appear at the top level of its JSON)
 CASE_KEYS = ("states", "cell_moves", "cell_pairs", "related_pairs", "winning_pairs", "plays",
              "steps")
@@ -105,9 +110,9 @@ class ClaimResult:
         if self.status == NOT_CHECKED:
             return f"{self.claim}: not checked ({self.reason})"
         held = "held" if self.held else f"VIOLATED ({self.violations} violations)"
-        if self.status == EXHAUSTIVE:
+        if self.status in PROOFS:
             what = ", ".join(f"{v:,} {k.replace('_', ' ')}" for k, v in self.cases.items())
-            return f"{self.claim}: exhaustive ({self.method}; {what}): {held}"
+            return f"{self.claim}: {self.status} ({self.method}; {what}): {held}"
         plays, steps = self.cases.get("plays", 0), self.cases.get("steps", 0)
         return (f"{self.claim}: sampled ({plays} plays, {steps} steps; not a proof): {held}"
                 + (f"; exhaustive not run: {self.reason}" if self.reason else ""))
@@ -142,11 +147,11 @@ def first_applicable(claim: str, methods: list[Callable[[], ClaimResult | Skip]]
 
 
 def verdict(claims: list[ClaimResult]) -> bool | None:
-    """``True`` iff every claim was checked exhaustively and held; ``False`` iff some claim was
-    violated; ``None`` (unchecked) otherwise, and for an empty list."""
+    """``True`` iff every claim was certified or checked exhaustively and held; ``False`` iff
+    some claim was violated; ``None`` (unchecked) otherwise, and for an empty list."""
     if any(c.held is False for c in claims):
         return False
-    if claims and all(c.status == EXHAUSTIVE and c.held for c in claims):
+    if claims and all(c.status in PROOFS and c.held for c in claims):
         return True
     return None
 

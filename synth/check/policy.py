@@ -11,16 +11,24 @@ Claims (:mod:`synth.check.claims`):
   there are several, for the whole objective.  Methods, tried in order
   (:data:`SOUNDNESS_METHODS`):
 
-  1. :func:`explicit_concrete_game`: the concrete game solved explicitly and every related pair
+  1. :func:`vacuous`: the abstract winning region of PHI is empty, so the claim holds on every
+     (no) case: exhaustive;
+  2. :func:`certified_concrete_game`: the abstract W of PHI (and its goal layers) pulled back to
+     the concrete game and checked there as a certificate (:mod:`synth.check.concretize`,
+     :mod:`synth.check.certificate`): certified, without solving the concrete game;
+  3. :func:`explicit_concrete_game`: the concrete game solved explicitly and every related pair
      checked (:mod:`synth.check.soundness`): exhaustive, when the concrete game fits the memory
      budget (:func:`memory_budget`; ``full="yes"`` forces it, ``"no"`` skips it);
-  2. :func:`vacuous`: the abstract winning region of PHI is empty, so the claim holds on every
-     (no) case: exhaustive;
-  3. :func:`~synth.check.symbolic.symbolic_concrete_game`: the concrete game solved by the
+  4. :func:`~synth.check.symbolic.symbolic_concrete_game`: the concrete game solved by the
      native BDD solver, every related pair checked: exhaustive, where the explicit solver does
      not fit;
-  4. :func:`sampled_plays`: concrete plays copying the abstract strategy
+  5. :func:`sampled_plays`: concrete plays copying the abstract strategy
      (:mod:`synth.check.concrete_play`): sampled.
+  With ``cross_check="concrete"`` (or ``full="yes"``) the concrete game is solved beside a
+  certificate (methods 3 and 4) as a claim of its own, ``... (cross-check: concrete game
+  solved)``; both must hold.
+* ``every concrete initial state is won``: the concrete initial states lie in the certified
+  set of the whole objective (certified with it; not checked when the abstract game loses).
   The ``forbidden`` collision rule is outside the theorem: its claims are not checked.
 """
 
@@ -35,6 +43,7 @@ import numpy as np
 
 from synth.check.agreement import solve_all
 from synth.check.claims import (
+    CERTIFIED,
     EXHAUSTIVE,
     NOT_CHECKED,
     SAMPLED,
@@ -69,6 +78,13 @@ class CheckOptions:
     steps: int = 60
     seed: int = 0
     memory_gib: float | None = None
+    certificate: bool = True
+    cross_check: str = "none"
+
+    @property
+    def solve_concrete(self) -> bool:
+        """Whether the concrete game is solved beside a certificate that holds."""
+        return self.cross_check == "concrete" or self.full == "yes"
 
 
 @dataclass
@@ -143,6 +159,21 @@ class _Context:
                                                          for c in parts])
         return self._cache[key]
 
+    def concrete_bdds(self):
+        """The concrete game's relations and every conjunct's concrete label as BDDs
+        (:class:`synth.check.concretize.ConcreteBDDs`), built once."""
+        if "bdds" not in self._cache:
+            from synth.check.concretize import ConcreteBDDs
+
+            p = self.problem
+            conc = self.concrete()
+            self.log(f"  compiling the concrete game's relations ({conc.game.n_states:,} "
+                     "states)")
+            labels = {c.name: concrete_label(p, c, conc.game, conc.block_of)
+                      for c in conjuncts(p)}
+            self._cache["bdds"] = ConcreteBDDs(p, conc, self.concrete_arena(), labels)
+        return self._cache["bdds"]
+
     def fine_view(self):
         if "view" not in self._cache:
             from synth.check.concrete_play import FineView
@@ -160,6 +191,93 @@ def vacuous(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResult | S
         return Skip("")
     return ClaimResult(claim, EXHAUSTIVE, held=True, method="empty abstract winning region",
                        cases={"winning_pairs": 0}, seconds=time.perf_counter() - t0)
+
+
+CERTIFICATE_BYTES_PER_PAIR = 3  # the fine visibility (1 byte per cell pair) and its products
+
+
+def certified_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
+                            ) -> ClaimResult | Skip:
+    """The abstract W of ``parts`` pulled back to the concrete game and checked there as a
+    certificate (:mod:`synth.check.concretize`): certified when it holds.  A certificate that
+    fails proves nothing either way (the claim may still hold by another strategy), so the
+    methods after this one decide; the failure is kept in the claim's details."""
+    from synth.check.certificate import Certificate, check_certificate
+    from synth.check.concretize import abstract_layers, concretization
+
+    opts = ctx.options
+    if not opts.certificate:
+        return Skip("the certificate was switched off")
+    p = ctx.problem
+    sol = ctx.abstract_solution(parts)
+    if not isinstance(sol.winning, np.ndarray):
+        return Skip("the abstract winning region is symbolic (no dense W to pull back)")
+    n_fine = p.grid.n_free
+    need = BASE_BYTES + CERTIFICATE_BYTES_PER_PAIR * n_fine * n_fine
+    budget = memory_budget(opts.memory_gib)
+    if need > budget:
+        return Skip(f"the concrete relations of {n_fine:,} fine cells need about "
+                    f"{need / 2**30:.1f} GiB, over the budget of {budget / 2**30:.1f} GiB")
+    t0 = time.perf_counter()
+    conc = ctx.concrete()
+    bdds = ctx.concrete_bdds()
+    safety = [c.name for c in parts if c.kind == "G"]
+    goals = [c for c in parts if c.kind == "GF"]
+    ctx.log(f"  pulling the abstract W of {objective_name(parts)} back to the concrete game")
+    W = np.asarray(sol.winning, dtype=bool)
+    layers = [abstract_layers(p.game, W, abstract_label(p, c)) for c in goals]
+    flat = [W] + [x for ls in layers for x in ls]
+    pulled = concretization(bdds.rel, p.game, conc, flat)
+    C, rest = pulled[0], pulled[1:]
+    cert_layers, i = [], 0
+    for ls in layers:
+        cert_layers.append(rest[i:i + len(ls)])
+        i += len(ls)
+    game = bdds.game(safety, [c.name for c in goals])
+    chk = check_certificate(game, Certificate(C, safe=bdds.safe(safety), layers=cert_layers),
+                            initial="none", log=ctx.log)
+    rel = bdds.rel
+    nvars = sum(v.nbits for v, _ in rel.A + rel.T)
+    covered = int(rel.bdd.count(C, nvars=nvars)) if C != rel.bdd.false else 0
+    ctx._cache[("certificate", objective_name(parts))] = (game, C, chk)
+    details = {"certified": covered, "concrete_states": conc.game.n_states,
+               "abstract_winning": int(W.sum()), "conditions": chk.checked,
+               "layers": [len(ls) for ls in layers], "certificate_seconds": chk.seconds}
+    if not chk.held:
+        ctx._cache.setdefault("certificate failures", {})[claim] = chk.to_json()
+        return Skip(f"the pulled-back certificate failed ({chk.failed}); the concrete game "
+                    "decides")
+    return ClaimResult(
+        claim, CERTIFIED, held=True,
+        method="certificate: the abstract W pulled back to the concrete game, checked "
+               "inductive on its BDDs",
+        cases={"states": covered}, details=details, seconds=time.perf_counter() - t0)
+
+
+def initial_state_claim(ctx: _Context) -> ClaimResult:
+    """``every concrete initial state is won``: for every initial target knowledge of the
+    concrete game, the agent's start lies in the certified set of the whole objective."""
+    claim = "every concrete initial state is won"
+    parts = conjuncts(ctx.problem)
+    found = ctx._cache.get(("certificate", objective_name(parts)))
+    if not ctx.solution.realizable:
+        return ClaimResult(claim, NOT_CHECKED, reason="the abstract game does not win from its "
+                           "initial state, so nothing is claimed for the concrete one")
+    if found is None or not found[2].held:
+        return ClaimResult(claim, NOT_CHECKED, reason="no certificate of the whole objective "
+                           "held on the concrete game")
+    t0 = time.perf_counter()
+    game, C, _ = found
+    bdd = game.bdd
+    lost = game.conj(game.env_init) & ~bdd.exist(game.outputs, game.conj(game.sys_init) & C)
+    inits = len(ctx.concrete().game.init_values)
+    res = ClaimResult(claim, CERTIFIED, held=lost == bdd.false,
+                      method="the concrete initial states inside the certified set",
+                      cases={"states": inits}, violations=0 if lost == bdd.false else 1,
+                      seconds=time.perf_counter() - t0)
+    if lost != bdd.false:
+        res.counter_play = {"initial_knowledge": bdd.pick(lost, care_vars=set(game.inputs))}
+    return res
 
 
 def explicit_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
@@ -236,7 +354,9 @@ def sampled_plays(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResu
         seconds=time.perf_counter() - t0)
 
 
-SOUNDNESS_METHODS = (explicit_concrete_game, vacuous, symbolic_concrete_game, sampled_plays)
+SOUNDNESS_METHODS = (vacuous, certified_concrete_game, explicit_concrete_game,
+                     symbolic_concrete_game, sampled_plays)
+CROSS_CHECK_METHODS = (explicit_concrete_game, symbolic_concrete_game)
 
 
 # the claims ---------------------------------------------------------------------------------
@@ -286,7 +406,18 @@ def soundness_claims(ctx: _Context) -> list[ClaimResult]:
                 "concrete collision need not be an abstract one (docs/semantics.md)")))
             continue
         methods = [partial(m, ctx, claim, obj) for m in SOUNDNESS_METHODS]
-        out.append(first_applicable(claim, methods))
+        res = first_applicable(claim, methods)
+        failed = ctx._cache.get("certificate failures", {}).get(claim)
+        if failed is not None:
+            res.details["certificate_failed"] = failed
+        out.append(res)
+        if res.status == CERTIFIED and ctx.options.solve_concrete:
+            name = f"{claim} (cross-check: concrete game solved)"
+            cross = first_applicable(name, [partial(m, ctx, name, obj)
+                                            for m in CROSS_CHECK_METHODS])
+            out.append(cross)
+    if p.game.collision == "allowed":
+        out.append(initial_state_claim(ctx))
     return out
 
 
@@ -309,13 +440,15 @@ def check_problem(problem: Problem, options: CheckOptions | None = None,
     sound = verdict(claims)
     measured = [c.details["conservatism"] for c in claims if "conservatism" in c.details]
     conservatism = measured[-1] if measured else None  # the whole objective's, when measured
-    counts = {s: sum(c.status == s for c in claims) for s in (EXHAUSTIVE, SAMPLED, NOT_CHECKED)}
+    counts = {s: sum(c.status == s for c in claims)
+              for s in (CERTIFIED, EXHAUSTIVE, SAMPLED, NOT_CHECKED)}
     return {
         "sound": sound, "verdict": verdict_word(sound),
         "claims": [c.to_json() for c in claims],
         "violations": sum(c.violations for c in claims),
         "conservatism": conservatism,
         "seconds": time.perf_counter() - t0,
+        "claims_certified": counts[CERTIFIED],
         "claims_exhaustive": counts[EXHAUSTIVE], "claims_sampled": counts[SAMPLED],
         "claims_not_checked": counts[NOT_CHECKED],
         "abstraction": abstraction,
@@ -330,12 +463,14 @@ def describe(out: dict) -> list[str]:
     sound = out["sound"]
     n = len(out["claims"])
     if sound is True:
-        head = ("SOUND: the claim was checked exhaustively and held" if n == 1 else
-                f"SOUND: all {n} claims checked exhaustively and held")
+        head = ("SOUND: the claim was proved (certified or exhaustive) and held" if n == 1 else
+                f"SOUND: all {n} claims proved ({out['claims_certified']} certified, "
+                f"{out['claims_exhaustive']} exhaustive) and held")
     elif sound is False:
         head = f"UNSOUND: {out['violations']} violations"
     else:
-        head = (f"UNCHECKED: {out['claims_exhaustive']} of {n} claims exhaustive, "
+        head = (f"UNCHECKED: {out['claims_certified']} of {n} claims certified, "
+                f"{out['claims_exhaustive']} exhaustive, "
                 f"{out['claims_sampled']} sampled, {out['claims_not_checked']} not checked; "
                 "no violation found, but this is not a proof")
     lines = [head]

@@ -1,7 +1,13 @@
-"""``synth check SPEC [--json]``: the claims of a spec checked, each exhaustively, sampled or not
-at all (:mod:`synth.check.policy`).
+"""``synth check SPEC [--json]``: the claims of a spec checked, each certified, exhaustively,
+sampled or not at all (:mod:`synth.check.policy`).
 
-``sound`` is true only when every claim was checked exhaustively and held, false on a violation
+The abstraction's soundness is certified by pulling the abstract W back to the concrete game and
+checking it there as a certificate (one controllable predecessor on the concrete BDDs); the
+concrete game is solved only with ``--cross-check concrete`` (or ``--full yes``), or where no
+certificate holds.
+
+``sound`` is true only when every claim was certified or checked exhaustively and held, false
+on a violation
 (exit 1, with a counter-play), null when some claim was only sampled or not checked (exit 0:
 nothing failed, but nothing more is claimed).
 """
@@ -28,9 +34,16 @@ HELP = "check the claims of a spec: backend agreement, abstraction soundness per
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_spec_args(p)
+    p.add_argument("--cross-check", choices=("none", "concrete"), default="none",
+                   help="also solve the concrete game where a certificate proved the claim, "
+                        "and require both to hold (default: none)")
+    p.add_argument("--no-certificate", action="store_true",
+                   help="do not pull the abstract W back as a certificate (solve the "
+                        "concrete game instead)")
     p.add_argument("--full", choices=("auto", "yes", "no"), default="auto",
-                   help="solve the concrete game explicitly: auto (when it fits the memory "
-                        "budget), yes (always), no (never)")
+                   help="where the concrete game is solved: explicitly when it fits the "
+                        "memory budget (auto), always explicitly (yes, implies --cross-check "
+                        "concrete), never (no)")
     p.add_argument("--memory", metavar="GIB", type=bounded_float("--memory", 0.01, 4096),
                    default=None, help="memory budget of the explicit concrete game in GiB "
                                       "(default: half the available memory, at most 8)")
@@ -53,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
     check_solver_binary(args.backend, args.slugs)
     problem = load(args)
     opts = CheckOptions(full=args.full, plays=args.plays, steps=args.steps, seed=args.seed,
-                        memory_gib=args.memory)
+                        memory_gib=args.memory, certificate=not args.no_certificate,
+                        cross_check=args.cross_check)
     out = check_problem(problem, opts, args.backend, args.slugs, log=say,
                         progress=progress("concrete plays"))
     if args.json:

@@ -196,6 +196,43 @@ class Relations:
         root = table.reduce(t_key[order], sorted(t_levels), leaves=columns[order])
         return table.to_dd(self.bdd, root, self._dd_cache)
 
+    def state_set(self, value_group: np.ndarray, location_sets: list[np.ndarray],
+                  primed: bool = False) -> cudd.Function:
+        """The set of states (a, t) with t the code of a value v of group ``g = value_group[v]
+        >= 0`` and a the code of a location in ``location_sets[g]`` (boolean masks over
+        locations); false on every other code.  A set of states given by groups of values
+        that share their locations (the concretization of an abstract winning region:
+        :mod:`synth.check.concretize`).
+
+        In the target-first order (every t bit above every a bit) each group's locations are
+        reduced once over the a bits and the values joined over the t bits with those roots as
+        leaves, so the work is one reduction per group, not one point per state."""
+        enc, table = self.enc, self.table
+        A, T = (self.Ap, self.Tp) if primed else (self.A, self.T)
+        t_names = [v.bit(j, p) for v, p in T for j in range(v.nbits)]
+        a_names = [v.bit(j, p) for v, p in A for j in range(v.nbits)]
+        t_levels = sorted(table.level[x] for x in t_names)
+        a_levels = sorted(table.level[x] for x in a_names)
+        value_group = np.asarray(value_group, dtype=np.int64)
+        if max(t_levels) > min(a_levels):  # interleaved: one set of states per group
+            f = self.bdd.false
+            for g, mask in enumerate(location_sets):
+                vals = np.flatnonzero(value_group == g)
+                if len(vals) and mask.any():
+                    f |= self.values(primed, vals) & self.locations(primed,
+                                                                    np.flatnonzero(mask))
+            return f
+        a_key = self._key(A, [enc.agent_code[:, 0], enc.agent_code[:, 1]])
+        roots = np.zeros(len(location_sets), dtype=np.int64)
+        for g, mask in enumerate(location_sets):
+            keys = np.sort(a_key[np.flatnonzero(mask)])
+            roots[g] = table.reduce(keys, a_levels)
+        vals = np.flatnonzero(value_group >= 0)
+        t_key = self._key(T, [enc.value_code[vals, 0], enc.value_code[vals, 1]])
+        order = np.argsort(t_key)
+        root = table.reduce(t_key[order], t_levels, leaves=roots[value_group[vals]][order])
+        return table.to_dd(self.bdd, root, self._dd_cache)
+
     def _key(self, support: list[Var], codes: list[np.ndarray]) -> np.ndarray:
         """The keys of points over ``support`` alone (its bits in manager order)."""
         names = [v.bit(j, p) for v, p in support for j in range(v.nbits)]

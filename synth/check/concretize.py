@@ -1,0 +1,128 @@
+"""The abstract winning region pulled back to the concrete game, as a certificate there.
+
+Paper section VI's theorem (docs/semantics.md, "Spatial abstraction (paper VI) and its
+soundness") says that every concrete state related to a winning abstract state wins.  Its proof
+is a strategy: from (a, v) ~ (A, w) in W_psi the agent copies the abstract strategy.  So the
+*concretization*
+
+    C = { (a, v) : some (A, w) in W_psi has a in A and gamma(v) inside gamma_psi(w) }
+
+is closed under that strategy, and is a certificate on the concrete game
+(:mod:`synth.check.certificate`): C inside the concrete label, C inside cpre(C), and for a goal
+the abstract layers pulled back the same way.  Checking it takes one controllable predecessor on
+the concrete game's BDDs per layer, instead of the concrete game's whole fixpoint; if it holds,
+every related concrete state wins (the soundness claim), without the concrete W.
+
+The abstract layers of a goal G (the certificate's ranks) are computed here on the abstract
+game's IR from its W: L^r = W and CPre((G and W) or L^(r-1)), until stable.  They need not be
+trusted: the checker checks every pulled-back layer on the concrete game.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from dd import cudd
+
+from synth.check.certificate import GameBDDs
+from synth.check.soundness import ConcreteGame, relation
+from synth.compile.relations import Factors, Relations
+from synth.model.game import BeliefGame
+
+
+def game_bdds(rel: Relations, fac: Factors) -> GameBDDs:
+    """The compiled game's sections as a :class:`GameBDDs` (the target's bits are the
+    inputs, the agent's the outputs)."""
+    enc = rel.enc
+    inputs = [v.bit(j) for v, j in enc.declaration() if v.kind == "input"]
+    outputs = [v.bit(j) for v, j in enc.declaration() if v.kind == "output"]
+
+    def fs(lines: list) -> list[cudd.Function]:
+        return [f for _, f in lines]
+
+    return GameBDDs(rel.bdd, inputs, outputs, fs(fac.env_init), fs(fac.sys_init),
+                    fs(fac.env_trans), fs(fac.sys_trans), [], fs(fac.sys_liveness))
+
+
+def concretization(rel: Relations, abstract_game: BeliefGame, concrete: ConcreteGame,
+                   sets: list[np.ndarray], R: np.ndarray | None = None) -> list[cudd.Function]:
+    """For each (n_blocks, abstract n_values) boolean matrix X in ``sets``, the concrete states
+    related to a state of X (module docstring), as a BDD over the concrete game's unprimed
+    bits.  ``R`` is :func:`~synth.check.soundness.relation` (computed when not given)."""
+    if R is None:
+        R = relation(abstract_game, concrete)
+    Rs = sp.csr_matrix(R.astype(np.float32))
+    out = []
+    for X in sets:
+        # blocks_of_value[v, A]: some w related to v has (A, w) in X
+        blocks_of_value = np.asarray((Rs @ np.asarray(X, dtype=np.float32).T) > 0)
+        packed = np.packbits(blocks_of_value, axis=1)
+        rows, group = np.unique(packed, axis=0, return_inverse=True)
+        nb = blocks_of_value.shape[1]
+        locations = [np.unpackbits(r)[:nb].astype(bool)[concrete.block_of] for r in rows]
+        out.append(rel.state_set(group.ravel(), locations))
+    return out
+
+
+def abstract_layers(game: BeliefGame, winning: np.ndarray, goal: np.ndarray
+                    ) -> list[np.ndarray]:
+    """The layers of ``goal`` (an (n, n_values) label) inside ``winning``:
+    L^r = W and CPre((goal and W) or L^(r-1)) from L^0 = empty, until stable (module
+    docstring).  Raises ValueError when they do not cover W (W is not a GR(1) winning set)."""
+    from synth.solve.explicit import ControllablePre
+
+    cpre = ControllablePre(game)
+    W = np.asarray(winning, dtype=bool)
+    target = goal & W
+    layers: list[np.ndarray] = []
+    below = np.zeros_like(W)
+    while True:
+        nxt = W & cpre(target | below)
+        if layers and (nxt == below).all():
+            break
+        layers.append(nxt)
+        below = nxt
+        if len(layers) > W.size + 1:  # cannot happen: the layers grow until stable
+            raise RuntimeError("the layers did not stabilise")
+    if not (below == W).all():
+        raise ValueError(f"the goal's layers cover {int(below.sum()):,} of the "
+                         f"{int(W.sum()):,} states of W")
+    return layers
+
+
+class ConcreteBDDs:
+    """The concrete game's compiled relations, built once per check and shared by its claims:
+    the environment and the agent's moves (:func:`synth.compile.relations.factors` with no
+    objective), and each conjunct's concrete label as a BDD, unprimed and primed."""
+
+    def __init__(self, problem, concrete: ConcreteGame, arena, labels: dict[str, np.ndarray]
+                 ) -> None:
+        from synth.check.symbolic import concrete_problem
+        from synth.compile.encoding import Encoding
+        from synth.compile.relations import factors
+
+        cp = concrete_problem(problem, concrete, arena)
+        self.rel = Relations(cp, Encoding.of(cp))
+        self.base = factors(cp, self.rel, labels=[])
+        self.labels = {name: (self.rel.label(t, False), self.rel.label(t, True))
+                       for name, t in labels.items()}
+
+    def game(self, safety: list[str], goals: list[str]) -> GameBDDs:
+        """The concrete game of the conjunction of G ``safety`` and GF ``goals`` (label
+        names), in slugs' form: the safe labels of the next state in SYS_TRANS and of the
+        first in SYS_INIT, each goal a SYS_LIVENESS line."""
+        g = game_bdds(self.rel, self.base)
+        for name in safety:
+            now, nxt = self.labels[name]
+            g.sys_init.append(now)
+            g.sys_trans.append(nxt)
+        g.sys_live = [self.labels[name][0] for name in goals]
+        return g
+
+    def safe(self, safety: list[str]) -> cudd.Function | None:
+        if not safety:
+            return None
+        f = self.rel.bdd.true
+        for name in safety:
+            f &= self.labels[name][0]
+        return f
