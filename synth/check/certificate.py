@@ -118,8 +118,10 @@ def bad_states(g: GameBDDs, target_next: cudd.Function, within: cudd.Function
 
 
 def _pick(g: GameBDDs, u: cudd.Function, names: list[str]) -> dict:
-    a = g.bdd.pick(u, care_vars=set(names))
-    return {k: int(bool(a[k])) for k in names if k in a}
+    """One assignment of ``names`` in ``u`` (every variable of ``names`` given, 0 where
+    ``u`` does not depend on it)."""
+    a = g.bdd.pick(u, care_vars=set(names) | g.bdd.support(u))
+    return {k: int(bool(a.get(k, False))) for k in names}
 
 
 def _step_failure(g: GameBDDs, name: str, target_next: cudd.Function, bad: cudd.Function,

@@ -11,14 +11,15 @@ Claims (:mod:`synth.check.claims`):
   there are several, for the whole objective.  Methods, tried in order
   (:data:`SOUNDNESS_METHODS`):
 
-  1. :func:`vacuous`: the abstract winning region of PHI is empty, so the claim holds on every
-     (no) case: exhaustive;
-  2. :func:`certified_concrete_game`: the abstract W of PHI (and its goal layers) pulled back to
+  1. :func:`certified_concrete_game`: the abstract W of PHI (and its goal layers) pulled back to
      the concrete game and checked there as a certificate (:mod:`synth.check.concretize`,
-     :mod:`synth.check.certificate`): certified, without solving the concrete game;
-  3. :func:`explicit_concrete_game`: the concrete game solved explicitly and every related pair
+     :mod:`synth.check.certificate`): certified, without solving the concrete game (not for
+     an empty W, which the next two methods settle);
+  2. :func:`explicit_concrete_game`: the concrete game solved explicitly and every related pair
      checked (:mod:`synth.check.soundness`): exhaustive, when the concrete game fits the memory
      budget (:func:`memory_budget`; ``full="yes"`` forces it, ``"no"`` skips it);
+  3. :func:`vacuous`: the abstract winning region of PHI is empty, so the claim holds on every
+     (no) case: exhaustive;
   4. :func:`~synth.check.symbolic.symbolic_concrete_game`: the concrete game solved by the
      native BDD solver, every related pair checked: exhaustive, where the explicit solver does
      not fit;
@@ -27,8 +28,8 @@ Claims (:mod:`synth.check.claims`):
   With ``cross_check="concrete"`` (or ``full="yes"``) the concrete game is solved beside a
   certificate (methods 3 and 4) as a claim of its own, ``... (cross-check: concrete game
   solved)``; both must hold.
-* ``every concrete initial state is won``: the concrete initial states lie in the certified
-  set of the whole objective (certified with it; not checked when the abstract game loses).
+* ``every concrete initial state is won``, made when the abstract game wins from its initial
+  state: the concrete initial states lie in the certified set of the whole objective.
   The ``forbidden`` collision rule is outside the theorem: its claims are not checked.
 """
 
@@ -212,6 +213,8 @@ def certified_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
     sol = ctx.abstract_solution(parts)
     if not isinstance(sol.winning, np.ndarray):
         return Skip("the abstract winning region is symbolic (no dense W to pull back)")
+    if not sol.winning.any():
+        return Skip("")  # nothing to certify: the empty W is settled by the methods after
     n_fine = p.grid.n_free
     need = BASE_BYTES + CERTIFICATE_BYTES_PER_PAIR * n_fine * n_fine
     budget = memory_budget(opts.memory_gib)
@@ -260,9 +263,6 @@ def initial_state_claim(ctx: _Context) -> ClaimResult:
     claim = "every concrete initial state is won"
     parts = conjuncts(ctx.problem)
     found = ctx._cache.get(("certificate", objective_name(parts)))
-    if not ctx.solution.realizable:
-        return ClaimResult(claim, NOT_CHECKED, reason="the abstract game does not win from its "
-                           "initial state, so nothing is claimed for the concrete one")
     if found is None or not found[2].held:
         return ClaimResult(claim, NOT_CHECKED, reason="no certificate of the whole objective "
                            "held on the concrete game")
@@ -354,7 +354,7 @@ def sampled_plays(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResu
         seconds=time.perf_counter() - t0)
 
 
-SOUNDNESS_METHODS = (vacuous, certified_concrete_game, explicit_concrete_game,
+SOUNDNESS_METHODS = (certified_concrete_game, explicit_concrete_game, vacuous,
                      symbolic_concrete_game, sampled_plays)
 CROSS_CHECK_METHODS = (explicit_concrete_game, symbolic_concrete_game)
 
@@ -416,7 +416,7 @@ def soundness_claims(ctx: _Context) -> list[ClaimResult]:
             cross = first_applicable(name, [partial(m, ctx, name, obj)
                                             for m in CROSS_CHECK_METHODS])
             out.append(cross)
-    if p.game.collision == "allowed":
+    if p.game.collision == "allowed" and ctx.solution.realizable:
         out.append(initial_state_claim(ctx))
     return out
 

@@ -82,10 +82,15 @@ def test_check_concrete_grid(arena_spec):
 
 def test_check_abstraction_full_and_plays(tmp_path):
     spec = write_spec(tmp_path, "clutter_32.txt", block=2)
-    r = synth("check", str(spec), "--json", "--plays", "2", "--steps", "10")
+    r = synth("check", str(spec), "--json", "--plays", "2", "--steps", "10",
+              "--cross-check", "concrete")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    assert out["sound"] is True and all(c["status"] == "exhaustive" for c in out["claims"])
+    assert out["sound"] is True
+    assert all(c["status"] in ("certified", "exhaustive") for c in out["claims"])
+    for c in out["claims"]:  # a nonempty abstract W is certified; an empty one exhaustive
+        if c["claim"].startswith("abstraction soundness") and "cross-check" not in c["claim"]:
+            assert c["status"] == "certified" or c["winning_pairs"] == 0, c
     assert 0.0 <= out["conservatism"] <= 1.0
 
 

@@ -14,7 +14,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from support import membership, random_grid, with_arena
 
-from synth.check.claims import EXHAUSTIVE, NOT_CHECKED, SAMPLED, ClaimResult, verdict
+from synth.check.claims import (
+    CERTIFIED,
+    EXHAUSTIVE,
+    NOT_CHECKED,
+    SAMPLED,
+    ClaimResult,
+    verdict,
+)
 from synth.check.policy import CheckOptions, check_problem
 from synth.check.soundness import (
     check_soundness,
@@ -247,11 +254,20 @@ def test_each_conjunct_and_the_whole_objective_is_a_claim():
                                      "always eventually agent in r")
     out = check_problem(problem, CheckOptions(plays=2, steps=5))
     names = [c["claim"] for c in out["claims"]]
-    assert names[-4:] == ["abstraction soundness: G p_12", "abstraction soundness: GF p_6",
-                          "abstraction soundness: GF agent in r",
-                          "abstraction soundness: the whole objective G p_12 & GF p_6 & "
-                          "GF agent in r"]
-    assert all(c["status"] == EXHAUSTIVE and c["held"] for c in out["claims"])
+    soundness = ["abstraction soundness: G p_12", "abstraction soundness: GF p_6",
+                 "abstraction soundness: GF agent in r",
+                 "abstraction soundness: the whole objective G p_12 & GF p_6 & GF agent in r"]
+    if out["realizable"]:
+        assert names[-5:] == soundness + ["every concrete initial state is won"]
+    else:
+        assert names[-4:] == soundness
+    # the goals' claims are certified with their layers pulled back (one per goal)
+    by_name = claims_of(out)
+    for name, goals in zip(soundness, (0, 1, 1, 2), strict=True):
+        c = by_name[name]
+        assert c["status"] == CERTIFIED and c["held"], c
+        assert len(c["layers"]) == goals
+    assert all(c["status"] in (CERTIFIED, EXHAUSTIVE) and c["held"] for c in out["claims"])
     assert out["sound"] is True
 
 
@@ -287,11 +303,16 @@ def test_an_empty_abstract_region_is_exhaustive_and_vacuous(family, seed):
     out = check_problem(problem, CheckOptions(plays=0, full="no"))
     g = claims_of(out)["abstraction soundness: G p_1"]
     vacuous = (family, seed) in (("rooms", 0), ("city", 1))
-    assert (g["status"], g["held"]) == ((EXHAUSTIVE, True) if vacuous else (NOT_CHECKED, None))
+    assert (g["status"], g["held"]) == ((EXHAUSTIVE, True) if vacuous else (CERTIFIED, True))
     if vacuous:
         assert g["method"] == "empty abstract winning region" and g["winning_pairs"] == 0
-    solved = claims_of(check_problem(problem, CheckOptions(plays=0)))["abstraction soundness: "
-                                                                      "G p_1"]
+    else:
+        assert g["states"] > 0 and "certificate" in g["method"]
+    out = check_problem(problem, CheckOptions(plays=0, full="no", certificate=False))
+    g = claims_of(out)["abstraction soundness: G p_1"]
+    assert (g["status"], g["held"]) == ((EXHAUSTIVE, True) if vacuous else (NOT_CHECKED, None))
+    solved = claims_of(check_problem(problem, CheckOptions(plays=0, certificate=False)))[
+        "abstraction soundness: G p_1"]
     assert solved["method"] == "explicit concrete game" and solved["held"] is True
     assert (solved["winning_pairs"] == 0) == vacuous
 
@@ -300,5 +321,11 @@ def test_case_study_configuration_scaled_down():
     """The case-study configuration (agent 3 blocks, target 1, k = 1, one region) on a 32x32
     arena with 4x4 blocks: every claim exhaustive and held."""
     problem = make_problem(arena_map(32, block=4, seed=0), block=4, va=3)
-    out = check_problem(problem, CheckOptions(plays=0))
+    out = check_problem(problem, CheckOptions(plays=0, cross_check="concrete"))
     assert out["sound"] is True and 0.0 <= out["conservatism"] < 1.0
+    by_name = claims_of(out)
+    cert = by_name["abstraction soundness: G p_1"]
+    cross = by_name["abstraction soundness: G p_1 (cross-check: concrete game solved)"]
+    assert cert["status"] == CERTIFIED and cross["status"] == EXHAUSTIVE
+    # the certified states are exactly the concrete states related to a winning abstract one
+    assert cert["states"] == cross["certified"]

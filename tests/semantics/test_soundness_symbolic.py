@@ -29,7 +29,7 @@ OBJECTIVES = ["always belief <= 1", "always belief <= 3",
 def test_symbolic_method_equals_the_explicit_one(seed, block, va, objective, partition):
     problem = make_problem(city_map(12, seed=seed), block=block, va=va, objective=objective,
                            partition=partition, target="anywhere")
-    explicit = claims_of(check_problem(problem, CheckOptions(plays=0)))
+    explicit = claims_of(check_problem(problem, CheckOptions(plays=0, certificate=False)))
     saved = policy.SOUNDNESS_METHODS
     policy.SOUNDNESS_METHODS = (symbolic_concrete_game,)
     try:
