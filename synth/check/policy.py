@@ -63,6 +63,7 @@ from synth.check.objective import (
     objective_name,
     solve_objective,
 )
+from synth.check.provenance import provenance
 from synth.check.symbolic import symbolic_concrete_game
 from synth.compile.problem import Problem
 from synth.solve.explicit import Solution
@@ -184,9 +185,20 @@ class _Context:
         return self._cache["view"]
 
 
+def _symbolic_w(ctx: _Context, parts: list[Conjunct]) -> Skip | None:
+    """A Skip when the abstract W of ``parts`` is symbolic (the abstract game is over the
+    explicit solver's limit): the methods below need it as a matrix."""
+    if isinstance(ctx.abstract_solution(parts).winning, np.ndarray):
+        return None
+    return Skip("the abstract winning region is symbolic (the abstract game is over the "
+                "explicit solver's limit), and this method needs it as a matrix")
+
+
 # the methods of a soundness claim -----------------------------------------------------------
 def vacuous(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResult | Skip:
     """Exhaustive when the abstract winning region is empty: no related pair can fail."""
+    if (skip := _symbolic_w(ctx, parts)) is not None:
+        return skip
     t0 = time.perf_counter()
     if ctx.abstract_solution(parts).winning.any():
         return Skip("")
@@ -211,8 +223,8 @@ def certified_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
         return Skip("the certificate was switched off")
     p = ctx.problem
     sol = ctx.abstract_solution(parts)
-    if not isinstance(sol.winning, np.ndarray):
-        return Skip("the abstract winning region is symbolic (no dense W to pull back)")
+    if (skip := _symbolic_w(ctx, parts)) is not None:
+        return skip
     if not sol.winning.any():
         return Skip("")  # nothing to certify: the empty W is settled by the methods after
     n_fine = p.grid.n_free
@@ -288,6 +300,8 @@ def explicit_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
     opts = ctx.options
     if opts.full == "no":
         return Skip("the explicit concrete game was switched off (--full no)")
+    if (skip := _symbolic_w(ctx, parts)) is not None:
+        return skip
     t0 = time.perf_counter()
     budget = memory_budget(opts.memory_gib)
     size = ctx.estimate()
@@ -330,6 +344,8 @@ def sampled_plays(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResu
     opts = ctx.options
     if opts.plays == 0:
         return Skip("no concrete plays were asked for (--plays 0)")
+    if (skip := _symbolic_w(ctx, parts)) is not None:
+        return skip
     t0 = time.perf_counter()
     p = ctx.problem
     labels = []
@@ -453,9 +469,18 @@ def check_problem(problem: Problem, options: CheckOptions | None = None,
         "claims_not_checked": counts[NOT_CHECKED],
         "abstraction": abstraction,
         "backends": backends,
-        "backends_agree": all(v.get("agrees_with_explicit", True) for v in backends.values()),
+        "backends_agree": _agree(backends),
         "realizable": bool(sol.realizable),
+        "provenance": provenance(problem),
     }
+
+
+def _agree(backends: dict) -> bool | None:
+    """Whether every compared backend agreed with the explicit solver; None when none was
+    compared (an uncompared backend is not counted as agreeing)."""
+    compared = [bool(v["agrees_with_explicit"]) for v in backends.values()
+                if "agrees_with_explicit" in v]
+    return all(compared) if compared else None
 
 
 def describe(out: dict) -> list[str]:

@@ -113,6 +113,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     write_json(out_dir / "check.json", chk)
     summary["check"] = {k: chk[k] for k in ("sound", "verdict", "violations", "conservatism",
                                             "backends_agree", "seconds", "claims")}
+    summary["provenance"] = chk["provenance"]
 
     runs = {}
     if sol.realizable:
@@ -141,7 +142,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
         print(json.dumps(summary))
     else:
         print(report)
-    failed = (chk["sound"] is False) or (not chk["backends_agree"]) or any(
+    failed = (chk["sound"] is False) or (chk["backends_agree"] is False) or any(
         r["guard_violations"] for r in runs.values())
     return EXIT_CHECK_FAILED if failed else EXIT_OK
 

@@ -227,3 +227,18 @@ def test_the_pulled_back_certificate_agrees_with_the_solved_concrete_game(seed, 
         assert cross["status"] == EXHAUSTIVE and cross["held"] and cross["violations"] == 0
         assert c["states"] == cross["certified"]  # C is exactly the related states
     assert out["sound"] is True
+
+
+def test_an_abstract_game_over_the_explicit_limit_gets_an_answer(monkeypatch):
+    """Above the explicit solver's limit the abstract W is the native solver's (symbolic): the
+    check answers (claims not checked, with reasons) instead of a traceback, and the backend it
+    could not compare is not counted as agreeing."""
+    import synth.check.agreement as agreement
+
+    problem = make_problem(city_map(12, seed=1), block=2, va=1, target="anywhere")
+    monkeypatch.setattr(agreement, "EXPLICIT_LIMIT", 10)
+    out = check_problem(problem, CheckOptions(plays=2, steps=5))
+    claims = claims_of(out)
+    g = claims["abstraction soundness: G p_1"]
+    assert g["status"] == "not checked" and "symbolic" in g["reason"]
+    assert out["sound"] is None and out["backends_agree"] is None
