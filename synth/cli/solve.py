@@ -21,7 +21,7 @@ HELP = "solve a spec (explicit IR solver, native slugs-compatible solver, upstre
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from synth.solve.backends import BACKENDS
+    from synth.solve.names import BACKENDS
 
     p.add_argument("spec", metavar="SPEC", help="a .surv spec file")
     p.add_argument("--backend", choices=BACKENDS, default=None,

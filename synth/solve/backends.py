@@ -32,10 +32,10 @@ from synth.model.grid import atomic_write_bytes
 from synth.region.winning import DenseRegion, SymbolicRegion, WinningRegion
 from synth.slugs.decode import Codes
 from synth.solve.explicit import Solution, solve_problem
+from synth.solve.names import BACKENDS  # noqa: F401  (re-exported)
 from synth.solve.slugs_backend import NATIVE_BINARY, SlugsError, solve_slugsin
 from synth.solve.strategy import RegionSolution
 
-BACKENDS = ("native", "explicit", "slugs")
 DENSE_LIMIT = 20_000_000  # states up to which a slugs backend's W is also decoded to a matrix
 
 
