@@ -39,6 +39,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 
@@ -254,7 +255,7 @@ def certified_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
     rel = bdds.rel
     nvars = sum(v.nbits for v, _ in rel.A + rel.T)
     covered = int(rel.bdd.count(C, nvars=nvars)) if C != rel.bdd.false else 0
-    ctx._cache[("certificate", objective_name(parts))] = (game, C, chk)
+    ctx._cache[("certificate", objective_name(parts))] = (game, C, chk, parts, cert_layers)
     details = {"certified": covered, "concrete_states": conc.game.n_states,
                "abstract_winning": int(W.sum()), "conditions": chk.checked,
                "layers": [len(ls) for ls in layers], "certificate_seconds": chk.seconds}
@@ -279,7 +280,7 @@ def initial_state_claim(ctx: _Context) -> ClaimResult:
         return ClaimResult(claim, NOT_CHECKED, reason="no certificate of the whole objective "
                            "held on the concrete game")
     t0 = time.perf_counter()
-    game, C, _ = found
+    game, C = found[0], found[1]
     bdd = game.bdd
     lost = game.conj(game.env_init) & ~bdd.exist(game.outputs, game.conj(game.sys_init) & C)
     inits = len(ctx.concrete().game.init_values)
@@ -440,9 +441,12 @@ def soundness_claims(ctx: _Context) -> list[ClaimResult]:
 def check_problem(problem: Problem, options: CheckOptions | None = None,
                   backend: str | None = None, slugs_path: str | None = None,
                   solved: tuple | None = None, log: Callable[[str], None] | None = None,
-                  progress: Callable[[int, int], None] | None = None) -> dict:
+                  progress: Callable[[int, int], None] | None = None,
+                  certificate_dir: Path | None = None) -> dict:
     """Every claim of ``problem`` checked (module docstring); ``solved`` reuses a
-    :func:`solve_all`; ``log`` receives stage messages, ``progress(i, n)`` the plays."""
+    :func:`solve_all`; ``log`` receives stage messages, ``progress(i, n)`` the plays; with
+    ``certificate_dir`` the certificates that held are saved under ``certificate/`` there
+    (:mod:`synth.check.saved`, re-checked by ``synth check --verify``)."""
     options = options or CheckOptions()
     t0 = time.perf_counter()
     sol, backends = solved if solved is not None else solve_all(problem, backend, slugs_path)
@@ -454,6 +458,11 @@ def check_problem(problem: Problem, options: CheckOptions | None = None,
     else:
         abstraction = "none (the game is played on the map itself)"
     sound = verdict(claims)
+    saved = None
+    if certificate_dir is not None and problem.block is not None:
+        from synth.check.saved import save
+
+        saved = save(ctx, Path(certificate_dir))
     measured = [c.details["conservatism"] for c in claims if "conservatism" in c.details]
     conservatism = measured[-1] if measured else None  # the whole objective's, when measured
     counts = {s: sum(c.status == s for c in claims)
@@ -472,6 +481,7 @@ def check_problem(problem: Problem, options: CheckOptions | None = None,
         "backends_agree": _agree(backends),
         "realizable": bool(sol.realizable),
         "provenance": provenance(problem),
+        "certificate": None if saved is None else str(saved),
     }
 
 

@@ -15,25 +15,33 @@ nothing failed, but nothing more is claimed).
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from synth.cli.common import (
     EXIT_CHECK_FAILED,
     EXIT_OK,
-    add_spec_args,
     bounded_float,
     bounded_int,
     emit_json,
+    folder_path,
     load,
     progress,
     say,
 )
+from synth.errors import SynthError
 
 NAME = "check"
 HELP = "check the claims of a spec: backend agreement, abstraction soundness per conjunct"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    add_spec_args(p)
+    p.add_argument("spec", metavar="SPEC", nargs="?", help="a .surv spec file")
+    p.add_argument("--map", metavar="FILE", help="use this map instead of the spec's")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON line")
+    p.add_argument("-o", "--out", metavar="DIR", type=folder_path,
+                   help="write check.json and the certificates that held (certificate/) to DIR")
+    p.add_argument("--verify", metavar="DIR", help="re-check the certificates saved in DIR "
+                   "(by --out or synth main) against their spec, solving nothing")
     p.add_argument("--cross-check", choices=("none", "concrete"), default="none",
                    help="also solve the concrete game where a certificate proved the claim, "
                         "and require both to hold (default: none)")
@@ -63,13 +71,28 @@ def run(args: argparse.Namespace) -> int:
     from synth.check.policy import CheckOptions, check_problem, describe
     from synth.cli.common import check_solver_binary
 
+    if args.verify:
+        return _verify(args)
+    if not args.spec:
+        raise SynthError("synth check needs a SPEC (or --verify DIR)")
     check_solver_binary(args.backend, args.slugs)
     problem = load(args)
     opts = CheckOptions(full=args.full, plays=args.plays, steps=args.steps, seed=args.seed,
                         memory_gib=args.memory, certificate=not args.no_certificate,
                         cross_check=args.cross_check)
-    out = check_problem(problem, opts, args.backend, args.slugs, log=say,
-                        progress=progress("concrete plays"))
+    if args.out:
+        from synth.cli.common import output_folder, write_json
+
+        with output_folder(args.out) as folder:
+            out = check_problem(problem, opts, args.backend, args.slugs, log=say,
+                                progress=progress("concrete plays"),
+                                certificate_dir=folder.path)
+            if out["certificate"]:
+                out["certificate"] = str(folder.final(Path(out["certificate"])))
+            write_json(folder.path / "check.json", out)
+    else:
+        out = check_problem(problem, opts, args.backend, args.slugs, log=say,
+                            progress=progress("concrete plays"))
     if args.json:
         emit_json(out)
     else:
@@ -78,3 +101,20 @@ def run(args: argparse.Namespace) -> int:
         for line in lines[1:]:
             print(line)
     return EXIT_CHECK_FAILED if out["sound"] is False else EXIT_OK
+
+
+def _verify(args: argparse.Namespace) -> int:
+    """``--verify DIR``: the saved certificates re-checked (exit 1 when one fails)."""
+    from synth.check.claims import ClaimResult
+    from synth.check.saved import verify
+
+    out = verify(args.verify, log=say)
+    if args.json:
+        emit_json(out)
+    else:
+        word = "VERIFIED" if out["verified"] else "FAILED"
+        print(f"{args.verify}: {word}: {len(out['claims'])} saved certificates re-checked; "
+              f"{out['seconds']:.1f} s")
+        for c in out["claims"]:
+            print("  " + ClaimResult.from_json(c).summary())
+    return EXIT_OK if out["verified"] else EXIT_CHECK_FAILED

@@ -109,7 +109,9 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
 
     say("[5/6] checking the abstraction against the concrete game")
     chk = check_problem(problem, CheckOptions(plays=6, steps=60), solved=(sol, backends),
-                        log=say, progress=progress("concrete plays"))
+                        log=say, progress=progress("concrete plays"), certificate_dir=out_dir)
+    if chk["certificate"]:
+        chk["certificate"] = str(out.final(Path(chk["certificate"])))
     write_json(out_dir / "check.json", chk)
     summary["check"] = {k: chk[k] for k in ("sound", "verdict", "violations", "conservatism",
                                             "backends_agree", "seconds", "claims")}

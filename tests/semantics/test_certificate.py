@@ -242,3 +242,45 @@ def test_an_abstract_game_over_the_explicit_limit_gets_an_answer(monkeypatch):
     g = claims["abstraction soundness: G p_1"]
     assert g["status"] == "not checked" and "symbolic" in g["reason"]
     assert out["sound"] is None and out["backends_agree"] is None
+
+
+def test_a_saved_certificate_is_re_checked_and_a_tampered_one_fails(tmp_path, capsys):
+    """``synth check --out DIR`` saves the certificates that held; ``--verify DIR`` re-checks
+    them without solving (exit 0); a W file replaced by a larger set fails (exit 1, the broken
+    condition named); a spec edited since is refused (exit 2)."""
+    import json
+    import shutil
+
+    from synth.cli import main
+    from synth.slugs.dddmp import load_dddmp
+
+    problem = make_problem(city_map(12, seed=1), block=2, va=1, objective="always belief <= 3",
+                           target="anywhere")  # an abstract W that is not empty
+    spec = problem.spec.source.file
+    out = tmp_path / "out"
+    assert main(["check", spec, "-o", str(out), "--plays", "0"]) == 0
+    capsys.readouterr()
+    manifest = json.loads((out / "certificate" / "manifest.json").read_text())
+    entry = manifest["certificates"][0]
+    assert entry["objective"] == "G p_3" and entry["winning"].endswith(".dddmp")
+    assert main(["check", "--verify", str(out), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["verified"] is True and got["claims"][0]["held"] is True
+    # tampered: W is every state
+    bad = tmp_path / "bad"
+    shutil.copytree(out, bad)
+    w_file = bad / "certificate" / entry["winning"]
+    b, root, _ = load_dddmp(w_file)
+    w_file.unlink()
+    bigger = root
+    for v in sorted(b.vars):
+        bigger |= b.var(v)  # far more states than W
+    b.dump(str(w_file), [bigger])
+    assert main(["check", "--verify", str(bad), "--json"]) == 1
+    got = json.loads(capsys.readouterr().out)
+    assert got["verified"] is False and got["claims"][0]["failed"]
+    # the spec changed since
+    with open(spec, "a") as fh:
+        fh.write("\n# edited\n")
+    assert main(["check", "--verify", str(out)]) == 2
+    assert "the spec changed" in capsys.readouterr().err
