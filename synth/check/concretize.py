@@ -103,7 +103,8 @@ class ConcreteBDDs:
 
         cp = concrete_problem(problem, concrete, arena)
         self.rel = Relations(cp, Encoding.of(cp))
-        self.base = factors(cp, self.rel, labels=[])
+        self.base = cached_factors(cp, self.rel, lambda: factors(cp, self.rel, labels=[]))
+        self.cached = getattr(self.base, "from_cache", False)
         self.labels = {name: (self.rel.label(t, False), self.rel.label(t, True))
                        for name, t in labels.items()}
 
@@ -126,3 +127,100 @@ class ConcreteBDDs:
         for name in safety:
             f &= self.labels[name][0]
         return f
+
+
+# the concrete relations, cached by content -----------------------------------------------------
+#: the modules whose code builds the relations: any change to their source is a new key
+RELATION_MODULES = ("synth.compile.relations", "synth.compile.nodes", "synth.compile.encoding",
+                    "synth.slugs.intvar")
+RELATIONS_VERSION = 2
+
+
+def relations_key(problem) -> str:
+    """A digest of everything :func:`synth.compile.relations.factors` reads of ``problem``'s
+    game with no objective (the arena's moves and visibility, the regions, beliefs, the initial
+    states, the collision rule, the game grid's shape), of the code that builds them
+    (:data:`RELATION_MODULES`, :func:`synth.model.cache.source_digest`) and of dd's version."""
+    import hashlib
+    import importlib
+    from importlib import metadata
+    from pathlib import Path
+
+    from synth.model.cache import source_digest
+
+    game = problem.game
+    arena = game.arena
+    h = hashlib.sha256()
+    code = source_digest([Path(importlib.import_module(m).__file__ or "")
+                          for m in RELATION_MODULES])
+    h.update(f"relations{RELATIONS_VERSION}|{code}|dd{metadata.version('dd')}|"
+             f"{tuple(arena.shape)}|{game.collision}|{game.init_agent}|".encode())
+    for m in (arena.agent_moves.tocsr(), arena.target_moves.tocsr()):
+        h.update(np.asarray(m.indptr, dtype=np.int64).tobytes())
+        h.update(np.asarray(m.indices, dtype=np.int64).tobytes())
+    h.update(np.packbits(np.asarray(arena.vis, dtype=bool)).tobytes())
+    for arr in (arena.coords, game.regions, game.beliefs, game.init_values):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    return h.hexdigest()[:32]
+
+
+def cached_factors(problem, rel: Relations, build) -> Factors:
+    """``build()`` (the factors of ``problem`` with no objective), or the same BDDs loaded from
+    the cache (``$SYNTH_CACHE``, :mod:`synth.model.cache`; one DDDMP file per factor and an
+    index), keyed by :func:`relations_key`.  A damaged entry is rebuilt; a cache that cannot be
+    written is not an error.  The result's ``from_cache`` says which happened."""
+    import json
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from synth.check.provenance import file_digest
+    from synth.model.cache import cache_dir
+
+    folder = cache_dir()
+    if folder is None:
+        return build()
+    entry = folder / f"relations-{relations_key(problem)}"
+    index = entry / "index.json"
+    if index.exists():
+        try:
+            sections = json.loads(index.read_text())
+            # CUDD's DDDMP loader crashes the process on a malformed file: every file is
+            # checked against its SHA-256 in the index before it is loaded
+            for lines in sections.values():
+                for _, f, digest in lines:
+                    if file_digest(entry / f) != digest:
+                        raise ValueError(f"{f}: not the file the index names")
+            loaded = {}
+            for name, lines in sections.items():
+                loaded[name] = []
+                for comment, f, _ in lines:
+                    roots = rel.bdd.load(str(entry / f))
+                    loaded[name].append((comment, roots[0]))
+            fac = Factors(env_init=loaded["ENV_INIT"], sys_init=loaded["SYS_INIT"],
+                          env_trans=loaded["ENV_TRANS"], sys_trans=loaded["SYS_TRANS"],
+                          sys_liveness=loaded["SYS_LIVENESS"])
+            fac.from_cache = True  # type: ignore[attr-defined]
+            return fac
+        except Exception:  # noqa: BLE001 - a damaged entry of any kind is rebuilt
+            pass
+    fac = build()
+    tmp = None
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".relations-", dir=folder))
+        sections = {}
+        for name, lines in fac.sections().items():
+            sections[name] = []
+            for i, (comment, f) in enumerate(lines):
+                fname = f"{name.lower()}-{i}.dddmp"
+                rel.bdd.dump(str(tmp / fname), [f])
+                sections[name].append([comment, fname, file_digest(tmp / fname)])
+        (tmp / "index.json").write_text(json.dumps(sections))
+        if entry.exists():
+            shutil.rmtree(entry, ignore_errors=True)
+        tmp.rename(entry)
+    except OSError:  # a read-only or full cache is not an error
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return fac

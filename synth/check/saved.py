@@ -6,7 +6,8 @@ names), the file of its W and of each goal layer (DDDMP, one root each, over the
 game's unprimed bits), and the number of states.  :func:`verify` (``synth check --verify DIR``)
 rebuilds the concrete game's relations from the spec (compiling, not solving), loads the saved
 sets into that manager and runs :func:`synth.check.certificate.check_certificate` on each.
-The inputs must be the ones the manifest names: a spec or map whose digest differs is refused.
+The inputs must be the ones the manifest names: a spec, map or certificate file whose digest
+differs from the manifest's is refused (exit 2) before anything is loaded.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ FORMAT = "synth-certificate/1"
 def save(ctx, folder: Path) -> Path | None:
     """Write every certificate of the check ``ctx`` that held into ``folder/certificate/``;
     returns the manifest's path (None when no certificate held)."""
-    from synth.check.provenance import provenance
+    from synth.check.provenance import file_digest, provenance
 
     held = [(key[1], v) for key, v in ctx._cache.items()
             if isinstance(key, tuple) and key[0] == "certificate" and v[2].held]
@@ -37,17 +38,19 @@ def save(ctx, folder: Path) -> Path | None:
     for i, (name, (_game, C, chk, parts, layers)) in enumerate(held):
         w_file = f"c{i}.W.dddmp"
         bdd.dump(str(out / w_file), [C])
+        digests = {w_file: file_digest(out / w_file)}
         layer_files = []
         for j, ls in enumerate(layers):
             files = []
             for r, layer in enumerate(ls, start=1):
                 f = f"c{i}.goal{j + 1}.L{r}.dddmp"
                 bdd.dump(str(out / f), [layer])
+                digests[f] = file_digest(out / f)
                 files.append(f)
             layer_files.append(files)
         entries.append({"objective": name,
                         "conjuncts": [{"kind": c.kind, "name": c.name} for c in parts],
-                        "winning": w_file, "layers": layer_files,
+                        "winning": w_file, "layers": layer_files, "sha256": digests,
                         "conditions": chk.checked})
     prov = provenance(ctx.problem)
     manifest = {"format": FORMAT, "game": "concrete", "inputs": prov["inputs"],
@@ -100,7 +103,12 @@ def verify(folder: str | Path, log=None) -> dict:
         safety = [c["name"] for c in entry["conjuncts"] if c["kind"] == "G"]
         goals = [c["name"] for c in entry["conjuncts"] if c["kind"] == "GF"]
 
-        def load(f: str):
+        def load(f: str, entry: dict = entry):
+            # CUDD's loader crashes on a malformed file: only the files the manifest names,
+            # with the digests it records, are loaded
+            if file_digest(cert_dir / f) != entry.get("sha256", {}).get(f):
+                raise SynthError("a certificate file changed since it was saved (its SHA-256 "
+                                 "differs from the manifest's)", file=str(cert_dir / f))
             roots = bdd.load(str(cert_dir / f))
             return roots[0] if isinstance(roots, list) else next(iter(roots.values()))
 

@@ -248,6 +248,7 @@ def test_a_saved_certificate_is_re_checked_and_a_tampered_one_fails(tmp_path, ca
     """``synth check --out DIR`` saves the certificates that held; ``--verify DIR`` re-checks
     them without solving (exit 0); a W file replaced by a larger set fails (exit 1, the broken
     condition named); a spec edited since is refused (exit 2)."""
+    import hashlib
     import json
     import shutil
 
@@ -276,6 +277,12 @@ def test_a_saved_certificate_is_re_checked_and_a_tampered_one_fails(tmp_path, ca
     for v in sorted(b.vars):
         bigger |= b.var(v)  # far more states than W
     b.dump(str(w_file), [bigger])
+    assert main(["check", "--verify", str(bad), "--json"]) == 2  # its digest is not the saved one
+    assert "changed since it was saved" in capsys.readouterr().err
+    m = json.loads((bad / "certificate" / "manifest.json").read_text())  # a consistent forgery
+    m["certificates"][0]["sha256"][entry["winning"]] = hashlib.sha256(
+        w_file.read_bytes()).hexdigest()
+    (bad / "certificate" / "manifest.json").write_text(json.dumps(m))
     assert main(["check", "--verify", str(bad), "--json"]) == 1
     got = json.loads(capsys.readouterr().out)
     assert got["verified"] is False and got["claims"][0]["failed"]
@@ -284,3 +291,37 @@ def test_a_saved_certificate_is_re_checked_and_a_tampered_one_fails(tmp_path, ca
         fh.write("\n# edited\n")
     assert main(["check", "--verify", str(out)]) == 2
     assert "the spec changed" in capsys.readouterr().err
+
+
+def test_the_concrete_relations_are_cached_by_content(tmp_path, monkeypatch):
+    """A second check of the same game loads the concrete relations from the cache (the same
+    BDDs: the same certified claims); another map is another key; a damaged entry is rebuilt."""
+    from synth.check.concretize import ConcreteBDDs, relations_key
+    from synth.check.policy import _Context
+    from synth.check.soundness import concrete_arena, concrete_counterpart
+
+    monkeypatch.setenv("SYNTH_CACHE", str(tmp_path / "cache"))
+    problem = make_problem(city_map(12, seed=1), block=2, va=1, target="anywhere")
+    first = check_problem(problem, CheckOptions(plays=0))
+    entries = list((tmp_path / "cache").glob("relations-*"))
+    assert len(entries) == 1 and (entries[0] / "index.json").exists()
+    second = check_problem(problem, CheckOptions(plays=0))
+    strip = [{k: v for k, v in c.items() if "seconds" not in k} for c in first["claims"]]
+    assert strip == [{k: v for k, v in c.items() if "seconds" not in k}
+                     for c in second["claims"]]
+
+    def bdds(p):
+        ctx = _Context(p, None, CheckOptions(), lambda m: None, None)
+        arena = concrete_arena(p.grid, p.block, 1, 1, p.visibility)
+        conc = concrete_counterpart(p.grid, p.game, arena)
+        return ConcreteBDDs(p, conc, arena, {}), ctx
+
+    b, _ = bdds(problem)
+    assert b.base.from_cache is True
+    other = make_problem(city_map(12, seed=2), block=2, va=1, target="anywhere")
+    assert relations_key(b.rel.problem) != relations_key(bdds(other)[0].rel.problem)
+    for f in entries[0].glob("*.dddmp"):
+        f.write_text("damaged")
+    rebuilt, _ = bdds(problem)  # checked by digest before loading: rebuilt, no crash
+    assert getattr(rebuilt.base, "from_cache", False) is False
+    assert bdds(problem)[0].base.from_cache is True  # and written again
