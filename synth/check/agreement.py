@@ -20,8 +20,8 @@ REPORTED = ("realizable", "winning_states", "seconds", "decode_seconds")
 EXPLICIT_LIMIT = 30_000_000  # states up to which the explicit solver runs (about 3 GB)
 
 
-def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | None = None
-              ) -> tuple[Solution | RegionSolution, dict]:
+def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | None = None,
+              results: dict | None = None) -> tuple[Solution | RegionSolution, dict]:
     """The explicit solution (the oracle, on games of at most :data:`EXPLICIT_LIMIT` states)
     and, for ``backend`` (default: native when built), its W compared with the explicit one.
     Returns ``(solution, report)``: the explicit solution, or the slugs backend's
@@ -29,7 +29,8 @@ def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | No
     report is keyed by backend name, each slugs entry with ``agrees_with_explicit``,
     ``compared_states`` and, when they differ, ``disagreeing_states`` and
     ``first_disagreement`` (or, with no explicit solution, ``compared_states: 0`` and
-    ``not_compared``: why)."""
+    ``not_compared``: why).  ``results``, when given, receives each slugs backend's
+    :class:`~synth.solve.backends.BackendResult` by name (for its certificate)."""
     game = problem.game
     wanted = [backend] if backend and backend != "explicit" else []
     if backend is None and NATIVE_BINARY.exists():
@@ -41,6 +42,8 @@ def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | No
         primary = None
         for b in wanted:
             res = winning_region(problem, b, slugs_path)
+            if results is not None:
+                results[b] = res
             report[b] = {**{k: res.info[k] for k in REPORTED if k in res.info},
                          "compared_states": 0, "not_compared": why}
             primary = primary or res.solution
@@ -51,6 +54,8 @@ def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | No
                            "seconds": sol.seconds}}
     for b in wanted:
         res = winning_region(problem, b, slugs_path)
+        if results is not None:
+            results[b] = res
         differ = res.winning != sol.winning
         agree = not differ.any()
         report[b] = {**{k: res.info[k] for k in REPORTED if k in res.info},

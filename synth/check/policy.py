@@ -444,13 +444,24 @@ def check_problem(problem: Problem, options: CheckOptions | None = None,
                   progress: Callable[[int, int], None] | None = None,
                   certificate_dir: Path | None = None) -> dict:
     """Every claim of ``problem`` checked (module docstring); ``solved`` reuses a
-    :func:`solve_all`; ``log`` receives stage messages, ``progress(i, n)`` the plays; with
+    :func:`solve_all` (``(solution, report)``, or with its ``results`` as a third item, for the
+    native W's certificate); ``log`` receives stage messages, ``progress(i, n)`` the plays; with
     ``certificate_dir`` the certificates that held are saved under ``certificate/`` there
     (:mod:`synth.check.saved`, re-checked by ``synth check --verify``)."""
     options = options or CheckOptions()
     t0 = time.perf_counter()
-    sol, backends = solved if solved is not None else solve_all(problem, backend, slugs_path)
+    results: dict = {}
+    if solved is None:
+        sol, backends = solve_all(problem, backend, slugs_path, results=results)
+    else:
+        sol, backends = solved[0], solved[1]
+        results = solved[2] if len(solved) > 2 else {}
     claims = agreement_claims(backends)
+    if "native" in results:
+        from synth.check.solver_certificate import native_certificate_claim
+
+        (log or (lambda msg: None))("  the native solver's W as a certificate")
+        claims.append(native_certificate_claim(problem, results["native"]))
     ctx = _Context(problem, sol, options, log or (lambda msg: None), progress)
     if problem.block is not None:
         claims += soundness_claims(ctx)

@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
 def _verify(args: argparse.Namespace) -> int:
     """``--verify DIR``: the saved certificates re-checked (exit 1 when one fails)."""
     from synth.check.claims import ClaimResult
-    from synth.check.saved import verify
+    from synth.check.verify import verify
 
     out = verify(args.verify, log=say)
     if args.json:

@@ -72,7 +72,8 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
 
     say("[3/6] solving (explicit oracle and native solver, compared state by state, where "
         "the explicit solver fits)")
-    sol, backends = solve_all(problem, None)
+    results: dict = {}
+    sol, backends = solve_all(problem, None, results=results)
     sections: list[str] = []
     if not sol.realizable:
         refined = _explain_and_refine(problem, out, summary, sections)
@@ -90,7 +91,8 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
             say(f"[2/6] compiling the refined spec ({game.n_states:,} states)")
             files, summary["compile"] = _compile(problem, out)
             say("[3/6] solving the refined spec")
-            sol, backends = solve_all(problem, None)
+            results = {}
+            sol, backends = solve_all(problem, None, results=results)
     summary["solve"] = backends
     summary["realizable"] = bool(sol.realizable)
     summary["winning_states"] = sol.winning_states
@@ -108,7 +110,8 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     summary["reach"] = {"size": len(R.cells), "depth": R.depth}
 
     say("[5/6] checking the abstraction against the concrete game")
-    chk = check_problem(problem, CheckOptions(plays=6, steps=60), solved=(sol, backends),
+    chk = check_problem(problem, CheckOptions(plays=6, steps=60),
+                        solved=(sol, backends, results),
                         log=say, progress=progress("concrete plays"), certificate_dir=out_dir)
     if chk["certificate"]:
         chk["certificate"] = str(out.final(Path(chk["certificate"])))

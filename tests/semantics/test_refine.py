@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from support import membership, random_grid, random_tree, with_arena
 
-from synth.check.claims import EXHAUSTIVE
+from synth.check.claims import CERTIFIED, EXHAUSTIVE
 from synth.check.policy import CheckOptions, check_problem
 from synth.compile.problem import build_problem, load_problem
 from synth.compile.spec import load_spec
@@ -121,11 +121,11 @@ def test_refinement_only_splits_and_partitions_the_free_cells(seed, size, unit, 
 def soundness_only(problem) -> dict:
     """The check's claims without backend agreement (the explicit solution given, no slugs
     backend: the native compile of these map-sized game grids dominates the tests' time);
-    every abstraction claim must be exhaustive and hold."""
+    every abstraction claim must be certified or exhaustive and hold."""
     out = check_problem(problem, CheckOptions(plays=0), solved=(solve_problem(problem), {}))
     claims = [c for c in out["claims"] if not c["claim"].startswith("backend agreement")]
     assert len(claims) >= 4
-    assert all(c["status"] == EXHAUSTIVE and c["held"] for c in claims), out
+    assert all(c["status"] in (CERTIFIED, EXHAUSTIVE) and c["held"] for c in claims), out
     return out
 
 
@@ -203,7 +203,7 @@ def test_region_splits_reach_a_realizable_spec_and_the_written_spec_is_that_game
     # the refined abstraction is sound, every claim exhaustive
     chk = check_problem(written, CheckOptions(plays=0))
     assert chk["sound"] is True, chk
-    assert all(c["status"] == EXHAUSTIVE for c in chk["claims"])
+    assert all(c["status"] in (CERTIFIED, EXHAUSTIVE) for c in chk["claims"])
     j = res.to_json()
     assert j["k_counts"].startswith("the original spec's unit")
     assert {"realizable", "ending", "counterplay", "locations", "regions", "rounds", "seconds",
