@@ -325,3 +325,46 @@ def test_the_concrete_relations_are_cached_by_content(tmp_path, monkeypatch):
     rebuilt, _ = bdds(problem)  # checked by digest before loading: rebuilt, no crash
     assert getattr(rebuilt.base, "from_cache", False) is False
     assert bdds(problem)[0].base.from_cache is True  # and written again
+
+
+@settings(max_examples=6, deadline=None)
+@given(st.integers(0, 40), st.sampled_from(OBJECTIVES))
+def test_the_native_w_is_certified_and_a_wrong_one_is_not(seed, objective):
+    """The native solver's W passes its certificate on random maps and objectives; with one
+    losing state added (where one exists outside cpre) it fails, naming a state."""
+    import dataclasses
+
+    from synth.check.agreement import solve_all
+    from synth.check.solver_certificate import native_certificate_claim
+    from synth.solve.slugs_backend import NATIVE_BINARY
+
+    if not NATIVE_BINARY.exists():
+        pytest.skip("native solver not built")
+    problem = make_problem(city_map(12, seed=seed), block=2, va=1, objective=objective,
+                           target="anywhere")
+    results: dict = {}
+    sol, _ = solve_all(problem, None, results=results)
+    res = results["native"]
+    claim = native_certificate_claim(problem, res)
+    assert claim.status == CERTIFIED and claim.held, claim
+    W = np.asarray(sol.winning, dtype=bool)
+    safe, _ = labels(problem)
+    cpre = ControllablePre(problem.game)
+    outside = (~W) & (safe if safe is not None else True) & ~cpre(W)
+    if not outside.any():
+        return
+    a, v = np.argwhere(outside)[0]
+    region = res.region
+    # the extra state, built in the solver's own manager
+    from synth.compile.encoding import Encoding
+    from synth.compile.relations import Relations
+
+    rel = Relations(problem, Encoding.of(problem), region.bdd)
+    one = np.zeros_like(W)
+    one[a, v] = True
+    bigger = region.f | rel.state_set(np.arange(W.shape[1]), [one[:, j] for j in
+                                                               range(W.shape[1])])
+    wrong = dataclasses.replace(res, region=type(region)(region.bdd, bigger, region.codes,
+                                                         region.valid))
+    bad = native_certificate_claim(problem, wrong)
+    assert bad.held is False and bad.counter_play["state"], bad
