@@ -208,6 +208,7 @@ def vacuous(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResult | S
 
 
 CERTIFICATE_BYTES_PER_PAIR = 3  # the fine visibility (1 byte per cell pair) and its products
+FINE_ARENA_BYTES_PER_PAIR = 2  # the fine arena's dense visibility and the rule check's products
 
 
 def certified_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
@@ -402,21 +403,34 @@ def agreement_claims(backends: dict) -> list[ClaimResult]:
     return out
 
 
+def _soundness_name(obj: list[Conjunct]) -> str:
+    name = obj[0].name if len(obj) == 1 else f"the whole objective {objective_name(obj)}"
+    return f"abstraction soundness: {name}"
+
+
 def soundness_claims(ctx: _Context) -> list[ClaimResult]:
     """The abstraction's rules on the fine map (:mod:`synth.check.rules`), then the soundness
     claim of each conjunct and of the whole objective."""
-    from synth.check.rules import rule_claims
+    from synth.check.rules import RULE_NAMES, rule_claims
 
     p = ctx.problem
     parts = conjuncts(p)
     objectives = [[c] for c in parts]
     if len(parts) > 1:
         objectives.append(parts)
-    ctx.log("  the abstraction's rules on the fine map")
-    out = rule_claims(p.arena, p.grid, ctx.concrete_arena())
+    n_fine = p.grid.n_free
+    need = BASE_BYTES + FINE_ARENA_BYTES_PER_PAIR * n_fine * n_fine
+    budget = memory_budget(ctx.options.memory_gib)
+    if need > budget:  # asked before the fine arena is built: its visibility is dense
+        why = (f"the fine arena's visibility ({n_fine:,} cells, a dense {n_fine:,} x "
+               f"{n_fine:,} table) needs about {need / 2**30:.1f} GiB, over the budget of "
+               f"{budget / 2**30:.1f} GiB (--memory GIB)")
+        out = [ClaimResult(n, NOT_CHECKED, reason=why) for n in RULE_NAMES]
+    else:
+        ctx.log("  the abstraction's rules on the fine map")
+        out = rule_claims(p.arena, p.grid, ctx.concrete_arena())
     for obj in objectives:
-        name = obj[0].name if len(obj) == 1 else f"the whole objective {objective_name(obj)}"
-        claim = f"abstraction soundness: {name}"
+        claim = _soundness_name(obj)
         if p.game.collision != "allowed":
             out.append(ClaimResult(claim, NOT_CHECKED, reason=(
                 "the theorem covers the 'allowed' collision rule only: under 'forbidden' a "

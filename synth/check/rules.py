@@ -31,6 +31,10 @@ from synth.check.claims import EXHAUSTIVE, ClaimResult
 from synth.model.arena import Arena
 from synth.model.grid import GridMap
 
+RULE_NAMES = ("abstraction rule: agent moves (for all cells of the block)",
+              "abstraction rule: target moves (some cell of the block)",
+              "abstraction rule: visibility (for all pairs of cells)")
+
 
 def membership(block_of: np.ndarray, n_blocks: int) -> sp.csr_matrix:
     """P[l, B] = 1 iff fine location l lies in block B."""
@@ -54,7 +58,7 @@ def agent_rule(abstract: Arena, fine: GridMap, fine_arena: Arena, block_of: np.n
     moves = abstract.agent_moves.tocoo()
     ok = covered[moves.row, moves.col] == sizes[moves.row]
     exact = covered == sizes[:, None]
-    res = ClaimResult("abstraction rule: agent moves (for all cells of the block)", EXHAUSTIVE,
+    res = ClaimResult(RULE_NAMES[0], EXHAUSTIVE,
                       held=bool(ok.all()), method="fine agent moves counted per block",
                       cases={"cell_moves": int(sizes[moves.row].sum())},
                       violations=int((~ok).sum()),
@@ -80,7 +84,7 @@ def target_rule(abstract: Arena, fine: GridMap, fine_arena: Arena, block_of: np.
     ok = have[block_of[tm.row], block_of[tm.col]]
     P = membership(block_of, abstract.n)
     some = (P.T @ fine_arena.target_moves.astype(np.int64) @ P).toarray() > 0
-    res = ClaimResult("abstraction rule: target moves (some cell of the block)", EXHAUSTIVE,
+    res = ClaimResult(RULE_NAMES[1], EXHAUSTIVE,
                       held=bool(ok.all()), method="fine target moves mapped to blocks",
                       cases={"cell_moves": int(tm.nnz)}, violations=int((~ok).sum()),
                       details={"extra_moves": int((have & ~some).sum())})
@@ -107,7 +111,7 @@ def visibility_rule(abstract: Arena, fine: GridMap, fine_arena: Arena, block_of:
     full = sizes[:, None] * sizes[None, :]
     claimed = abstract.vis
     ok = seen[claimed] == full[claimed]
-    res = ClaimResult("abstraction rule: visibility (for all pairs of cells)", EXHAUSTIVE,
+    res = ClaimResult(RULE_NAMES[2], EXHAUSTIVE,
                       held=bool(ok.all()), method="fine visibility counted per block pair",
                       cases={"cell_pairs": int(full[claimed].sum())},
                       violations=int((~ok).sum()),

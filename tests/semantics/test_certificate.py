@@ -368,3 +368,22 @@ def test_the_native_w_is_certified_and_a_wrong_one_is_not(seed, objective):
                                                          region.valid))
     bad = native_certificate_claim(problem, wrong)
     assert bad.held is False and bad.counter_play["state"], bad
+
+
+def test_a_fine_map_over_the_memory_budget_is_not_checked_before_anything_is_built(
+        monkeypatch):
+    """The rules say "not checked" with the memory they would need when the fine arena's dense
+    visibility is over the budget, and the soundness claims go to the methods that need no
+    fine arena (here none: no plays); the fine arena is never built."""
+    import synth.check.soundness as soundness
+
+    problem = make_problem(city_map(12, seed=1), block=2, va=1, target="anywhere")
+
+    def fail(*args, **kw):
+        raise AssertionError("the fine arena was built")
+
+    monkeypatch.setattr(soundness, "concrete_arena", fail)
+    out = check_problem(problem, CheckOptions(plays=0, memory_gib=1e-6))
+    rest = [c for c in out["claims"] if not c["claim"].startswith(("backend", "winning region"))]
+    assert rest and all(c["status"] == "not checked" and "GiB" in c["reason"] for c in rest)
+    assert out["sound"] is None
