@@ -26,7 +26,9 @@ before), killed when the budget runs out:
   slower target is expected to be easier to watch (fewer moves, smaller beliefs; not proven, its
   beliefs are other sets); the search gallops (v + 1, v + 2, v + 4, ...) then bisects, and calls
   a value the least only when its neighbour was solved unrealizable (values between the spec's
-  and that neighbour are not all solved: the claim rests on the monotonicity).
+  and that neighbour are not all solved: the claim rests on the monotonicity). The agent's
+  speed is proven monotone, so its flip can be the least; the target's is not, so its flip is
+  reported with ``least: false`` and the reason.
 * ``partition``: the grid partitions 2 x 2 .. 8 x 8 with more regions than the spec's (the arena
   is reused; only the belief game is rebuilt);
 
@@ -315,8 +317,10 @@ def evaluate(problem: Problem, parameter: str, value: object, changes: dict, dea
 
 # the searches ---------------------------------------------------------------------------------
 def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[int],
-              change: Callable[[int], dict], deadline: float, search: Search, log: Log) -> None:
-    """Gallop then bisect over ``values`` (ordered away from the spec's, the verdict monotone)."""
+              change: Callable[[int], dict], deadline: float, search: Search, log: Log,
+              proven: bool = True) -> None:
+    """Gallop then bisect over ``values`` (ordered away from the spec's, the verdict monotone).
+    ``proven``: whether that monotonicity is proved; if not, no flip is called the least."""
     if not values:
         search.not_tried.append(f"{parameter}: no value beyond {spec_value} to try")
         return
@@ -364,10 +368,15 @@ def _monotone(problem: Problem, parameter: str, spec_value: int, values: list[in
             hi = mid
         else:
             lo = mid
-    least = hi - lo == 1
-    note = ("the least, by monotonicity: " + (f"{values[lo]} solved unrealizable" if lo >= 0
-                                              else "the nearest value")) if least else \
-        f"{values[lo + 1]}..{values[hi - 1]} not solved"
+    least = hi - lo == 1 and proven
+    if least:
+        note = "the least, by monotonicity: " + (f"{values[lo]} solved unrealizable"
+                                                  if lo >= 0 else "the nearest value")
+    elif hi - lo == 1:
+        note = ("found by gallop and bisection; not claimed the least: the verdict's "
+                "monotonicity in this parameter is not proven")
+    else:
+        note = f"{values[lo + 1]}..{values[hi - 1]} not solved"
     search.flips.append(Flip(parameter, spec_value, values[hi], least, note))
 
 
@@ -450,7 +459,8 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
     _monotone(problem, "agent speed", va, list(range(va + 1, cap + 1)),
               lambda v: {"agent_speed": Value(v, None)}, deadline, search, log)
     _monotone(problem, "target speed", vt, list(range(vt - 1, 0, -1)),
-              lambda v: {"target_speed": Value(v, None)}, deadline, search, log)
+              lambda v: {"target_speed": Value(v, None)}, deadline, search, log,
+              proven=False)  # a slower target has other beliefs: not proven monotone
     # belief partition
     m = _regions_count(problem)
     cands = []

@@ -168,6 +168,8 @@ def test_least_k_is_least_and_every_flip_flips(seed, h, w, p) -> None:
             if change is None:
                 continue  # k_live is fixed at 1 by the template
             assert realizable(grid, {**p, **change}, folder), f
+            # the target's speed is not proven monotone: its flip is never called the least
+            assert not (f.least and f.parameter == "target speed"), f
             if f.least and f.parameter in ("agent speed", "target speed"):
                 nearer = f.value - 1 if f.parameter == "agent speed" else f.value + 1
                 key = {"agent speed": "va", "target speed": "vt"}[f.parameter]
