@@ -78,24 +78,35 @@ def libraries() -> dict:
     return out
 
 
+def spec_files(spec) -> dict[str, Path]:
+    """The files a spec names, by role: its map, block image, region image, unit image and
+    scripted target (those it names; paths resolved from the spec's folder)."""
+    from synth.compile.spec import BlocksFile
+
+    files = {"map": spec.base_dir / str(spec.map_path.value)}
+    if spec.block is not None and isinstance(spec.block.value, BlocksFile):
+        files["blocks"] = spec.base_dir / spec.block.value.path
+    for key, value in (("partition", spec.partition), ("unit", spec.unit)):
+        if value is not None and len(value.value) > 1 and isinstance(value.value[1], str):
+            files[key] = spec.base_dir / value.value[1]
+    target = str(spec.planner_defaults.get("target", ""))
+    if target.startswith("scripted:"):
+        files["target"] = Path(target.split(":", 1)[1])
+    return files
+
+
 def inputs(problem) -> dict:
-    """The spec's text and the files it names, each with its SHA-256."""
+    """The spec's text and the files it names, each with its SHA-256 (the map the problem was
+    built on, which ``--map`` may have replaced)."""
     spec = problem.spec
     text = spec.source.text
     files = {"spec": {"path": spec.source.file,
                       "sha256": hashlib.sha256(text.encode()).hexdigest()}}
+    named = spec_files(spec)
     if problem.grid.source:
-        files["map"] = {"path": str(problem.grid.source),
-                        "sha256": file_digest(problem.grid.source)}
-    for key, value in (("partition", spec.partition), ("unit", spec.unit)):
-        if value is not None and len(value.value) > 1 and isinstance(value.value[1], str):
-            path = spec.base_dir / value.value[1]
-            files[key] = {"path": str(path), "sha256": file_digest(path)}
-    from synth.compile.spec import BlocksFile
-
-    if spec.block is not None and isinstance(spec.block.value, BlocksFile):
-        path = spec.base_dir / spec.block.value.path
-        files["blocks"] = {"path": str(path), "sha256": file_digest(path)}
+        named["map"] = Path(problem.grid.source)
+    for key, path in named.items():
+        files[key] = {"path": str(path), "sha256": file_digest(path)}
     return files
 
 

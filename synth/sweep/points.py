@@ -1,9 +1,11 @@
 """The points of a sweep: every spec on every map (or its own), times the product of the grid.
 
 A point is identified by a digest (:func:`point_id`) of what determines its result: the spec's
-path and bytes, the map's path and bytes, its values, its tasks, the backend and the check's
-options.  A rerun therefore skips exactly the points whose inputs did not change, and reruns the
-points of a spec or map that was edited (docs/sweeps.md, "Resuming").
+path and bytes, the map's path and bytes, every other file the spec names (its own map, block,
+region and unit images, a scripted target), its values, its tasks, the backend, the check's
+options, the toolkit's source digest and the native solver binary's.  A rerun therefore skips
+exactly the points whose inputs did not change, and reruns the points of a spec, a file it
+names, a map or the code that was edited (docs/sweeps.md, "Resuming").
 """
 
 from __future__ import annotations
@@ -48,12 +50,33 @@ def _digest(path: Path) -> str:
 
 
 def point_id(spec: Path, map_path: Path | None, params: dict, tasks: tuple[str, ...],
-             backend: str | None, check: dict, digests: dict[Path, str]) -> str:
+             backend: str | None, check: dict, digests: dict[Path, str],
+             named: dict[str, str] | None = None, code: dict | None = None) -> str:
+    """The digest of a point: the spec's and the map's bytes, ``named`` (role -> digest of
+    every other file the spec names: its own map, block, region and unit images, a scripted
+    target), the grid values, tasks, backend and check options, and ``code`` (the toolkit's
+    source digest and the native solver's), so that editing any of them reruns the point."""
     blob = json.dumps({"spec": [str(spec), digests[spec]],
                        "map": None if map_path is None else [str(map_path), digests[map_path]],
+                       "named": named or {}, "code": code or {},
                        "params": params, "tasks": list(tasks), "backend": backend,
                        "check": check}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def code_digests() -> dict:
+    """The toolkit's source digest and the native solver binary's (None when not built)."""
+    from synth.check.provenance import file_digest, source_digest
+    from synth.solve.slugs_backend import NATIVE_BINARY
+
+    return {"source": source_digest(), "solver": file_digest(NATIVE_BINARY)}
+
+
+def named_digests(spec) -> dict[str, str]:
+    """role -> SHA-256 of each file the spec names (None where it cannot be read)."""
+    from synth.check.provenance import file_digest, spec_files
+
+    return {role: f"{path}:{file_digest(path)}" for role, path in spec_files(spec).items()}
 
 
 def write_generated(maps: list[GeneratedMap], folder: Path) -> list[Path]:
@@ -90,9 +113,11 @@ def expand(sf: SweepFile, generated: list[Path], extras: dict | None = None) -> 
               for values in itertools.product(*(sf.grid[k] for k in keys))]
     points: list[Point] = []
     seen: set[str] = set()
+    code = code_digests()
     for spec_path in sf.specs:
         spec = load_spec(spec_path)
         digests[spec_path] = _digest(spec_path)
+        named = named_digests(spec)
         for params in combos:
             try:
                 check_against(spec, params)
@@ -101,7 +126,8 @@ def expand(sf: SweepFile, generated: list[Path], extras: dict | None = None) -> 
                 raise sf.error(str(exc).split(": ", 1)[-1], "grid",
                                key if key in sf.grid else None) from None
             for m in maps:
-                pid = point_id(spec_path, m, params, sf.tasks, sf.backend, sf.check, digests)
+                pid = point_id(spec_path, m, params, sf.tasks, sf.backend, sf.check, digests,
+                               named, code)
                 if pid in seen:
                     continue
                 seen.add(pid)

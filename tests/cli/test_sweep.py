@@ -230,6 +230,27 @@ def test_an_edited_spec_makes_new_points(tmp_path) -> None:
     assert len(set(before)) == 2 and not set(before) & set(after)
 
 
+def test_a_file_the_spec_names_or_the_code_changes_the_points(tmp_path, monkeypatch) -> None:
+    """The resume key covers the spec's own map (no map in the sweep), and the code: editing
+    the map or a changed source digest makes new points."""
+    import synth.sweep.points as points
+    from synth.sweep.sweepfile import load_sweep
+
+    (tmp_path / "room.txt").write_text((MAPS / "tiny_room.txt").read_text())
+    spec = tmp_path / "s.surv"
+    spec.write_text((SPECS / "tiny_room.surv").read_text().replace('"maps/tiny_room.txt"',
+                                                                   '"room.txt"'))
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('specs = ["s.surv"]\n[grid]\nk = [1, 2]\n')
+    before = {p.id for p in points.expand(load_sweep(sweep), [])}
+    text = (tmp_path / "room.txt").read_text()
+    (tmp_path / "room.txt").write_text(text.replace(".", "#", 1))
+    edited = {p.id for p in points.expand(load_sweep(sweep), [])}
+    assert len(before) == 2 and not before & edited
+    monkeypatch.setattr(points, "code_digests", lambda: {"source": "other", "solver": None})
+    assert not {p.id for p in points.expand(load_sweep(sweep), [])} & edited
+
+
 def _workers(proc: subprocess.Popen) -> list[psutil.Process]:
     """The sweep's worker processes (children spawned by multiprocessing, not its trackers)."""
     try:
