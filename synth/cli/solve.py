@@ -53,7 +53,8 @@ def solve_summary(problem, backend: str, slugs_path: str | None = None,
         "states": game.n_states,
         "initial_states": [[int(a), int(v)] for a, v in game.initial_states()],
     }
-    res = winning_region(problem, backend, slugs_path, out_dir, log=solve_log(problem))
+    res = winning_region(problem, backend, slugs_path, out_dir, log=solve_log(problem),
+                         dense=False)  # the command reads only counts: no matrix decoded
     info = dict(res.info)
     head = {k: info.pop(k) for k in ("realizable", "winning_states", "seconds")}
     return {**head, **base, **info}

@@ -460,9 +460,19 @@ def parse_spec(text: str, file: str | None = None) -> Spec:
     return _build(src, tree)
 
 
+MAX_SPEC_BYTES = 64 << 20  # a spec is text of a few lines; far more is not a spec
+
+
 def load_spec(path: str | Path) -> Spec:
     """Read and parse a spec file (UTF-8; a leading byte-order mark is accepted)."""
+    from synth.inputs import input_problem
+
     path = str(path)
+    why = input_problem(path, MAX_SPEC_BYTES)
+    if why == "not found":
+        raise SpecError("spec file not found", file=path)
+    if why is not None and "folder" not in why:
+        raise SpecError(f"cannot read spec: {why}", file=path)
     try:
         data = Path(path).read_bytes()
     except FileNotFoundError:

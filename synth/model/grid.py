@@ -155,7 +155,14 @@ SIGNATURES = ((b"\x89PNG\r\n\x1a\n", "PNG"), (b"\xff\xd8\xff", "JPEG"), (b"GIF87
 
 
 def sniff(path: str | os.PathLike) -> str | None:
-    """The file format its first bytes announce (``"PNG"``, ``"JPEG"``, ...), or None."""
+    """The file format its first bytes announce (``"PNG"``, ``"JPEG"``, ...), or None.  Only a
+    regular file is opened (a FIFO would block, a device never end): anything else is a
+    :class:`MapError` (:func:`synth.inputs.input_problem`)."""
+    from synth.inputs import input_problem
+
+    why = input_problem(path)
+    if why is not None and why != "not found" and "folder" not in why:
+        raise MapError(f"cannot read: {why}", file=str(path))
     with open(path, "rb") as fh:
         head = fh.read(16)
     for magic, name in SIGNATURES:

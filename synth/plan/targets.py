@@ -138,6 +138,11 @@ class ScriptedTarget:
 
     def __init__(self, path: str) -> None:
         self.path = path
+        from synth.inputs import input_problem
+
+        why = input_problem(path, 64 << 20)
+        if why is not None and "folder" not in why:
+            raise SynthError(f"cannot read target script: {why}", file=path)
         try:
             data = Path(path).read_bytes()
             if b"\x00" in data[:4096]:

@@ -189,6 +189,13 @@ def _parse_formula(toks: list[str], lineno: int, section: str, kinds: dict[str, 
 
 
 def read_slugsin(path: str | Path, formulas: bool = True) -> SlugsSpec:
+    """Parse a ``.slugsin`` file; only a regular file is read (a FIFO would block, a device
+    never end: :func:`synth.inputs.input_problem`)."""
+    from synth.inputs import input_problem
+
+    why = input_problem(path)
+    if why is not None and why != "not found" and "folder" not in why:
+        raise SlugsinError(0, f"cannot read {path}: {why}")
     return parse_slugsin(Path(path).read_text(), formulas)
 
 

@@ -86,9 +86,13 @@ class BackendResult:
 
 def winning_region(problem: Problem, backend: str, slugs_path: str | None = None,
                    out_dir: str | Path | None = None,
-                   log: Callable[[str], None] | None = None) -> BackendResult:
+                   log: Callable[[str], None] | None = None, dense: bool = True
+                   ) -> BackendResult:
     """Solve ``problem`` with ``backend``; ``out_dir`` also receives the compiled files;
-    ``log`` is told each phase (compile, solve, import) as it starts and how long it took."""
+    ``log`` is told each phase (compile, solve, import) as it starts and how long it took.
+    ``dense=False``: a slugs backend's W is not decoded to a matrix (``winning`` is None; the
+    region answers every query, its count is a BDD operation), for callers that never read
+    it state by state (``synth solve``)."""
     log = log or (lambda msg: None)
     if backend == "explicit":
         log(f"  solving {problem.game.n_states:,} states (explicit solver)")
@@ -100,11 +104,12 @@ def winning_region(problem: Problem, backend: str, slugs_path: str | None = None
         return BackendResult("explicit", sol.winning, DenseRegion(sol.winning), info, sol)
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r} ({', '.join(BACKENDS)})")
-    return _slugs_winning(problem, backend, slugs_path, out_dir, log)
+    return _slugs_winning(problem, backend, slugs_path, out_dir, log, dense)
 
 
 def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
-                   out_dir: str | Path | None, log: Callable[[str], None]) -> BackendResult:
+                   out_dir: str | Path | None, log: Callable[[str], None],
+                   dense: bool = True) -> BackendResult:
     t0 = time.perf_counter()
     log(f"  compiling {problem.game.n_states:,} states to .slugsin")
     compiled = compile_problem(problem, structured=out_dir is not None)
@@ -150,7 +155,7 @@ def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
         "slugsin_bytes": len(compiled.slugsin.encode()),
     }
     matrix = None
-    if problem.game.n_states <= DENSE_LIMIT:
+    if dense and problem.game.n_states <= DENSE_LIMIT:
         t2 = time.perf_counter()
         matrix = region.to_matrix()
         info["decode_seconds"] = time.perf_counter() - t2

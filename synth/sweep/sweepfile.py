@@ -156,6 +156,11 @@ def _unknown(path: Path, text: str, keys: object, known: tuple[str, ...], table:
 # reading ----------------------------------------------------------------------------------------
 def read_text(path: Path) -> str:
     """The sweep file's text (UTF-8, an optional byte-order mark); one-line errors otherwise."""
+    from synth.inputs import input_problem
+
+    why = input_problem(path, 64 << 20)
+    if why is not None and why != "not found" and "folder" not in why:
+        raise SweepFileError(f"cannot read the sweep file: {why}", file=str(path))
     try:
         data = path.read_bytes()
     except FileNotFoundError:

@@ -52,8 +52,10 @@ def test_refused(slugs, case):
     refused(slugs, str(case.with_suffix(".slugsin")), expected)
 
 
-def test_dev_null(slugs):
-    refused(slugs, "/dev/null", "is empty")
+def test_devices_are_not_read(slugs):
+    """/dev/null and /dev/zero are devices: refused before reading (/dev/zero never ends)."""
+    refused(slugs, "/dev/null", "not a regular file")
+    refused(slugs, "/dev/zero", "not a regular file")
 
 
 def test_missing_file(slugs, tmp_path):

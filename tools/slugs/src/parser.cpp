@@ -207,6 +207,9 @@ Spec parseSlugsin(const std::string &path) {
     struct stat st;
     if (::stat(path.c_str(), &st) != 0) throw ParseError("Error: cannot open input file '" + path + "'.");
     if (S_ISDIR(st.st_mode)) throw ParseError("Error: input '" + path + "' is a directory, not a .slugsin file.");
+    // A FIFO would block the open until a writer comes, a device never ends: regular files only.
+    if (S_ISFIFO(st.st_mode)) throw ParseError("Error: input '" + path + "' is a named pipe (FIFO), not a regular file.");
+    if (!S_ISREG(st.st_mode)) throw ParseError("Error: input '" + path + "' is a device or special file, not a regular file.");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw ParseError("Error: cannot open input file '" + path + "'.");
     Spec spec;

@@ -1,0 +1,87 @@
+"""Inputs that are not regular files (issue 26): a FIFO blocks the open until a writer comes, a
+device such as /dev/zero never ends.  Every input kind is refused before it is opened, with the
+error contract (one line naming the file, exit 2; the native solver: ``Error:``, exit 1), in
+well under the time limit, and no output folder or ``.partial`` folder is left."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from support import MAPS, SPECS
+
+from synth.solve.slugs_backend import NATIVE_BINARY
+
+LIMIT = 30  # seconds: a hang fails the test instead of blocking the suite
+
+
+def synth(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "synth", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=LIMIT)
+
+
+@pytest.fixture
+def fifo(tmp_path) -> Path:
+    path = tmp_path / "pipe"
+    os.mkfifo(path)
+    return path
+
+
+def _contract(r: subprocess.CompletedProcess, path: str, code: int = 2) -> None:
+    assert r.returncode == code, (r.returncode, r.stderr)
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and path in lines[0], r.stderr
+    assert "not a regular file" in lines[0] or "device" in lines[0], lines[0]
+
+
+def _spec(tmp_path: Path, **names: str) -> Path:
+    text = (SPECS / "tiny_room.surv").read_text().replace('"maps/', f'"{MAPS}/')
+    for old, new in names.items():
+        text = text.replace(old, new)
+    path = tmp_path / "s.surv"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("special", ["fifo", "/dev/zero"])
+def test_spec_map_and_sweep_inputs(tmp_path, fifo, special) -> None:
+    target = str(fifo) if special == "fifo" else special
+    _contract(synth("solve", target, cwd=tmp_path), target)
+    spec = _spec(tmp_path)
+    _contract(synth("reach", str(spec), "--map", target, cwd=tmp_path), target)
+    _contract(synth("sweep", target, "--out", str(tmp_path / "out"), cwd=tmp_path), target)
+    assert not (tmp_path / "out").exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".partial")]
+
+
+def test_a_png_map_and_a_label_image_that_are_fifos(tmp_path) -> None:
+    png = tmp_path / "map.png"
+    os.mkfifo(png)
+    spec = _spec(tmp_path)
+    _contract(synth("reach", str(spec), "--map", str(png), cwd=tmp_path), str(png))
+    labels = tmp_path / "labels.png"
+    os.mkfifo(labels)
+    spec = _spec(tmp_path, **{"always belief": 'belief partition image "labels.png"\n'
+                                                 "always belief"})
+    r = synth("solve", str(spec), cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "labels.png" in r.stderr, \
+        r.stderr
+
+
+def test_a_scripted_target_that_is_a_fifo(tmp_path, fifo) -> None:
+    spec = _spec(tmp_path)
+    r = synth("simulate", str(spec), "--target", f"scripted:{fifo}", "--no-pictures",
+              "--out", str(tmp_path / "sim"), cwd=tmp_path)
+    _contract(r, str(fifo))
+    assert not (tmp_path / "sim").exists()
+
+
+@pytest.mark.skipif(not NATIVE_BINARY.exists(), reason="native solver not built")
+def test_the_native_solver_refuses_a_fifo(fifo) -> None:
+    r = subprocess.run([str(NATIVE_BINARY), str(fifo)], capture_output=True, text=True,
+                       timeout=LIMIT)
+    assert r.returncode == 1 and r.stderr.startswith("Error: ") and "FIFO" in r.stderr
