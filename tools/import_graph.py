@@ -20,10 +20,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("synth", "gain_model")
 
-# Each stage of the data flow and the stages it may import (besides itself and synth.errors).
+# Each stage of the data flow and the stages it may import (besides itself and the modules of
+# UNIVERSAL, which every stage may import).
+UNIVERSAL = ("synth.errors", "synth.inputs")
 # Dependencies point one way, down the data flow (docs/architecture.md).
 ALLOWED: dict[str, set[str]] = {
     "synth.errors": set(),
+    "synth.inputs": set(),
     "synth": set(),
     "synth.model": set(),
     "synth.slugs": set(),
@@ -183,7 +186,7 @@ def violations(root: Path = ROOT) -> list[str]:
     for comp in cycles(internal):
         out.append("import cycle: " + " -> ".join(comp))
     for a, b in sorted(stage_edges(internal)):
-        if b == "synth.errors":
+        if b in UNIVERSAL:
             continue
         allowed = ALLOWED.get(a)
         if allowed is None:
@@ -214,7 +217,7 @@ def draw(path: Path, root: Path = ROOT) -> None:
     fig, ax = plt.subplots(figsize=(9, 10))
     ax.set_axis_off()
     for (a, b), count in sorted(edges.items()):
-        if a not in pos or b not in pos or b == "synth.errors":
+        if a not in pos or b not in pos or b in UNIVERSAL:
             continue
         (x0, y0), (x1, y1) = pos[a], pos[b]
         ax.annotate("", xy=(x1, y1 + 0.025), xytext=(x0, y0 - 0.025),
