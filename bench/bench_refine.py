@@ -1,180 +1,238 @@
-"""Benchmark of the refinement (CEGAR, ``synth refine``) against the uniform blocks.
+"""Benchmark of the refinement (``synth refine``) against the concrete game's own verdict.
 
-    .venv/bin/python bench/bench_refine.py                 # the real map, specs/maps, families
-    .venv/bin/python bench/bench_refine.py --only real --check   # + the exhaustive check
-    .venv/bin/python bench/bench_refine.py --repeat 3 --only real
+    .venv/bin/python bench/bench_refine.py                       # every map, truth included
+    .venv/bin/python bench/bench_refine.py --only quadrants,generated --truth-seconds 300
+    .venv/bin/python bench/bench_refine.py --only real --truth skip
 
-One row per map, with the case-study settings (agent speed 4, target speed 1 in blocks, k = 1,
-one belief region, ``G p_1``; the agent on the first free cell, the target on the free cell
-nearest four cells to its right): the uniform 4 x 4 and 2 x 2 abstractions (realizable or not,
-locations, seconds to build and solve with the explicit solver) and the refinement from 4 x 4
-(:func:`synth.refine.run.run`: realizable or not, locations, regions, rounds, seconds of the
-loop, fine arena included, and of the written spec read back and solved).  Maps: the shared real
-map (``/work/shared/reference/maps/chicago4_45_2454_5673_128.png``), every map of ``specs/maps/``
-with at least 16 cells a side, and the generated families city, rooms, clutter, caves, oblique at
-64 x 64, seed 0.  Every row runs in a fresh process with the arena cache off; seconds are the
-median over ``--repeat`` runs.  ``--check`` adds ``synth check --json`` on the refined spec (its
-seconds, peak memory and every claim's status).  A benchmark, not a test: nothing here asserts
-times.
+The maps (issue 24): the shared real map (``/work/shared/reference/maps/
+chicago4_45_2454_5673_128.png``), maps made from it (turned by 90, 180 and 270 degrees, mirrored
+left-right and up-down, its four 64 x 64 quadrants) and generated maps (``oblique`` and
+``caves`` at 64 and 128 cells, seed 0).  The settings are the case study's at block 4: agent 4
+blocks and target 1 block per step, one belief region, ``always belief <= 1`` with k counted in
+4 x 4 blocks of map cells; the agent on the first free cell, the target on the free cell
+nearest four cells to its right.
+
+Per map, each in a fresh process:
+
+* **truth**: the concrete game solved directly (``abstraction none``, speeds 16 and 4 cells,
+  ``belief unit block 4``: the original label), explicitly up to 10^7 states, else by the native
+  solver; cached by the spec's and map's content under ``$SYNTH_CACHE`` (it takes minutes at
+  128 x 128), limited to ``--truth-seconds``;
+* **uniform block 2** (the same concrete speeds: 8 and 2 blocks): realizable or not, and its
+  locations (the goal's yardstick: a realizable verdict with at most half of them);
+* **refine**: ``synth refine``'s ending (realizable, unrealizable or limit), what proved it, its
+  blocks (locations), rounds and seconds, and whether the ending equals the truth.
+
+A benchmark, not a test: nothing here asserts; the table says per map whether the goals were
+met (the verdict proved and equal to the truth, within 3 minutes, with at most half of uniform
+block 2's locations where that is realizable).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = Path("/work/shared/reference/maps/chicago4_45_2454_5673_128.png")
-FAMILIES = ("city", "rooms", "clutter", "caves", "oblique")
+GROUPS = ("real", "derived", "quadrants", "generated")
+GOAL_SECONDS = 180.0
+
+SPEC = """map "{map}"
+{abstraction}
+agent speed {va} start ({ar}, {ac})
+target speed {vt} start ({tr}, {tc})
+belief partition one
+{unit}
+always belief <= 1
+"""
 
 CHILD = r"""
 import json, sys, time
 from pathlib import Path
-import numpy as np
+kind, spec, out = sys.argv[1], Path(sys.argv[2]), Path(sys.argv[3])
 from synth.compile.problem import load_problem
-from synth.model.grid import load_map, save_ascii
-from synth.model.generators import generate
-from synth.refine.cegar import RefineOptions
-from synth.refine.run import run
-from synth.solve.explicit import solve_problem
-
-source, d, seconds = sys.argv[1], Path(sys.argv[2]), float(sys.argv[3])
-if source.startswith("family:"):
-    grid = generate(source.split(":")[1], 64, seed=0)
-    save_ascii(grid, d / "map.txt")
-    map_path = d / "map.txt"
+t0 = time.perf_counter()
+p = load_problem(spec)
+row = {"locations": p.game.n, "states": p.game.n_states}
+if kind == "solve":
+    if p.game.n_states <= 10_000_000:
+        from synth.solve.explicit import solve_problem
+        sol = solve_problem(p)
+        row.update(realizable=bool(sol.realizable), method="explicit")
+    else:
+        from synth.solve.backends import winning_region
+        res = winning_region(p, "native", dense=False)
+        row.update(realizable=bool(res.info["realizable"]), method="native")
+    row["seconds"] = time.perf_counter() - t0
 else:
-    map_path = Path(source)
-    grid = load_map(map_path)
-cells = np.argwhere(grid.free)
-a = cells[0]
-t = cells[np.argmin(((cells - (a + [0, 4])) ** 2).sum(axis=1))]
-row = {"map": grid.name, "cells": int(grid.n_free)}
-for block in (4, 2):
-    (d / f"b{block}.surv").write_text(
-        f'map "{map_path}"\nabstraction block {block}\nagent speed 4 start ({a[0]}, {a[1]})\n'
-        f'target speed 1 start ({t[0]}, {t[1]})\nbelief partition one\nalways belief <= 1\n')
-    t0 = time.perf_counter()
-    p = load_problem(d / f"b{block}.surv")
-    if p.game.n_states > 10_000_000:
-        row[f"b{block}"] = {"realizable": None, "locations": p.game.n, "seconds": None,
-                            "note": f"{p.game.n_states:,} states: not solved"}
-        continue
-    sol = solve_problem(p)
-    row[f"b{block}"] = {"realizable": bool(sol.realizable), "locations": p.game.n,
-                        "seconds": time.perf_counter() - t0}
-    if block == 4:
-        problem4 = p
-from synth.errors import SynthError
-try:
-    res = run(problem4, d / "refined", options=RefineOptions(seconds=seconds), pictures=False)
-except SynthError as exc:
-    row["refined"] = {"realizable": None, "note": exc.message}
-    print(json.dumps(row))
-    sys.exit(0)
-r = res.to_json()
-row["refined"] = {"realizable": r["realizable"], "locations": r["locations"],
-                  "regions": r["regions"], "rounds": r["rounds"],
-                  "seconds": r["refine_seconds"], "spec_check_seconds": r["spec_check"]["seconds"],
-                  "same_W": r["spec_check"]["same_winning_region"], "stopped": r["stopped"],
-                  "fine": r["reached_fine_map"], "spec": r["spec"]}
+    from synth.refine.cegar import RefineOptions
+    from synth.refine.run import run
+    res = run(p, out, options=RefineOptions(seconds=float(sys.argv[4])), pictures=False)
+    r = res.to_json()
+    row.update(ending=r["ending"], realizable=r["realizable"], locations=r["locations"],
+               rounds=r["rounds"], seconds=r["refine_seconds"],
+               stopped=r["stopped"], fine=r["reached_fine_map"],
+               validated=r.get("counterplay_validated"),
+               spec_agrees=r["spec_check"].get("same_verdict"))
 print(json.dumps(row))
 """
 
 
-def sources(only: str) -> list[str]:
-    out = []
-    if only in ("all", "real") and REAL.exists():
-        out.append(str(REAL))
-    if only in ("all", "maps"):
-        from synth.model.grid import load_map
+def make_maps(folder: Path, only: set[str]) -> list[tuple[str, str, Path]]:
+    """(group, name, path) of every benchmark map, written as ASCII maps into ``folder``."""
+    import numpy as np
 
-        for p in sorted((ROOT / "specs" / "maps").glob("*.txt")):
-            g = load_map(p)
-            if min(g.shape) >= 16:
-                out.append(str(p))
-    if only in ("all", "families"):
-        out += [f"family:{f}" for f in FAMILIES]
+    from synth.model.generators import generate
+    from synth.model.grid import GridMap, load_map, save_ascii
+
+    out = []
+
+    def add(group: str, name: str, free) -> None:
+        grid = GridMap(np.ascontiguousarray(free), name=name)
+        path = folder / f"{name}.txt"
+        save_ascii(grid, path)
+        out.append((group, name, path))
+
+    if REAL.exists() and only & {"real", "derived", "quadrants"}:
+        free = load_map(REAL).free
+        if "real" in only:
+            out.append(("real", "chicago (shared)", REAL))
+        if "derived" in only:
+            for k in (1, 2, 3):
+                add("derived", f"chicago rot{90 * k}", np.rot90(free, k))
+            add("derived", "chicago mirror lr", free[:, ::-1])
+            add("derived", "chicago mirror ud", free[::-1, :])
+        if "quadrants" in only:
+            h, w = free.shape
+            for i, (r, c) in enumerate(((0, 0), (0, w // 2), (h // 2, 0), (h // 2, w // 2))):
+                add("quadrants", f"chicago quadrant {i + 1}", free[r:r + h // 2, c:c + w // 2])
+    if "generated" in only:
+        for family in ("oblique", "caves"):
+            for size in (64, 128):
+                add("generated", f"{family} {size}", generate(family, size, seed=0).free)
     return out
 
 
-def one_row(source: str, seconds: float) -> dict:
-    d = Path(tempfile.mkdtemp(prefix="bench-refine-"))
-    (d / "refined").mkdir()
-    env = {**os.environ, "SYNTH_CACHE": "off"}
-    r = subprocess.run([sys.executable, "-c", CHILD, source, str(d), str(seconds)],
-                       capture_output=True, text=True, cwd=ROOT, env=env)
+def starts(path: Path) -> tuple[tuple[int, int], tuple[int, int]]:
+    import numpy as np
+
+    from synth.model.grid import load_map
+
+    cells = np.argwhere(load_map(path).free)
+    a = cells[0]
+    t = cells[np.argmin(((cells - (a + [0, 4])) ** 2).sum(axis=1))]
+    return (int(a[0]), int(a[1])), (int(t[0]), int(t[1]))
+
+
+def spec_text(path: Path, kind: str) -> str:
+    (ar, ac), (tr, tc) = starts(path)
+    if kind == "truth":
+        return SPEC.format(map=path, abstraction="abstraction none", va=16, vt=4, ar=ar, ac=ac,
+                           tr=tr, tc=tc, unit="belief unit block 4")
+    block = {"b4": 4, "b2": 2}[kind]  # the same concrete speeds (16 and 4 cells) at each block
+    return SPEC.format(map=path, abstraction=f"abstraction block {block}", va=16 // block,
+                       vt=4 // block, ar=ar, ac=ac, tr=tr, tc=tc, unit="belief unit block 4")
+
+
+def child(kind: str, spec: Path, out: Path, seconds: float, timeout: float) -> dict:
+    env = {**os.environ}
+    try:
+        r = subprocess.run([sys.executable, "-c", CHILD, kind, str(spec), str(out), str(seconds)],
+                           capture_output=True, text=True, cwd=ROOT, env=env, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"realizable": None, "note": f"over {timeout:.0f} s"}
     if r.returncode != 0:
-        raise SystemExit(f"{source}: {r.stderr.strip().splitlines()[-1]}")
+        return {"realizable": None, "note": (r.stderr.strip().splitlines() or ["?"])[-1][:80]}
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-def check_row(spec: str) -> dict:
-    """``synth check --json`` on the refined spec under /usr/bin/time (peak memory)."""
-    import time
+def truth(spec: Path, folder: Path, seconds: float) -> dict:
+    """The concrete game's verdict, cached by the spec's text and the map's bytes."""
+    from synth.model.cache import cache_dir
 
-    t0 = time.perf_counter()
-    r = subprocess.run(["/usr/bin/time", "-v", sys.executable, "-m", "synth", "check", spec,
-                        "--json"], capture_output=True, text=True, cwd=ROOT)
-    secs = time.perf_counter() - t0
-    out = json.loads(r.stdout.strip().splitlines()[-1])
-    peak = [ln for ln in r.stderr.splitlines() if "Maximum resident" in ln]
-    return {"sound": out["sound"], "seconds": secs,
-            "peak_mib": int(peak[0].split()[-1]) / 1024 if peak else None,
-            "claims": [(c["claim"], c["status"], c.get("held")) for c in out["claims"]]}
+    text = spec.read_text()
+    map_path = Path(text.split('"')[1])
+    key = hashlib.sha256(text.encode() + map_path.read_bytes()).hexdigest()[:24]
+    cache = cache_dir()
+    entry = cache / f"truth-{key}.json" if cache else None
+    if entry is not None and entry.exists():
+        return {**json.loads(entry.read_text()), "cached": True}
+    row = child("solve", spec, folder, 0, seconds)
+    if entry is not None and row.get("realizable") is not None:
+        entry.parent.mkdir(parents=True, exist_ok=True)
+        entry.write_text(json.dumps(row))
+    return row
 
 
-def fmt(cell: dict | None) -> str:
-    if cell is None or cell.get("realizable") is None:
-        return "n/a | " + (f"{cell['locations']:,}" if cell else "") + " | n/a"
-    return (f"{'yes' if cell['realizable'] else 'no'} | {cell['locations']:,} | "
-            f"{cell['seconds']:.1f}")
+def verdict(x) -> str:
+    return {True: "realizable", False: "unrealizable", None: "n/a"}[x]
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", choices=("all", "real", "maps", "families"), default="all")
-    ap.add_argument("--repeat", type=int, default=1)
-    ap.add_argument("--seconds", type=float, default=240.0,
+    ap.add_argument("--only", default=",".join(GROUPS),
+                    help=f"comma-separated groups of maps ({', '.join(GROUPS)})")
+    ap.add_argument("--truth", choices=("solve", "skip"), default="solve")
+    ap.add_argument("--truth-seconds", type=float, default=900.0)
+    ap.add_argument("--seconds", type=float, default=GOAL_SECONDS,
                     help="the refinement's time limit per map")
-    ap.add_argument("--check", action="store_true", help="synth check the refined specs")
+    ap.add_argument("--maps", type=int, default=None, help="at most this many maps")
     args = ap.parse_args(argv)
-    print("| map | free cells | block 4: realizable | locations | s | block 2: realizable | "
-          "locations | s | refined: realizable | locations | regions | rounds | s | "
-          "stopped |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    checks = []
-    for src in sources(args.only):
-        rows = [one_row(src, args.seconds) for _ in range(args.repeat)]
-        row = rows[0]
-        for key in ("b4", "b2", "refined"):
-            vals = [r[key]["seconds"] for r in rows if r[key].get("seconds") is not None]
-            if vals:
-                row[key]["seconds"] = statistics.median(vals)
-        ref = row["refined"]
-        if ref.get("realizable") is None:
-            print(f"| {row['map']} | {row['cells']:,} | {fmt(row['b4'])} | {fmt(row['b2'])} | "
-                  f"n/a | | | | | {ref['note'][:70]} |", flush=True)
-            continue
-        print(f"| {row['map']} | {row['cells']:,} | {fmt(row['b4'])} | {fmt(row['b2'])} | "
-              f"{'yes' if ref['realizable'] else 'no'} | {ref['locations']:,} | "
-              f"{ref['regions']} | {ref['rounds']} | {ref['seconds']:.1f} | "
-              f"{ref['stopped'][:60]} |", flush=True)
-        sys.stderr.write(f"  {row['map']}: written spec read back and solved in "
-                         f"{ref['spec_check_seconds']:.1f} s, same W: {ref['same_W']}\n")
-        if args.check:
-            checks.append((row["map"], check_row(ref["spec"])))
-    for name, c in checks:
-        print(f"\nsynth check on the refined spec of {name}: sound {c['sound']}, "
-              f"{c['seconds']:.0f} s, peak {c['peak_mib']:.0f} MiB")
-        for claim, status, held in c["claims"]:
-            print(f"  {claim}: {status}, held {held}")
+    only = set(args.only.split(","))
+    folder = Path(tempfile.mkdtemp(prefix="bench-refine-"))
+    print("| map | free cells | truth (concrete game) | s | uniform block 2 | locations | "
+          "refine ending | proved by | locations | rounds | s | = truth | goals |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    met = total = 0
+    for _group, name, path in make_maps(folder, only)[:args.maps]:
+        from synth.model.grid import load_map
+
+        cells = load_map(path).n_free
+        specs = {}
+        for kind in ("truth", "b4", "b2"):
+            specs[kind] = folder / f"{name.replace(' ', '_')}.{kind}.surv"
+            specs[kind].write_text(spec_text(path, kind))
+        t = (truth(specs["truth"], folder, args.truth_seconds) if args.truth == "solve"
+             else {"realizable": None, "note": "skipped"})
+        b2 = child("solve", specs["b2"], folder, 0, args.truth_seconds)
+        out = folder / f"{name.replace(' ', '_')}.refined"
+        out.mkdir()
+        t0 = time.perf_counter()
+        ref = child("refine", specs["b4"], out, args.seconds, args.seconds + 120)
+        wall = time.perf_counter() - t0
+        ending = ref.get("ending", "n/a")
+        proved = {"realizable": "must game, written spec read back"
+                  + ("" if ref.get("spec_agrees", True) else " (DISAGREES)"),
+                  "unrealizable": "may game, counter-play "
+                  + ("validated" if ref.get("validated") else "NOT validated"),
+                  "limit": "nothing (a limit)"}.get(ending, ref.get("note", "?"))
+        same = (None if t.get("realizable") is None or ref.get("realizable") is None
+                else t["realizable"] == ref["realizable"])
+        half = (b2.get("realizable") is not True or not ref.get("realizable")
+                or ref["locations"] <= b2["locations"] / 2)
+        goals = bool(same) and wall <= GOAL_SECONDS and half
+        total += 1
+        met += goals
+        tsec = t.get("seconds")
+        print(f"| {name} | {cells:,} | {verdict(t.get('realizable'))}"
+              f"{' (' + t['method'] + ')' if 'method' in t else ''}"
+              f"{' ' + t['note'] if 'note' in t else ''} | "
+              f"{'cached' if t.get('cached') else (f'{tsec:.0f}' if tsec else '')} | "
+              f"{verdict(b2.get('realizable'))} | {b2.get('locations', 0):,} | {ending} | "
+              f"{proved} | {ref.get('locations', 0):,} | {ref.get('rounds', '')} | "
+              f"{wall:.1f} | {'' if same is None else ('yes' if same else 'NO')} | "
+              f"{'met' if goals else 'not met'} |", flush=True)
+    print(f"\n{met} of {total} maps met every goal (proved, equal to the concrete game's "
+          f"verdict, <= {GOAL_SECONDS:.0f} s, at most half of uniform block 2's locations "
+          "where that is realizable); a map without a truth counts as not met.")
     return 0
 
 
