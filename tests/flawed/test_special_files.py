@@ -85,3 +85,30 @@ def test_the_native_solver_refuses_a_fifo(fifo) -> None:
     r = subprocess.run([str(NATIVE_BINARY), str(fifo)], capture_output=True, text=True,
                        timeout=LIMIT)
     assert r.returncode == 1 and r.stderr.startswith("Error: ") and "FIFO" in r.stderr
+
+
+def test_sigterm_during_the_main_job_leaves_nothing_behind(tmp_path) -> None:
+    """SIGTERM unwinds like SIGINT: the temporary output folder is removed, exit 143."""
+    import signal
+    import time
+
+    spec = tmp_path / "s.surv"
+    spec.write_text(f'map "{MAPS}/city_32.txt"\nabstraction block 2\n'
+                    "agent speed 2 start (0, 0)\ntarget speed 1 start (0, 2)\n"
+                    "always belief <= 3\nplanner steps 400\n")
+    dest = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "synth", "main", "--spec", str(spec),
+                             "--out", str(dest)], cwd=tmp_path, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + LIMIT
+    while not [p for p in tmp_path.iterdir() if p.name.endswith(".partial")]:
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=LIMIT)
+    assert proc.returncode == 143, err
+    assert "Traceback" not in err and "terminated" in err
+    assert not dest.exists()
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".partial")]
