@@ -150,12 +150,30 @@ def parse_verdict(stderr: str) -> bool:
     raise SlugsError(msg)
 
 
+DEFAULT_TIMEOUT = 3600.0  # seconds a solver binary may run unless SYNTH_SOLVER_TIMEOUT says
+
+
+def solver_timeout() -> float:
+    """The time limit of a solver binary: ``$SYNTH_SOLVER_TIMEOUT`` seconds (positive), else
+    :data:`DEFAULT_TIMEOUT`; a binary that never answers is killed, not waited for."""
+    value = os.environ.get("SYNTH_SOLVER_TIMEOUT", "")
+    try:
+        t = float(value)
+    except ValueError:
+        return DEFAULT_TIMEOUT
+    return t if t > 0 and t == t else DEFAULT_TIMEOUT
+
+
 def _run(cmd: list[str], timeout: float | None) -> tuple[subprocess.CompletedProcess, float]:
+    """Run a solver binary with a time limit (``timeout``, else :func:`solver_timeout`); on the
+    limit, or on any exception here (SIGTERM, SIGINT), the child is killed by subprocess.run."""
+    timeout = timeout if timeout is not None else solver_timeout()
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired as e:
-        raise SlugsLimitError(f"{cmd[0]} timed out after {timeout} s") from e
+        raise SlugsLimitError(f"{cmd[0]} gave no answer within {timeout:g} s and was stopped "
+                              "(SYNTH_SOLVER_TIMEOUT sets the limit)") from e
     except OSError as e:
         raise SlugsError(f"cannot run {cmd[0]}: {e.strerror or e}") from None
     return proc, time.perf_counter() - t0

@@ -112,3 +112,17 @@ def test_sigterm_during_the_main_job_leaves_nothing_behind(tmp_path) -> None:
     assert "Traceback" not in err and "terminated" in err
     assert not dest.exists()
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".partial")]
+
+
+def test_a_solver_binary_that_never_answers_is_stopped(tmp_path) -> None:
+    """An upstream ``--slugs`` binary gets a time limit (SYNTH_SOLVER_TIMEOUT) and is killed
+    at it: exit 2 with one line, not a hang."""
+    sleeper = tmp_path / "slugs"
+    sleeper.write_text("#!/bin/sh\nsleep 100\n")
+    sleeper.chmod(0o755)
+    env = {**os.environ, "SYNTH_SOLVER_TIMEOUT": "1"}
+    r = subprocess.run([sys.executable, "-m", "synth", "solve", str(SPECS / "tiny_room.surv"),
+                        "--backend", "slugs", "--slugs", str(sleeper)], capture_output=True,
+                       text=True, timeout=LIMIT, env=env)
+    assert r.returncode == 2 and "gave no answer within 1 s" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
