@@ -57,10 +57,14 @@ class Pos:
 def caret_detail(text: str, pos: Pos) -> str:
     """The source line at ``pos`` and a caret under its column (the CLI prints it under the
     one-line message)."""
-    lines = text.splitlines()
+    # lines as the parser counts them: only "\n" ends a line (str.splitlines would also break
+    # at U+2028, U+0085, form feeds ..., putting the caret under another line)
+    lines = text.split("\n")
+    if lines[-1] == "":  # the text ends with a line end (or is empty): no line after it
+        lines.pop()
     if not 1 <= pos.line <= len(lines):
         return ""
-    src = lines[pos.line - 1].rstrip("\n").expandtabs(1)
+    src = lines[pos.line - 1].rstrip("\r").expandtabs(1)
     return f"  {src}\n  {' ' * (max(pos.col, 1) - 1)}^"
 
 
@@ -313,7 +317,7 @@ def _expected_words(names: set[str]) -> list[str]:
 def _syntax_error(src: SourceText, exc: UnexpectedInput) -> SpecError:
     line, col = exc.line, exc.column
     if isinstance(exc, UnexpectedEOF) or line is None or line < 1:
-        lines = src.text.splitlines() or [""]
+        lines = src.text.rstrip("\n").split("\n") or [""]
         line, col = len(lines), len(lines[-1]) + 1
     pos = Pos(line, col)
     if isinstance(exc, UnexpectedToken):
@@ -325,7 +329,8 @@ def _syntax_error(src: SourceText, exc: UnexpectedInput) -> SpecError:
         found = ""
     else:
         expected, found = set(), ""
-    text_line = src.text.splitlines()[line - 1] if line <= len(src.text.splitlines()) else ""
+    all_lines = src.text.split("\n")  # as the parser counts lines (module: caret_detail)
+    text_line = all_lines[line - 1] if line <= len(all_lines) else ""
     rest = text_line[col - 1:]
     odd = _odd_character(src, rest, Pos(line, col))
     if odd is not None:
@@ -439,6 +444,8 @@ _PLAYER_ITEMS = ("speed", "start")
 def parse_spec(text: str, file: str | None = None) -> Spec:
     """Parse and check a spec (checks that need the map are in :mod:`synth.compile.problem`)."""
     text = text.removeprefix("\ufeff")
+    # Windows (CR LF) and classic Mac (CR alone) line ends read as "\n": one line per line
+    text = text.replace("\r\n", "\n").replace("\r", "\n")
     src = SourceText(text, file)
     if not text.endswith("\n"):
         text = text + "\n"

@@ -70,3 +70,35 @@ def test_accepted_variants(tmp_path, monkeypatch, capsys) -> None:
     rc = main(["simulate", str(d / "s.surv"), "--no-pictures", "--out", str(tmp_path / "sim")])
     assert rc == 0, capsys.readouterr().err
     assert (tmp_path / "sim" / "run.json").exists()
+
+
+@pytest.mark.parametrize("separator", ["\u2028", "\u0085", "\u000c", "\u2029"])
+def test_a_unicode_line_separator_in_a_comment_keeps_the_caret_on_its_line(
+        tmp_path, capsys, separator) -> None:
+    """Only "\\n" ends a line for the parser, so the shown line and caret are the file's
+    line 5 even when a comment above holds U+2028, U+0085, a form feed or U+2029."""
+    from support import MAPS
+
+    spec = tmp_path / "s.surv"
+    spec.write_text(f'map "{(MAPS / "tiny_room.txt").as_posix()}"\n# a {separator} comment\n'
+                    "agent speed 1 start (0, 0)\ntarget speed 1 start (0, 1)\n"
+                    "always belief <= 1 oops\n", encoding="utf-8")
+    assert main(["compile", str(spec), "-o", str(tmp_path / "out")]) == 2
+    first, source, caret = capsys.readouterr().err.splitlines()
+    assert first.startswith(f"{spec}:5:20: unexpected 'oops'"), first
+    assert source.strip() == "always belief <= 1 oops"
+    assert caret.index("^") == 19 + 2
+
+
+def test_classic_mac_line_ends_are_line_ends(tmp_path) -> None:
+    """CR alone ends a line like LF and CR LF (the old message said "unexpected end of line;
+    expected end of line")."""
+    from support import MAPS
+
+    lines = [f'map "{(MAPS / "tiny_room.txt").as_posix()}"', "agent speed 1 start (0, 0)",
+             "target speed 1 start (0, 1)", "always belief <= 1"]
+    for end in ("\r", "\r\n", "\n"):
+        spec = tmp_path / "s.surv"
+        spec.write_bytes(end.join(lines).encode() + end.encode())
+        assert main(["compile", str(spec), "-o", str(tmp_path / f"out{len(end)}{ord(end[0])}")]
+                    ) == 0
