@@ -15,8 +15,8 @@ nearest four cells to its right.
 Per map, each in a fresh process:
 
 * **truth**: the concrete game solved directly (``abstraction none``, speeds 16 and 4 cells,
-  ``belief unit block 4``: the original label), explicitly up to 10^7 states, else by the native
-  solver; cached by the spec's and map's content under ``$SYNTH_CACHE`` (it takes minutes at
+  ``belief unit block 4``: the original label), explicitly up to 2 x 10^6 states, else by the
+  native solver; cached by the spec's and map's content under ``$SYNTH_CACHE`` (it takes minutes at
   128 x 128), limited to ``--truth-seconds``;
 * **uniform block 2** (the same concrete speeds: 8 and 2 blocks): realizable or not, and its
   locations (the goal's yardstick: a realizable verdict with at most half of them);
@@ -63,7 +63,8 @@ t0 = time.perf_counter()
 p = load_problem(spec)
 row = {"locations": p.game.n, "states": p.game.n_states}
 if kind == "solve":
-    if p.game.n_states <= 10_000_000:
+    from synth.solve.slugs_backend import NATIVE_BINARY
+    if p.game.n_states <= 2_000_000 or not NATIVE_BINARY.exists():
         from synth.solve.explicit import solve_problem
         sol = solve_problem(p)
         row.update(realizable=bool(sol.realizable), method="explicit")
@@ -160,7 +161,8 @@ def truth(spec: Path, folder: Path, seconds: float) -> dict:
 
     text = spec.read_text()
     map_path = Path(text.split('"')[1])
-    key = hashlib.sha256(text.encode() + map_path.read_bytes()).hexdigest()[:24]
+    rest = text.split("\n", 1)[1]  # the spec without its map line (a temporary path)
+    key = hashlib.sha256(rest.encode() + map_path.read_bytes()).hexdigest()[:24]
     cache = cache_dir()
     entry = cache / f"truth-{key}.json" if cache else None
     if entry is not None and entry.exists():
