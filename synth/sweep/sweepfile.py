@@ -385,6 +385,9 @@ def load_sweep(path: str | Path) -> SweepFile:
         raise SweepFileError("the sweep names no specs: add specs = [\"PATH\", ...]",
                              file=str(path), line=1, col=1)
     sf.specs = _paths(sf, _strings(sf, raw, "specs"), "specs", (".surv",), "spec")
+    if not sf.specs:
+        raise sf.error("the sweep names no specs: the list is empty (add specs = [\"PATH\", "
+                       "...])", "", "specs")
     if "maps" in raw:
         sf.maps = _paths(sf, _strings(sf, raw, "maps"), "maps", MAP_SUFFIXES, "map")
     if "generate" in raw:
@@ -397,8 +400,8 @@ def load_sweep(path: str | Path) -> SweepFile:
             raise sf.error(f"expected a list of tasks ({', '.join(TASKS)})", "", "tasks")
         for t in tasks:
             if t in LATER_TASKS:
-                raise sf.error(f"the task {t!r} needs `{LATER_TASKS[t]}`, which does not exist "
-                               "yet (issue 16)", "", "tasks")
+                raise sf.error(f"the task {t!r} is not a sweep task: run `{LATER_TASKS[t]} SPEC` "
+                               f"on a spec (sweep tasks: {', '.join(TASKS)})", "", "tasks")
             if t not in TASKS:
                 close = difflib.get_close_matches(str(t), TASKS, n=1, cutoff=0.6)
                 hint = f" (did you mean '{close[0]}'?)" if close else \
