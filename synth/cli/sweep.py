@@ -49,6 +49,10 @@ def run(args: argparse.Namespace) -> int:
     from synth.errors import SynthError
     from synth.sweep.run import run_sweep
 
+    if args.scheduler is not None:  # checked before any work: '' is not "local"
+        from synth.sweep.engine import parse_scheduler
+
+        parse_scheduler(args.scheduler)
     if args.scheduler and args.workers:
         raise SynthError("--workers: sets the local cluster's size; with --scheduler the "
                          "cluster's own workers run the tasks")

@@ -46,6 +46,7 @@ TOPIC = "synth-sweep"
 SAMPLE_SECONDS = 0.05
 NANNY_MARGIN = 1.25  # the nanny's limit over the task's: the backstop for memory sampled too late
 MAX_REQUEUES = 10  # resubmissions of an attempt that never started (its worker died first)
+PROBE_SECONDS = 5.0  # how long the scheduler probe waits for a Dask handshake
 CONNECT_SECONDS = 10.0  # how long to try to reach a scheduler
 HEAL_SECONDS = 2.0  # how often the local cluster's size is checked
 
@@ -148,6 +149,59 @@ def _mib(n: int | None) -> str:
     return "?" if n is None else f"{n / 2**20:,.0f} MiB"
 
 
+def parse_scheduler(address: str) -> tuple[str, int]:
+    """``tcp://HOST:PORT`` (or ``HOST:PORT``) as (host, port); anything else, an empty
+    address, another protocol (tls, ucx, inproc: not supported here) or a port outside
+    1..65535, a :class:`SynthError` naming the flag."""
+    where = f"--scheduler {address!r}"
+    text = address.strip()
+    if not text:
+        raise SynthError(f"{where}: an empty address (leave the flag out for a local cluster)")
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme != "tcp":
+        raise SynthError(f"{where}: the {scheme}:// protocol is not supported; give the "
+                         "scheduler's tcp://HOST:PORT address")
+    host, colon, port = rest.rpartition(":")
+    if not colon or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise SynthError(f"{where}: expected tcp://HOST:PORT with a port from 1 to 65535")
+    return host.strip("[]"), int(port)
+
+
+def probe_scheduler(address: str, seconds: float = PROBE_SECONDS) -> None:
+    """Check, before Dask is asked to connect, that a Dask scheduler answers at ``address``:
+    a scheduler greets a new connection with its handshake (a frame header: the message's
+    length, then a small frame count), so a closed port, a silent peer (an HTTP server waits
+    for a request) or a peer that sends something else is a one-line :class:`SynthError`
+    within ``seconds``, instead of a long wait or an attempt to allocate what garbage bytes
+    announce."""
+    import socket
+
+    host, port = parse_scheduler(address)
+    where = f"--scheduler {address}"
+    try:
+        with socket.create_connection((host, port), timeout=seconds) as conn:
+            conn.settimeout(seconds)
+            head = b""
+            while len(head) < 16:
+                chunk = conn.recv(16 - len(head))
+                if not chunk:
+                    break
+                head += chunk
+    except TimeoutError:
+        raise SynthError(f"{where}: no Dask scheduler answers there (nothing within "
+                         f"{seconds:g} s)") from None
+    except OSError as exc:
+        raise SynthError(f"{where}: cannot connect: {exc.strerror or exc}") from None
+    if len(head) < 16:
+        raise SynthError(f"{where}: the peer closed the connection; not a Dask scheduler")
+    total, frames = int.from_bytes(head[:8], "little"), int.from_bytes(head[8:16], "little")
+    if not (0 < frames <= 64 and 16 <= total <= 1 << 20):
+        raise SynthError(f"{where}: the peer does not speak Dask's protocol (its first bytes "
+                         "are not a Dask handshake)")
+
+
 class Engine:
     """Dask distributed for independent tasks (module docstring).  Use as a context manager::
 
@@ -202,9 +256,10 @@ class Engine:
 
         self._quiet()
         if self.scheduler:
+            probe_scheduler(self.scheduler)
             try:
                 self.client = Client(self.scheduler, timeout=CONNECT_SECONDS)
-            except (OSError, TimeoutError, ValueError) as exc:
+            except Exception as exc:  # noqa: BLE001 - any failure to connect is one message
                 raise SynthError(f"--scheduler {self.scheduler}: cannot connect: "
                                  f"{exc}") from None
         else:
