@@ -121,8 +121,10 @@ def parse_slugsin(text: str, formulas: bool = True) -> SlugsSpec:
             if len(toks) > 1:
                 raise SlugsinError(lineno, f"stray token {toks[1]!r} after the variable name")
             var = toks[0]
-            if var.isdigit() or "'" in var or var in set("!&|^$?"):
+            if (var.isdigit() or "'" in var or var in set("!&|^$?")
+                    or any(ord(ch) < 0x20 or ord(ch) == 0x7F for ch in var)):
                 raise SlugsinError(lineno, f"invalid variable name {var!r}")
+            _check_integer_bit(var, lineno)
             if var in kinds:
                 raise SlugsinError(lineno, f"duplicate variable {var!r}")
             kinds[var] = section == "INPUT"
@@ -132,6 +134,25 @@ def parse_slugsin(text: str, formulas: bool = True) -> SlugsSpec:
         if formulas:
             spec.formulas[section].append(_parse_formula(toks, lineno, section, kinds))
     return spec
+
+
+def _check_integer_bit(var: str, lineno: int) -> None:
+    """Bit 0 of a structured integer is named ``NAME@0.MIN.MAX`` with integer bounds, MIN at
+    most MAX (as the native solver requires)."""
+    at = var.find("@0.")
+    if at < 0:
+        return
+    lo, dot, hi = var[at + 3:].partition(".")
+
+    def integer(x: str) -> bool:
+        return x.lstrip("-").isdigit() and len(x) < 18 and x.count("-") <= int(x[:1] == "-")
+
+    if not dot or not integer(lo) or not integer(hi):
+        raise SlugsinError(lineno, f"malformed integer variable {var!r}: bit 0 is named "
+                           "NAME@0.MIN.MAX with integer MIN and MAX")
+    if int(lo) > int(hi):
+        raise SlugsinError(lineno, f"integer variable {var!r} has minimum {lo} above its "
+                           f"maximum {hi}")
 
 
 def _parse_formula(toks: list[str], lineno: int, section: str, kinds: dict[str, bool]) -> Node:

@@ -39,6 +39,10 @@ CASES = [
     ("non-numeric buffer size", HEAD + "[SYS_TRANS]\n$ x a\n", 6, "number"),
     ("text before any section", "a\n[INPUT]\na\n", 1, "outside"),
     ("later error line", HEAD + "[SYS_TRANS]\nb\n\n# c\n| a\n", 9, "premature"),
+    ("malformed integer bounds", "[INPUT]\nx@0.a.b\n", 2, "malformed integer"),
+    ("integer bit 0 without a maximum", "[INPUT]\nx@0.3\n", 2, "malformed integer"),
+    ("a NUL byte in a name", "[INPUT]\nx\x00z\n", 2, "invalid variable name"),
+    ("a DEL in a name", "[OUTPUT]\nx\x7fz\n", 2, "invalid variable name"),
 ]
 
 
@@ -82,6 +86,19 @@ def test_missing_file_and_bad_options(slugs, tmp_path):
     assert p.returncode == 1 and p.stderr.startswith("Error: ")
     p = subprocess.run([str(slugs)], capture_output=True, text=True)
     assert p.returncode == 1
+
+
+@pytest.mark.parametrize("option,value", [
+    ("--timeLimit", "nan"), ("--timeLimit", "0"), ("--timeLimit", "inf"),
+    ("--reorderShare", "nan"), ("--memoryLimit", "1e300"), ("--memoryLimit", "nan"),
+    ("--nodes", "inf"),
+])
+def test_option_values_that_are_not_numbers_in_range(slugs, tmp_path, option, value):
+    f = tmp_path / "ok.slugsin"
+    f.write_text(HEAD)
+    p = subprocess.run([str(slugs), option, value, str(f)], capture_output=True, text=True)
+    assert p.returncode == 1 and p.stderr.startswith("Error: option " + option), p.stderr
+    assert "RESULT" not in p.stderr
 
 
 def test_comments_blank_lines_and_repeated_sections_are_fine(slugs, tmp_path):

@@ -9,6 +9,7 @@
 #include "limits.hpp"
 #include "parser.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <algorithm>
@@ -64,14 +65,16 @@ const char *kUsage =
 long parseNumber(const std::string &opt, const char *s) {
     char *e = nullptr;
     double v = std::strtod(s, &e);
-    if (!*s || *e || v < 0) usageError("option " + opt + " needs a non-negative number, got '" + s + "'");
+    // finite, not negative, and within a long (nan, inf and 1e300 would overflow the cast)
+    if (!*s || *e || !std::isfinite(v) || v < 0 || v > 1e15)
+        usageError("option " + opt + " needs a non-negative number up to 10^15, got '" + s + "'");
     return static_cast<long>(v);
 }
 
 double parseFraction(const std::string &opt, const char *s) {
     char *e = nullptr;
     double v = std::strtod(s, &e);
-    if (!*s || *e || v < 0 || v > 1) usageError("option " + opt + " needs a number between 0 and 1, got '" + s + "'");
+    if (!*s || *e || !std::isfinite(v) || v < 0 || v > 1) usageError("option " + opt + " needs a number between 0 and 1, got '" + s + "'");
     return v;
 }
 
@@ -108,7 +111,8 @@ int main(int argc, char **argv) {
             const char *v = value();
             char *e = nullptr;
             lim.timeSeconds = std::strtod(v, &e);
-            if (!*v || *e || lim.timeSeconds < 0) usageError("option --timeLimit needs a number of seconds");
+            if (!*v || *e || !std::isfinite(lim.timeSeconds) || lim.timeSeconds <= 0)
+                usageError("option --timeLimit needs a positive number of seconds (leave it out for no limit)");
         } else if (a == "--memoryLimit") lim.memoryMB = parseNumber(a, value());
         else if (a == "--explicitStateLimit") opt.explicitStateLimit = parseNumber(a, value());
         else if (a == "--noRecycling") gopt.recycling = false;

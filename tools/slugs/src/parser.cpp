@@ -1,5 +1,7 @@
 #include "parser.hpp"
 
+#include <cstdio>
+
 #include <cctype>
 #include <cstdlib>
 #include <fstream>
@@ -31,8 +33,26 @@ bool isNumber(const std::string &s) {
     return true;
 }
 
+// A name as it can be shown in a one-line message: control characters as \xNN.
+std::string printable(const std::string &s) {
+    std::string out;
+    for (char c : s) {
+        unsigned char u = static_cast<unsigned char>(c);
+        if (u < 0x20 || u == 0x7f) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\x%02x", u);
+            out += buf;
+        } else {
+            out += c;
+        }
+    }
+    return out;
+}
+
 bool validName(const std::string &s) {
     if (s.empty() || isNumber(s)) return false;
+    for (char c : s)  // control characters (a NUL byte, a tab, DEL) are no part of a name
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return false;
     if (s.find('\'') != std::string::npos) return false;
     static const std::string reserved = "!&|^$?[]#";
     if (s.size() == 1 && reserved.find(s[0]) != std::string::npos) return false;
@@ -192,13 +212,17 @@ void checkIntegerDeclaration(const std::string &name, int line) {
     if (at == std::string::npos) return;
     std::string rest = name.substr(at + 3);
     size_t dot = rest.find('.');
-    if (dot == std::string::npos) return;
+    if (dot == std::string::npos)
+        fail(line, "malformed integer variable '" + name + "': bit 0 is named NAME@0.MIN.MAX "
+                   "with integer MIN and MAX");
     std::string lo = rest.substr(0, dot), hi = rest.substr(dot + 1);
     auto integer = [](const std::string &x) {
         size_t k = (!x.empty() && x[0] == '-') ? 1 : 0;
         return x.size() > k && x.size() < 18 && isNumber(x.substr(k));
     };
-    if (!integer(lo) || !integer(hi)) return;
+    if (!integer(lo) || !integer(hi))
+        fail(line, "malformed integer variable '" + name + "': bit 0 is named NAME@0.MIN.MAX "
+                   "with integer MIN and MAX");
     if (std::atoll(lo.c_str()) > std::atoll(hi.c_str()))
         fail(line, "integer variable '" + name + "' has minimum " + lo + " above its maximum " + hi);
 }
@@ -250,7 +274,7 @@ Spec parseSlugsin(const std::string &path) {
         if (sec == S_INPUT || sec == S_OUTPUT) {
             if (toks.size() > 1) fail(line, "stray token '" + toks[1] + "' after the variable name");
             const std::string &name = toks[0];
-            if (!validName(name)) fail(line, "invalid variable name '" + name + "'");
+            if (!validName(name)) fail(line, "invalid variable name '" + printable(name) + "'");
             checkIntegerDeclaration(name, line);
             auto it = spec.vars.byName.find(name);
             if (it != spec.vars.byName.end())
