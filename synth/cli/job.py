@@ -197,5 +197,11 @@ def _explain_and_refine(problem, out, summary: dict, sections: list[str]):
         + {"realizable": " (proved by the must game; the job goes on with the refined spec)",
            "unrealizable": " (proved by the may game; counter-play on the fine map: "
                            f"{res.counterplay_path})",
-           "limit": f" (no verdict: {res.refinement.stopped})"}[res.ending])
+           "limit": f" (no verdict: {res.refinement.stopped})"}[res.ending]
+        + (f"; decided by the concrete game: {res.concrete.proof}"  # type: ignore[union-attr]
+           if res.decided_by_concrete else ""))
+    if res.realizable and res.decided_by_concrete:
+        say("[3/6] the concrete game is realizable (its W certified); the job goes on with the "
+            "original spec's abstraction, which does not prove it")
+        return None
     return res.problem if res.realizable else None

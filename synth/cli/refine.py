@@ -56,6 +56,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "then on the exact belief game, docs/refinement.md)")
     p.add_argument("--must-only", action="store_true",
                    help="solve the must game only (no may game: only realizable is proved)")
+    p.add_argument("--no-concrete", action="store_true",
+                   help="at a limit, do not solve the concrete game with the native solver "
+                        "(the last resort, docs/refinement.md)")
 
 
 def default_dest(args: argparse.Namespace, problem) -> Path:
@@ -73,7 +76,8 @@ def run(args: argparse.Namespace) -> int:
     dest = default_dest(args, problem)
     opts = RefineOptions(max_rounds=args.max_rounds, max_locations=args.max_locations,
                          seconds=args.seconds, extra_trees=args.extra_trees,
-                         split_regions=args.split_regions, may=not args.must_only)
+                         split_regions=args.split_regions, may=not args.must_only,
+                         concrete=not args.no_concrete)
     with output_folder(dest, "--out" if args.out else "the output folder") as out:
         res = refine_run(problem, out.path, log=say, options=opts, final_dir=out.dest,
                          check_spec=not args.no_spec_check)
@@ -86,13 +90,16 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(result)
     else:
-        verdict = {"realizable": "realizable (proved)", "unrealizable": "unrealizable (proved)",
+        verdict = {"realizable": "realizable", "unrealizable": "unrealizable",
                    "limit": "no verdict (a limit)"}[result["ending"]]
+        verdict += f" (proved by {result['proved_by']})" if result["ending"] != "limit" else ""
         plural = "s" if result["regions"] != 1 else ""
         print(f"{args.spec}: {verdict} after {result['rounds']} rounds: "
               f"{result['locations']:,} blocks, {result['regions']} region{plural} "
               f"({result['seconds']:.1f} s); stopped: {result['stopped']}")
         print(f"refined spec: {result['spec']}")
+        if result["concrete"]:
+            print(f"the concrete game's spec: {result['concrete']['spec']}")
         if result["counterplay"]:
             print(f"counter-play on the fine map: {result['counterplay']}")
     if not res.spec_agrees:

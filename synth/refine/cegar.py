@@ -73,7 +73,9 @@ class RefineOptions:
     (off: the loop can only prove realizability).  ``fine_after``: after that many undecided
     rounds, when the fine map's game fits the explicit solver, the next round is the fine map
     itself (every block one cell: the must and the may game are both the concrete game, so it
-    decides); None: never."""
+    decides); None: never.  ``concrete``: when the loop ends at a limit,
+    :func:`synth.refine.run.run` solves the concrete game with the native solver instead
+    (:mod:`synth.refine.concrete_game`)."""
 
     max_rounds: int = 60
     max_locations: int | None = None
@@ -83,6 +85,7 @@ class RefineOptions:
     split_regions: bool = False
     may: bool = True
     fine_after: int | None = 10
+    concrete: bool = True
 
 
 @dataclass

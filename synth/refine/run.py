@@ -23,6 +23,7 @@ import numpy as np
 from synth.compile.problem import Problem, build_problem
 from synth.model.grid import atomic_write_bytes
 from synth.refine.cegar import Refinement, RefineOptions, refine
+from synth.refine.concrete_game import ConcreteVerdict
 from synth.refine.pictures import render_blocks, render_counterplay, render_rounds
 from synth.refine.quadtree import Quadtree
 from synth.refine.specfile import refined_spec, write_refined
@@ -65,14 +66,32 @@ class RefineResult:
         return build_problem(spec)
 
     counterplay_path: Path | None = None
+    concrete: ConcreteVerdict | None = None  # the last resort's verdict, after a limit
+
+    @property
+    def decided_by_concrete(self) -> bool:
+        """The loop ended at a limit and the concrete game decided instead."""
+        return self.concrete is not None and self.concrete.ending != "limit"
 
     @property
     def realizable(self) -> bool | None:
+        if self.decided_by_concrete:
+            return self.concrete.realizable  # type: ignore[union-attr]
         return self.refinement.realizable
 
     @property
     def ending(self) -> str:
+        if self.decided_by_concrete:
+            return self.concrete.ending  # type: ignore[union-attr]
         return self.refinement.ending
+
+    @property
+    def proved_by(self) -> str:
+        if self.decided_by_concrete:
+            return self.concrete.proof  # type: ignore[union-attr]
+        return {"realizable": "the must game (the refined spec, read back)",
+                "unrealizable": "the may game, its counter-play on the fine map",
+                "limit": "nothing: a limit"}[self.refinement.ending]
 
     @property
     def spec_agrees(self) -> bool:
@@ -92,8 +111,11 @@ class RefineResult:
         r = self.refinement
         game = r.problem.game
         return {
-            "realizable": r.realizable,
-            "ending": r.ending,
+            "realizable": self.realizable,
+            "ending": self.ending,
+            "proved_by": self.proved_by,
+            "loop_ending": r.ending,
+            "concrete": None if self.concrete is None else self.concrete.to_json(),
             "counterplay": None if self.counterplay_path is None else str(self.counterplay_path),
             "counterplay_validated": None if r.counterplay is None else r.counterplay.validated,
             "may": None if r.may_problem is None else {
@@ -129,6 +151,11 @@ class RefineResult:
         verdict = {"realizable": "realizable (proved by the must game)",
                    "unrealizable": "unrealizable (proved by the may game)",
                    "limit": "no verdict (a limit)"}[r.ending]
+        if self.decided_by_concrete:
+            c = self.concrete
+            verdict = (f"no verdict from the loop ({r.stopped}); the concrete game decides: "
+                       f"{c.ending} ({c.proof}, {c.seconds:.1f} s, "  # type: ignore[union-attr]
+                       f"`{c.spec_path}`)")  # type: ignore[union-attr]
         lines = [
             "## Refinement (CEGAR)", "",
             "Each round solves the must game (a win proves the spec) and the may game (a loss "
@@ -271,6 +298,12 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
                 and spec_check["same_initial_states"]):
             notes.append("the written spec read back differs from the loop's game (verdict, "
                          "initial states or winning region): the refinement is not trusted")
+    concrete = None
+    if ref.ending == "limit" and (options or RefineOptions()).concrete:
+        from synth.refine.concrete_game import solve_concrete
+
+        log(f"  the loop ended at a limit ({ref.stopped}): the concrete game decides")
+        concrete = solve_concrete(problem, ref.fine_speeds, out_dir, final_dir, map_path, log)
     drawn = _pictures(problem, ref, out_dir) if pictures else []
     cp_path = None
     if ref.counterplay is not None:
@@ -291,7 +324,8 @@ def run(problem: Problem, out_dir: Path, log: Callable[[str], None] | None = Non
 
     return RefineResult(ref, _describe(problem), final(files.spec), final(files.blocks),
                         final(files.regions), [final(p) for p in drawn], spec_check, notes,
-                        time.perf_counter() - t_start, files.spec, map_path, final(cp_path))
+                        time.perf_counter() - t_start, files.spec, map_path, final(cp_path),
+                        concrete)
 
 
 def _split_cells(first: np.ndarray, last: np.ndarray) -> np.ndarray:

@@ -233,3 +233,38 @@ def test_the_unit_statement_parses_and_is_given_once():
         assert "given twice" in str(exc)
     else:  # pragma: no cover
         raise AssertionError("two units accepted")
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(6, 10), st.sampled_from([2, 3]),
+       st.sampled_from(["one", "grid 2 x 2"]), st.sampled_from(OBJECTIVES))
+def test_a_loop_at_its_limit_is_decided_by_the_concrete_game(seed, size, unit, partition,
+                                                             objective):
+    """One round and no fine-map step: where the loop stops at its limit, ``run`` solves the
+    concrete game natively (synth/refine/concrete_game.py); its ending equals the explicit
+    concrete game's verdict, a realizable one with its W certified, and ``concrete.surv`` is
+    the user's requirement on the map itself."""
+    from synth.refine.run import run
+    from synth.solve.slugs_backend import NATIVE_BINARY
+
+    if not NATIVE_BINARY.exists():
+        return
+    grid = random_grid(seed, size, size, 0.25)
+    a_path, c_path = specs(grid, unit, 2, 1, partition, objective)
+    problem = load_problem(a_path)
+    truth = concrete_truth(problem, c_path)
+    out = Path(tempfile.mkdtemp(prefix="concrete-"))
+    res = run(problem, out, options=RefineOptions(max_rounds=1, fine_after=None, may=False),
+              pictures=False)
+    if res.refinement.ending != "limit":
+        return  # decided in its one round
+    assert res.concrete is not None
+    assert res.ending in ("realizable", "unrealizable")
+    assert res.realizable == truth
+    if truth:
+        assert res.concrete.certified is True and "certified" in res.proved_by
+    written = load_problem(out / "concrete.surv")
+    assert written.block is None and written.game.n == grid.n_free
+    assert bool(solve_problem(written).realizable) == truth or partition != "one"
+    j = res.to_json()
+    assert j["ending"] == res.ending and j["loop_ending"] == "limit" and j["concrete"]
