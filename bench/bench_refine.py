@@ -81,7 +81,7 @@ else:
     row.update(ending=r["ending"], realizable=r["realizable"], locations=r["locations"],
                rounds=r["rounds"], seconds=r["refine_seconds"],
                stopped=r["stopped"], fine=r["reached_fine_map"],
-               validated=r.get("counterplay_validated"),
+               validated=r.get("counterplay_validated"), proved_by=r.get("proved_by"),
                spec_agrees=r["spec_check"].get("same_verdict"))
 print(json.dumps(row))
 """
@@ -211,11 +211,9 @@ def main(argv: list[str] | None = None) -> int:
         ref = child("refine", specs["b4"], out, args.seconds, args.seconds + 120)
         wall = time.perf_counter() - t0
         ending = ref.get("ending", "n/a")
-        proved = {"realizable": "must game, written spec read back"
-                  + ("" if ref.get("spec_agrees", True) else " (DISAGREES)"),
-                  "unrealizable": "may game, counter-play "
-                  + ("validated" if ref.get("validated") else "NOT validated"),
-                  "limit": "nothing (a limit)"}.get(ending, ref.get("note", "?"))
+        proved = ref.get("proved_by") or ref.get("note", "?")
+        if ending == "realizable" and ref.get("spec_agrees") is False:
+            proved += " (the read-back DISAGREES)"
         same = (None if t.get("realizable") is None or ref.get("realizable") is None
                 else t["realizable"] == ref["realizable"])
         half = (b2.get("realizable") is not True or not ref.get("realizable")

@@ -505,6 +505,11 @@ def refine(problem: Problem, options: RefineOptions | None = None,
         if options.seconds is not None and loop.elapsed > options.seconds:
             log(head + "undecided; out of time")
             return done("limit", f"out of time ({options.seconds:g} s)", r)
+        if _stalled(loop, i, rep) and tree.n < grid.n_free:
+            log(head + f"undecided after {i + 1} rounds, and the fine map's game is over the "
+                "explicit solver's limit: the concrete game decides")
+            return done("limit", f"stalled: {i + 1} undecided rounds, and the fine map's game "
+                        f"is over the explicit solver's limit of {EXPLICIT_LIMIT:,} states", r)
         t2 = time.perf_counter()
         fine_next = _go_fine(loop, i, rep) and tree.n < grid.n_free
         leaves, leaf_regions = split_step(loop, r, i, rep) if not fine_next \
@@ -543,15 +548,30 @@ def refine(problem: Problem, options: RefineOptions | None = None,
     return done("limit", f"{options.max_rounds} rounds", last)
 
 
+def _fine_states(loop: _Loop, rep: RoundReport) -> float:
+    """The fine map's game size, estimated from this round's values per location."""
+    n = loop.problem.grid.n_free
+    values = rep.states / max(rep.locations, 1) - rep.locations + n
+    return n * values
+
+
 def _go_fine(loop: _Loop, i: int, rep: RoundReport) -> bool:
     """After ``fine_after`` undecided rounds, go to the fine map when its game fits the explicit
-    solver (estimated from this round's values per location)."""
+    solver."""
     after = loop.options.fine_after
     if after is None or i + 1 < after:
         return False
     n = loop.problem.grid.n_free
-    values = rep.states / max(rep.locations, 1) - rep.locations + n
-    return n * values <= EXPLICIT_LIMIT and n <= (loop.options.max_locations or n)
+    return _fine_states(loop, rep) <= EXPLICIT_LIMIT and n <= (loop.options.max_locations or n)
+
+
+def _stalled(loop: _Loop, i: int, rep: RoundReport) -> bool:
+    """After ``fine_after`` undecided rounds with the fine map over the explicit solver's limit,
+    the loop stops so that the concrete game decides (``concrete``: the native solver,
+    :mod:`synth.refine.concrete_game`)."""
+    after = loop.options.fine_after
+    return (loop.options.concrete and after is not None and i + 1 >= after
+            and _fine_states(loop, rep) > EXPLICIT_LIMIT)
 
 
 def _secs(rep: RoundReport) -> float:
