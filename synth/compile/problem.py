@@ -152,6 +152,31 @@ class _Resolver:
         else:
             for i, m in enumerate(arena.members):
                 self.loc_of_cell[m] = i
+        self._region_masks: dict[str, np.ndarray] = {}
+
+    def _resolve_regions(self, cs: CellSet) -> None:
+        """The masks of every region ``cs`` refers to, directly or through other regions,
+        computed in dependency order without recursion (a chain of thousands of regions is
+        fine; cycles were refused by the parser)."""
+        todo = [t.name for t in cs.terms if isinstance(t, RegionRef)
+                and t.name not in self._region_masks]
+        order: list[str] = []
+        state: dict[str, int] = {}  # 1: its references pushed, 2: placed in order
+        while todo:
+            name = todo.pop()
+            if state.get(name) == 2 or name in self._region_masks:
+                continue
+            if state.get(name) == 1:
+                state[name] = 2
+                order.append(name)
+                continue
+            state[name] = 1
+            todo.append(name)
+            todo.extend(t.name for t in self.spec.regions[name].terms
+                        if isinstance(t, RegionRef) and t.name not in self._region_masks
+                        and state.get(t.name) != 2)
+        for name in order:
+            self._region_masks[name] = self.cell_mask(self.spec.regions[name])
 
     def _check_map_cell(self, c: Cell, must_be_free: bool = True) -> None:
         h, w = self.grid.shape
@@ -215,7 +240,9 @@ class _Resolver:
             elif isinstance(term, Anywhere):
                 out |= free
             elif isinstance(term, RegionRef):
-                out |= self.cell_mask(self.spec.regions[term.name])
+                if term.name not in self._region_masks:
+                    self._resolve_regions(cs)
+                out |= self._region_masks[term.name]
             else:  # pragma: no cover
                 raise AssertionError(term)
         return out & free

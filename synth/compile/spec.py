@@ -678,22 +678,29 @@ def _short(value: object) -> str:
 def _check_region_cycles(src: SourceText, regions: dict[str, CellSet]) -> None:
     """Regions may refer to regions defined anywhere in the spec, but not to themselves."""
     state: dict[str, int] = {}  # 1: on the current path, 2: done
-
-    def visit(name: str, path: list[str]) -> None:
-        state[name] = 1
-        for term in regions[name].terms:
-            if isinstance(term, RegionRef):
-                if state.get(term.name) == 1:
-                    cycle = " -> ".join(path[path.index(term.name):] + [term.name])
-                    raise src.error(f"regions refer to each other in a cycle: {cycle}",
-                                    term.pos)
-                if state.get(term.name) is None:
-                    visit(term.name, path + [term.name])
-        state[name] = 2
-
-    for name in regions:
-        if name not in state:
-            visit(name, [name])
+    for root in regions:  # depth first with an explicit stack: any chain length is fine
+        if root in state:
+            continue
+        path: list[str] = [root]
+        state[root] = 1
+        stack = [iter([t for t in regions[root].terms if isinstance(t, RegionRef)])]
+        while stack:
+            term = next(stack[-1], None)
+            if term is None:
+                stack.pop()
+                state[path.pop()] = 2
+                continue
+            if state.get(term.name) == 1:
+                cycle = path[path.index(term.name):] + [term.name]
+                size = "" if len(cycle) <= 12 else f" of {len(cycle) - 1} regions"
+                shown = cycle if len(cycle) <= 12 else cycle[:5] + ["..."] + cycle[-5:]
+                raise src.error(f"regions refer to each other in a cycle{size}: "
+                                f"{' -> '.join(shown)}", term.pos)
+            if state.get(term.name) is None:
+                state[term.name] = 1
+                path.append(term.name)
+                stack.append(iter([t for t in regions[term.name].terms
+                                   if isinstance(t, RegionRef)]))
 
 
 def _build(src: SourceText, tree: Tree) -> Spec:

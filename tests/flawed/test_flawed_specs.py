@@ -102,3 +102,24 @@ def test_classic_mac_line_ends_are_line_ends(tmp_path) -> None:
         spec.write_bytes(end.join(lines).encode() + end.encode())
         assert main(["compile", str(spec), "-o", str(tmp_path / f"out{len(end)}{ord(end[0])}")]
                     ) == 0
+
+
+def test_long_region_chains_and_cycles_are_no_recursion(tmp_path, capsys) -> None:
+    """A chain of 1,000 regions solves; a cycle of 3,001 is one positioned error (both used
+    to raise RecursionError)."""
+    from support import MAPS
+
+    head = [f'map "{(MAPS / "tiny_room.txt").as_posix()}"', "agent speed 1 start (0, 0)",
+            "target speed 1 start (0, 1)", "always belief <= 1"]
+    chain = head + ["region r0 = rect (0, 0) to (1, 1)"] + [
+        f"region r{i} = r{i - 1}" for i in range(1, 1000)] + ["always eventually agent in r999"]
+    spec = tmp_path / "chain.surv"
+    spec.write_text("\n".join(chain) + "\n")
+    assert main(["compile", str(spec), "-o", str(tmp_path / "out")]) == 0
+    cycle = head + [f"region c{i} = c{(i + 1) % 3001}" for i in range(3001)] + [
+        "always eventually agent in c0"]
+    spec = tmp_path / "cycle.surv"
+    spec.write_text("\n".join(cycle) + "\n")
+    assert main(["compile", str(spec), "-o", str(tmp_path / "out2")]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "in a cycle of 3001 regions" in err
