@@ -20,10 +20,20 @@ from synth.errors import SynthError
 LOG_NAME = "results.jsonl"
 
 
+#: the keys every record has, with their types (a record without them is not a result)
+RECORD_KEYS = {"point": str, "status": str}
+
+
 def read_records(path: Path) -> Iterator[dict]:
-    """Every complete record of the log (a cut last line is skipped)."""
+    """Every complete, well-formed record of the log (a cut last line is skipped, and so is a
+    line that is not a JSON object with a string ``point`` and ``status``)."""
     if not path.exists():
         return
+    from synth.inputs import input_problem
+
+    why = input_problem(path)
+    if why is not None:
+        raise SynthError(f"the sweep's result log cannot be read: {why}", file=str(path))
     with open(path, "rb") as fh:
         for raw in fh:
             if not raw.endswith(b"\n"):
@@ -32,7 +42,8 @@ def read_records(path: Path) -> Iterator[dict]:
                 rec = json.loads(raw)
             except ValueError:
                 continue
-            if isinstance(rec, dict) and "point" in rec:
+            if isinstance(rec, dict) and all(isinstance(rec.get(k), t)
+                                             for k, t in RECORD_KEYS.items()):
                 yield rec
 
 
@@ -61,7 +72,12 @@ class ResultLog:
         except OSError:
             self._lock.close()
             raise SynthError(f"--out {folder}: another sweep is writing this folder") from None
-        self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        except OSError as exc:  # a folder named results.jsonl, a read-only file ...
+            self._lock.close()
+            raise SynthError(f"--out {folder}: cannot write the result log {LOG_NAME}: "
+                             f"{exc.strerror or exc}") from None
         self._cut_tail()
 
     def _cut_tail(self) -> None:

@@ -126,3 +126,20 @@ def test_a_solver_binary_that_never_answers_is_stopped(tmp_path) -> None:
                        text=True, timeout=LIMIT, env=env)
     assert r.returncode == 2 and "gave no answer within 1 s" in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_result_log_that_is_a_folder_or_holds_foreign_records(tmp_path) -> None:
+    """``results.jsonl`` as a folder is one line, exit 2; records without a string ``point``
+    and ``status`` (or not objects) are skipped when the log is read, not a KeyError."""
+    from synth.sweep.results import read_records
+
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'specs = ["{(SPECS / "tiny_room.surv").as_posix()}"]\n')
+    out = tmp_path / "out"
+    (out / "results.jsonl").mkdir(parents=True)
+    r = synth("sweep", str(sweep), "--out", str(out), cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "result log" in r.stderr
+    log = tmp_path / "log.jsonl"
+    log.write_text('{"point": "a"}\n{"status": "done"}\n[1, 2]\n{"point": 3, "status": "x"}\n'
+                   '{"point": "b", "status": "done"}\n')
+    assert [rec["point"] for rec in read_records(log)] == ["b"]
