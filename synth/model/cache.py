@@ -83,7 +83,9 @@ def cached_arena(grid: GridMap, build: Callable[[], Arena], *parts: object, name
         try:
             with np.load(path, allow_pickle=False) as f:
                 d = {k: f[k] for k in f.files}
-            return Arena.from_arrays(d, name=name)
+            arena = Arena.from_arrays(d, name=name)
+            if fits(arena, grid):
+                return arena
         except Exception:  # noqa: BLE001 - any damaged entry (truncated zip, bad arrays) is rebuilt
             pass
     arena = build()
@@ -94,6 +96,26 @@ def cached_arena(grid: GridMap, build: Callable[[], Arena], *parts: object, name
     except OSError:
         pass  # a read-only cache is not an error
     return _named(arena, name)
+
+
+def fits(arena: Arena, grid: GridMap) -> bool:
+    """Whether an arena read from the cache belongs to ``grid``: a concrete arena's locations
+    are exactly the map's free cells, an abstraction's blocks partition them.  An entry that
+    loads but was built for another map (a file copied or renamed into the cache) is rebuilt
+    instead of failing later with an index out of range."""
+    free = grid.free
+    if arena.members is None:
+        coords = np.asarray(arena.coords)
+        if tuple(arena.shape) != free.shape or len(coords) != grid.n_free:
+            return False
+        inside = ((coords >= 0) & (coords < np.array(free.shape))).all()
+        return bool(inside and free[coords[:, 0], coords[:, 1]].all())
+    if arena.fine_shape is not None and tuple(arena.fine_shape) != free.shape:
+        return False
+    cells = np.concatenate([np.asarray(m) for m in arena.members]) if arena.members else \
+        np.zeros(0, dtype=np.int64)
+    return bool(len(cells) == grid.n_free and (cells >= 0).all() and (cells < free.size).all()
+                and free.ravel()[cells].all() and len(np.unique(cells)) == len(cells))
 
 
 def _named(arena: Arena, name: str) -> Arena:

@@ -194,6 +194,14 @@ def test_arena_cache_round_trip(tmp_path, monkeypatch):
         before = len(calls)
         cached_arena(grid, build, "block", 2, 1, 1, name=name)
         assert len(calls) == before + 1  # a damaged entry is rebuilt
+    # an entry that loads but was built for another map (copied under this key) is rebuilt
+    other = random_grid(10, 8, 8)
+    cached_arena(other, lambda: block_arena(other, 2, 1, 1), "block", 2, 1, 1, name="o")
+    foreign = [e for e in tmp_path.glob("arena-*.npz") if e != entry][0]
+    entry.write_bytes(foreign.read_bytes())
+    before = len(calls)
+    got = cached_arena(grid, build, "block", 2, 1, 1, name=name)
+    assert len(calls) == before + 1 and sum(len(m) for m in got.members) == grid.n_free
     monkeypatch.setenv("SYNTH_CACHE", "off")
     before = len(calls)
     cached_arena(grid, build, "block", 2, 1, 1, name=name)
