@@ -34,6 +34,9 @@ def objective_text(problem) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    if not args.host.strip():  # checked before any work: '' would bind every interface
+        raise SynthError("--host: an empty address; give 127.0.0.1 (this machine) or an "
+                         "interface's address (0.0.0.0 or :: for every interface)")
     from synth.cli.simulate import make_controller
     from synth.plan.planner import vantage_cells
     from synth.plan.views import ViewTable
@@ -68,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
                          ) from None
     print(f"synth play: {server.url}  (Ctrl-C stops)", flush=True)
     if args.host not in ("127.0.0.1", "localhost", "::1"):
-        say(f"note: listening on {args.host}: other machines can reach this page")
+        every = " (every interface)" if args.host in ("0.0.0.0", "::") else ""
+        say(f"note: listening on {args.host}{every}: other machines can reach this page")
     try:
         server.serve_forever()
     except KeyboardInterrupt:

@@ -53,6 +53,8 @@ def parse_message(body: bytes, allowed: set[str]) -> dict:
         msg = json.loads(body.decode("utf-8")) if body.strip() else {}
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise BadMessage(f"the message is not JSON: {exc}") from None
+    except RecursionError:  # a deeply nested array: json recurses per level
+        raise BadMessage("the message is nested too deeply") from None
     if not isinstance(msg, dict):
         raise BadMessage("the message must be a JSON object")
     unknown = sorted(set(msg) - allowed)
@@ -91,7 +93,11 @@ def make_handler(session: PlaySession, files: dict[str, tuple[bytes, str]]):
                 raise BadMessage("Content-Length is not a number") from None
             if n < 0 or n > MAX_BODY:
                 raise BadMessage(f"the message is over {MAX_BODY} bytes")
-            return self.rfile.read(n)
+            body = self.rfile.read(n)
+            if len(body) < n:  # the client closed before sending the whole body
+                raise BadMessage(f"the message was cut: {len(body)} of the {n} bytes its "
+                                 "Content-Length announces")
+            return body
 
         def do_GET(self) -> None:  # noqa: N802 - the stdlib's name
             path = self.path.split("?", 1)[0]
@@ -136,8 +142,30 @@ def make_handler(session: PlaySession, files: dict[str, tuple[bytes, str]]):
                 self._json(HTTPStatus.INTERNAL_SERVER_ERROR,
                            {"error": f"internal error: {type(exc).__name__}: {exc}"})
 
+        def do_HEAD(self) -> None:  # noqa: N802 - the stdlib's name
+            """GET's status and headers without the body."""
+            path = self.path.split("?", 1)[0]
+            if path in files:
+                status, body, kind = HTTPStatus.OK, files[path][0], files[path][1]
+            elif path in ("/api/state", "/api/map"):
+                status, kind = HTTPStatus.OK, "application/json"
+                body = json.dumps(session.state() if path == "/api/state"
+                                  else session.map_info()).encode()
+            else:
+                status, body, kind = HTTPStatus.NOT_FOUND, b"", "application/json"
+            self.send_response(status)
+            self.send_header("Content-Type", kind)
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+
         def do_PUT(self) -> None:  # noqa: N802
-            self._json(HTTPStatus.METHOD_NOT_ALLOWED, {"error": "GET or POST only"})
+            self.send_response(HTTPStatus.METHOD_NOT_ALLOWED)
+            body = json.dumps({"error": "GET, HEAD or POST only"}).encode()
+            self.send_header("Allow", "GET, HEAD, POST")
+            self.send_header("Content-Type", "application/json")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
 
         do_DELETE = do_PATCH = do_PUT  # noqa: N815
 
@@ -151,7 +179,11 @@ class PlayServer(ThreadingHTTPServer):
     allow_reuse_address = True
 
     def __init__(self, session: PlaySession, host: str = "127.0.0.1", port: int = 0) -> None:
+        import socket
+
         self.session = session
+        if ":" in host:  # an IPv6 address (::1, ::)
+            self.address_family = socket.AF_INET6
         super().__init__((host, port), make_handler(session, static_files()))
 
     @property

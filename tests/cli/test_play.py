@@ -187,3 +187,46 @@ def test_play_command_rejects_bad_input(tmp_path, capsys):
         taken.listen(1)
         code, err = play(str(SPEC), "--port", str(taken.getsockname()[1]))
     assert code == 2 and "cannot listen" in err and len(err.strip().splitlines()) == 1
+
+
+def test_cut_bodies_deep_json_and_head(server, session):
+    """A body shorter than its Content-Length (the client closed) is refused, not played as
+    a move; a 2,000-deep JSON array is a 400, not a 500; HEAD answers like GET without a
+    body; PUT says which methods there are."""
+    host, port = server.server_address[:2]
+    step = session.state()["step"]
+    s = socket.create_connection((host, port), timeout=5)
+    s.sendall(b'POST /api/move HTTP/1.1\r\nContent-Length: 100\r\n\r\n{"move": "stay"}')
+    s.shutdown(socket.SHUT_WR)
+    reply = s.recv(4096)
+    s.close()
+    assert b" 400 " in reply.split(b"\r\n", 1)[0] and b"cut" in reply
+    assert session.state()["step"] == step  # nothing was played
+    status, reply = post(server, "/api/move", b"[" * 2000 + b"]" * 2000)
+    assert status == 400 and "nested" in reply["error"]
+    status, kind, data = request(server, "HEAD", "/api/state")
+    assert status == 200 and kind == "application/json" and data == b""
+    status, _, _ = request(server, "HEAD", "/nope")
+    assert status == 404
+    conn = http.client.HTTPConnection(host, port, timeout=10)
+    conn.request("PUT", "/api/state")
+    res = conn.getresponse()
+    res.read()
+    assert res.status == 405 and res.getheader("Allow") == "GET, HEAD, POST"
+    conn.close()
+
+
+def test_ipv6_and_an_empty_host(session, tmp_path, capsys):
+    """``--host ::1`` binds IPv6 (where the machine has it); ``--host ''`` is refused before
+    anything is built."""
+    from synth.cli import main
+
+    try:
+        srv = PlayServer(session, "::1", 0)
+    except OSError:
+        pytest.skip("no IPv6 loopback on this machine")
+    assert srv.url.startswith("http://[::1]:")
+    srv.server_close()
+    assert main(["play", str(SPEC), "--host", ""]) == 2
+    err = capsys.readouterr().err
+    assert "--host: an empty address" in err and "building the game" not in err
