@@ -158,8 +158,10 @@ class OutputFolder:
                     raise self._fail(f"cannot create {q}: {exc.strerror or exc}") from None
                 self.created.append(q)
         try:
-            tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name or 'out'}.", suffix=".partial",
-                                        dir=parent))
+            # the temporary name stays within the 255 bytes of a file name whatever the
+            # destination's length (a 250-character folder name is a valid destination)
+            short = (dest.name or "out").encode()[:120].decode("utf-8", "ignore") or "out"
+            tmp = Path(tempfile.mkdtemp(prefix=f".{short}.", suffix=".partial", dir=parent))
         except OSError as exc:
             self.rollback()
             raise self._fail(f"cannot write here: {exc.strerror or exc}") from None

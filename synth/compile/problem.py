@@ -402,18 +402,25 @@ def effective_speeds(problem: Problem) -> tuple[int, int]:
 def _load_grid(spec: Spec) -> GridMap:
     """The spec's map.  A map given on the command line (``--map``, no position in the spec)
     is reported as the map file's own error, not at the spec's ``map`` line."""
+    from synth.inputs import input_problem
+
     pos = spec.map_path.pos
     map_path = spec.base_dir / str(spec.map_path.value)
+    why = input_problem(map_path)  # a stat that never raises (a name too long, no access)
     if pos is None:
-        if not map_path.exists():
+        if why == "not found":
             raise MapError("map file not found (given with --map)", file=str(map_path))
-        if map_path.is_dir():
+        if why is not None and "folder" in why:
             raise MapError("the map path is a folder (given with --map)", file=str(map_path))
+        if why is not None and why.startswith("cannot read"):
+            raise MapError(f"the map (given with --map): {why}", file=str(map_path))
         return load_map(map_path)
-    if not map_path.exists():
+    if why == "not found":
         raise spec.error(f"map file not found: {map_path}", pos)
-    if map_path.is_dir():
+    if why is not None and "folder" in why:
         raise spec.error(f"map path is a folder: {map_path}", pos)
+    if why is not None and why.startswith("cannot read"):
+        raise spec.error(f"map {map_path}: {why}", pos)
     return load_map(map_path)
 
 

@@ -143,3 +143,17 @@ def test_a_result_log_that_is_a_folder_or_holds_foreign_records(tmp_path) -> Non
     log.write_text('{"point": "a"}\n{"status": "done"}\n[1, 2]\n{"point": 3, "status": "x"}\n'
                    '{"point": "b", "status": "done"}\n')
     assert [rec["point"] for rec in read_records(log)] == ["b"]
+
+
+def test_long_names(tmp_path) -> None:
+    """A 250-character output folder is a valid destination (its temporary name is kept under
+    255 bytes); a 300-character map name is the map's error, not a traceback or -o's."""
+    spec = _spec(tmp_path)
+    out = tmp_path / ("a" * 250)
+    r = synth("compile", str(spec), "-o", str(out), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (out / "tiny_room.slugsin").exists() or list(out.glob("*.slugsin"))
+    long_map = tmp_path / ("m" * 300 + ".txt")
+    r = synth("reach", str(spec), "--map", str(long_map), cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "too long" in r.stderr
+    assert r.stderr.startswith(str(long_map)) and "-o" not in r.stderr.split(":")[0]
