@@ -156,4 +156,4 @@ def test_long_names(tmp_path) -> None:
     long_map = tmp_path / ("m" * 300 + ".txt")
     r = synth("reach", str(spec), "--map", str(long_map), cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr and "too long" in r.stderr
-    assert r.stderr.startswith(str(long_map)) and "-o" not in r.stderr.split(":")[0]
+    assert r.stderr.startswith(str(long_map)) and "the map" in r.stderr
