@@ -103,3 +103,14 @@ def test_outputs_replace_the_old_file_whole_and_leave_no_temporary(slugs, spec,
     assert oct(strat.stat().st_mode & 0o777) == oct(0o640)
     assert w.read_text().startswith(".ver DDDMP-2.0")
     assert not [f for f in os.listdir(tmp_path) if f.startswith(".slugs-out")]
+
+
+def test_many_trivial_trans_lines_are_one_pass(slugs, tmp_path) -> None:
+    """200,000 TRANS lines that are TRUE or repeat one another: dropped before the cluster
+    schedule (which is quadratic in the lines), so the solver answers; the time limit is a
+    hang guard, not a benchmark (bench/: 0.9 s on the 2-core machine)."""
+    f = tmp_path / "many.slugsin"
+    f.write_text("[INPUT]\na\n[OUTPUT]\nb\n[SYS_TRANS]\n" + "| b' ! b'\n" * 100_000
+                 + "| b' a\n" * 100_000 + "[SYS_LIVENESS]\nb\n")
+    p = _run(slugs, "--json", str(f))
+    assert p.returncode == 0 and "realizable" in p.stderr, p.stderr

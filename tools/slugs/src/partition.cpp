@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <unordered_map>
+#include <unordered_set>
 
 namespace {
 
@@ -17,6 +18,9 @@ std::vector<int> supportVars(const BF &f) {
     std::free(vars);
     return out;
 }
+
+// Conjuncts up to which the greedy schedule runs (it costs conjuncts^2 x support).
+constexpr size_t kGreedyLimit = 4096;
 
 // The greedy schedule: indices of `conjuncts` in application order.  `sup[i]` is the support
 // of conjunct i, `isQ` marks the quantified variables, `present` the variables the operand
@@ -74,8 +78,17 @@ PartitionedRelation::PartitionedRelation(const std::vector<BF> &conjuncts,
         if (v >= static_cast<int>(isQ.size())) isQ.resize(v + 1, false);
         isQ[v] = true;
     }
+    // Conjuncts that are TRUE, or the same BDD as an earlier one, change nothing: they are
+    // left out before the schedule (200,000 trivial TRANS lines are one pass, not a greedy
+    // schedule quadratic in the lines).
+    std::vector<size_t> keep;
+    {
+        std::unordered_set<BDD> seen;
+        for (size_t i = 0; i < conjuncts.size(); ++i)
+            if (!conjuncts[i].isTrue() && seen.insert(conjuncts[i].raw()).second) keep.push_back(i);
+    }
     std::vector<std::vector<int>> sup;
-    for (const auto &c : conjuncts) sup.push_back(supportVars(c));
+    for (size_t i : keep) sup.push_back(supportVars(conjuncts[i]));
     std::unordered_map<int, size_t> uses;  // variable of Q -> conjuncts mentioning it
     for (const auto &vs : sup)
         for (int v : vs)
@@ -85,8 +98,15 @@ PartitionedRelation::PartitionedRelation(const std::vector<BF> &conjuncts,
     if (shared_ > 0 && sharedNodes > 0) budget_ = sharedNodes;
     std::vector<BF> parts;
     std::vector<std::vector<int>> partLabels;
-    for (size_t i : schedule(sup, isQ, present)) {
-        if (conjuncts[i].isTrue()) continue;
+    std::vector<size_t> order;
+    if (keep.size() <= kGreedyLimit) {
+        order = schedule(sup, isQ, present);
+    } else {  // the greedy schedule is quadratic in the conjuncts: the file's order beyond this
+        order.resize(keep.size());
+        for (size_t j = 0; j < keep.size(); ++j) order[j] = j;
+    }
+    for (size_t j : order) {
+        size_t i = keep[j];
         parts.push_back(conjuncts[i]);
         partLabels.push_back({i < labels.size() ? labels[i] : static_cast<int>(i)});
     }
