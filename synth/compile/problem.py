@@ -532,6 +532,8 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
             raise spec.error(f"the goal region contains no {what}: the goal could never hold",
                              g.cells.pos)
         goals.append(AgentGoal(g.cells.text, mask, g.pos))
+    for cs in spec.regions.values():  # every region is checked, used or not
+        res.cell_mask(cs)
     if regions is None:
         regions = _regions(spec, grid, arena, res)
     if units is None:
