@@ -106,15 +106,19 @@ def bad_states(g: GameBDDs, target_next: cudd.Function, within: cudd.Function
                ) -> cudd.Function:
     """The states of ``within`` outside cpre(T), for ``target_next`` = T' (over primed
     variables): those with an environment move that no system answer keeps in T."""
-    bdd = g.bdd
-    answer = target_next
-    for f in g.sys_trans:
-        answer &= f
-    survives = bdd.exist([y + "'" for y in g.outputs], answer)
-    spoiler = within & ~survives
-    for f in g.env_trans:
-        spoiler &= f
-    return bdd.exist([x + "'" for x in g.inputs], spoiler)
+    survives = _and_exist(g, [target_next, *g.sys_trans], [y + "'" for y in g.outputs])
+    return _and_exist(g, [within & ~survives, *g.env_trans], [x + "'" for x in g.inputs])
+
+
+def _and_exist(g: GameBDDs, factors: list[cudd.Function], names: list[str]) -> cudd.Function:
+    """exists names. (the conjunction of ``factors``), the last conjunction fused with the
+    quantification (CUDD's relational product: the whole conjunction is never built)."""
+    acc = factors[0]
+    for f in factors[1:-1]:
+        acc &= f
+    if len(factors) == 1:
+        return g.bdd.exist(names, acc)
+    return cudd.and_exists(acc, factors[-1], names)
 
 
 def _pick(g: GameBDDs, u: cudd.Function, names: list[str]) -> dict:

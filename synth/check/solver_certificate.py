@@ -2,9 +2,10 @@
 
 Backend agreement compares the native W with the explicit solver's state by state, which needs
 the explicit solver (at most :data:`synth.check.agreement.EXPLICIT_LIMIT` states).  This claim
-needs only the native W itself: the game's relations are built again from the IR in the
-solver's own BDD manager (:func:`synth.compile.relations.factors`, the compiler's factors), and
-W & S (the solver's W on the IR's states, :mod:`synth.solve.backends`) is checked as a
+needs only the native W itself: the game's relations are built again from the IR in a fresh
+BDD manager in the compiler's variable order (:func:`synth.compile.relations.factors`, the
+compiler's factors), the solver's W copied into it, and W & S (the solver's W on the IR's states,
+:mod:`synth.solve.backends`) is checked as a
 certificate (:mod:`synth.check.certificate`): inductive, with goal layers where the objective
 has goals, and, when the solver says realizable, the initial condition.
 
@@ -45,9 +46,13 @@ def native_certificate_claim(problem, result) -> ClaimResult:
 
     t0 = time.perf_counter()
     region = result.region
-    rel = Relations(problem, Encoding.of(problem), region.bdd)
+    # a fresh manager in the compiler's variable order (each bit beside its primed copy): the
+    # solver's manager holds W in the order of its file, where the primed bits the relations
+    # need would come last, far from their unprimed ones (a 3.5 x 10^6-state game's one CPre:
+    # 220 s there, a second here)
+    rel = Relations(problem, Encoding.of(problem))
     g = game_bdds(rel, factors(problem, rel))
-    W = region.f
+    W = region.bdd.copy(region.f, rel.bdd)
     layers = [goal_layers(g, W, goal) for goal in g.sys_live]
     realizable = bool(result.info["realizable"])
     chk = check_certificate(g, Certificate(W, layers=layers),
