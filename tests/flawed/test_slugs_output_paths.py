@@ -114,3 +114,13 @@ def test_many_trivial_trans_lines_are_one_pass(slugs, tmp_path) -> None:
                  + "| b' a\n" * 100_000 + "[SYS_LIVENESS]\nb\n")
     p = _run(slugs, "--json", str(f))
     assert p.returncode == 0 and "realizable" in p.stderr, p.stderr
+
+
+def test_a_hundred_thousand_declared_inputs(slugs, tmp_path) -> None:
+    """100,000 input bits: the reordering blocks are inserted last pair first (ascending
+    insertions walk BuDDy's sorted block list each time: minutes); a hang guard, no timing."""
+    f = tmp_path / "inputs.slugsin"
+    f.write_text("[INPUT]\n" + "".join(f"x{i}\n" for i in range(100_000))
+                 + "[OUTPUT]\nb\n[SYS_TRANS]\nb'\n")
+    p = _run(slugs, str(f))
+    assert p.returncode == 0 and "realizable" in p.stderr, p.stderr

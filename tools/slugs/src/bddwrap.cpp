@@ -193,7 +193,10 @@ void bddStart(int numVars, const BddSettings &s) {
 extern "C" void bdd_checkreorder(void);  // exported by libbdd, not declared in bdd.h
 
 void bddEnablePairReordering(int numPairs, long firstLive) {
-    for (int k = 0; k < numPairs; ++k) bdd_intaddvarblock(2 * k, 2 * k + 1, BDD_REORDER_FIXED);
+    // Last pair first: BuDDy keeps the blocks in a sorted list and walks it from the head on
+    // each insertion, so ascending insertions cost pairs^2 (100,000 inputs: minutes), while
+    // each descending one goes in at the head.
+    for (int k = numPairs - 1; k >= 0; --k) bdd_intaddvarblock(2 * k, 2 * k + 1, BDD_REORDER_FIXED);
     g_blocks = numPairs > 0 ? numPairs : 1;
     if (firstLive > 0) {
         // BuDDy's own first threshold is the initial table size; one reordering of the
