@@ -262,10 +262,11 @@ def add_spec_args(p: argparse.ArgumentParser) -> None:
 def load(args: argparse.Namespace):
     """The problem of ``args.spec``, on ``args.map`` when given (a map from the command line has
     no position in the spec: its errors name the map file)."""
-    from synth.compile.problem import build_problem
     from synth.compile.spec import Value, load_spec
 
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec)  # parsed before the model and the compiler are imported
+    from synth.compile.problem import build_problem
+
     if getattr(args, "map", None):
         path = Path(args.map).resolve()
         spec = dataclasses.replace(spec, map_path=Value(str(path), None))  # type: ignore

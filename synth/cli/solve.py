@@ -63,16 +63,20 @@ def solve_summary(problem, backend: str, slugs_path: str | None = None,
 def run(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
 
-    from synth.compile import load_problem
+    from synth.compile.spec import load_spec
+
+    t0 = time.perf_counter()
+    spec = load_spec(args.spec)  # a bad spec fails before the solvers and the compiler load
+    from synth.compile.problem import build_problem
     from synth.errors import SolverError
     from synth.model.grid import atomic_write_bytes
     from synth.solve.backends import default_backend
 
-    t0 = time.perf_counter()
     backend = args.backend or ("native" if args.slugs else default_backend())
     check_solver_binary(backend, args.slugs)
     with output_folder(args.out, "-o") if args.out else nullcontext() as out:
-        problem = load_problem(args.spec)
+
+        problem = build_problem(spec)
         build_seconds = time.perf_counter() - t0
         try:
             out_dir = out.path if out is not None else None

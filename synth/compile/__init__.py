@@ -9,9 +9,28 @@
 * :mod:`synth.compile.compiler` -- everything together, written atomically.
 """
 
-from synth.compile.compiler import Compiled, compile_problem
-from synth.compile.problem import Problem, build_problem, load_problem
-from synth.compile.spec import Spec, load_spec, parse_spec
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+# The names are loaded on first use (PEP 562), so that importing the spec parser
+# (``synth.compile.spec``) does not load the compiler, dd and the arena code: a bad spec is
+# reported before any of them is imported.
+_WHERE = {"Compiled": "compiler", "compile_problem": "compiler", "Problem": "problem",
+          "build_problem": "problem", "load_problem": "problem", "Spec": "spec",
+          "load_spec": "spec", "parse_spec": "spec"}
+
+if TYPE_CHECKING:  # pragma: no cover
+    from synth.compile.compiler import Compiled, compile_problem
+    from synth.compile.problem import Problem, build_problem, load_problem
+    from synth.compile.spec import Spec, load_spec, parse_spec
 
 __all__ = ["Compiled", "Problem", "Spec", "build_problem", "compile_problem", "load_problem",
            "load_spec", "parse_spec"]
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"synth.compile.{_WHERE[name]}"), name)
+    raise AttributeError(f"module 'synth.compile' has no attribute {name!r}")
