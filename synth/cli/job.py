@@ -193,13 +193,16 @@ def _explain_and_refine(problem, out, summary: dict, sections: list[str]):
         return None
     summary["refinement"] = res.to_json()
     sections.append(res.markdown())
-    say(f"[3/6] refinement ending: {res.ending}"
-        + {"realizable": " (proved by the must game; the job goes on with the refined spec)",
-           "unrealizable": " (proved by the may game; counter-play on the fine map: "
-                           f"{res.counterplay_path})",
-           "limit": f" (no verdict: {res.refinement.stopped})"}[res.ending]
-        + (f"; decided by the concrete game: {res.concrete.proof}"  # type: ignore[union-attr]
-           if res.decided_by_concrete else ""))
+    if res.decided_by_concrete:
+        say(f"[3/6] refinement ending: {res.ending} (the loop stopped: "
+            f"{res.refinement.stopped}; decided by the concrete game: {res.proved_by})")
+    else:
+        say(f"[3/6] refinement ending: {res.ending}"
+            + {"realizable": " (proved by the must game; the job goes on with the refined "
+                             "spec)",
+               "unrealizable": " (proved by the may game; counter-play on the fine map: "
+                               f"{res.counterplay_path})",
+               "limit": f" (no verdict: {res.refinement.stopped})"}[res.ending])
     if res.realizable and res.decided_by_concrete:
         say("[3/6] the concrete game is realizable (its W certified); the job goes on with the "
             "original spec's abstraction, which does not prove it")
