@@ -1,5 +1,5 @@
 """``report.md`` of the main job: one table of the stages, then every checked claim and how it was
-checked (exhaustive, sampled or not checked), so the report claims only what ran."""
+checked (certified, exhaustive, sampled or not checked), so the report claims only what ran."""
 
 from __future__ import annotations
 
@@ -13,12 +13,12 @@ def check_cell(c: dict) -> str:
     claims = c.get("claims", [])
     n = len(claims)
     if c["sound"] is True:
-        return f"sound: all {n} claims checked exhaustively and held"
+        return f"sound: all {n} claims proved (certified or exhaustive) and held"
     if c["sound"] is False:
         return f"**UNSOUND**: {c['violations']} violations (counter-plays in check.json)"
     sampled = sum(x["status"] == "sampled" for x in claims)
     unchecked = sum(x["status"] == "not checked" for x in claims)
-    return (f"unchecked: {n - sampled - unchecked} of {n} claims exhaustive, {sampled} sampled, "
+    return (f"unchecked: {n - sampled - unchecked} of {n} claims proved (certified or exhaustive), {sampled} sampled, "
             f"{unchecked} not checked; no violation found, not a proof")
 
 
