@@ -18,8 +18,9 @@ def check_cell(c: dict) -> str:
         return f"**UNSOUND**: {c['violations']} violations (counter-plays in check.json)"
     sampled = sum(x["status"] == "sampled" for x in claims)
     unchecked = sum(x["status"] == "not checked" for x in claims)
-    return (f"unchecked: {n - sampled - unchecked} of {n} claims proved (certified or exhaustive), {sampled} sampled, "
-            f"{unchecked} not checked; no violation found, not a proof")
+    return (f"unchecked: {n - sampled - unchecked} of {n} claims proved (certified or "
+            f"exhaustive), {sampled} sampled, {unchecked} not checked; no violation found, "
+            "not a proof")
 
 
 def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
