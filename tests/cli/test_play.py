@@ -198,7 +198,9 @@ def test_cut_bodies_deep_json_and_head(server, session):
     s = socket.create_connection((host, port), timeout=5)
     s.sendall(b'POST /api/move HTTP/1.1\r\nContent-Length: 100\r\n\r\n{"move": "stay"}')
     s.shutdown(socket.SHUT_WR)
-    reply = s.recv(4096)
+    reply = b""
+    while chunk := s.recv(4096):  # the whole answer: the server closes after an error
+        reply += chunk
     s.close()
     assert b" 400 " in reply.split(b"\r\n", 1)[0] and b"cut" in reply
     assert session.state()["step"] == step  # nothing was played
