@@ -164,12 +164,27 @@ def relations_key(problem) -> str:
     return h.hexdigest()[:32]
 
 
+KEEP_RELATIONS = 8  # relation entries kept in the cache (the most recently used)
+
+
+def prune_relations(folder, keep: int = KEEP_RELATIONS) -> None:
+    """Remove all but the ``keep`` most recently used relation entries of the cache (each can
+    be tens of MB, and a change to the relations' code makes every old one unreachable)."""
+    import shutil
+
+    entries = [e for e in folder.glob("relations-*") if e.is_dir()]
+    entries.sort(key=lambda e: e.stat().st_mtime, reverse=True)
+    for old in entries[keep:]:
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def cached_factors(problem, rel: Relations, build) -> Factors:
     """``build()`` (the factors of ``problem`` with no objective), or the same BDDs loaded from
     the cache (``$SYNTH_CACHE``, :mod:`synth.model.cache`; one DDDMP file per factor and an
     index), keyed by :func:`relations_key`.  A damaged entry is rebuilt; a cache that cannot be
     written is not an error.  The result's ``from_cache`` says which happened."""
     import json
+    import os
     import shutil
     import tempfile
     from pathlib import Path
@@ -201,6 +216,7 @@ def cached_factors(problem, rel: Relations, build) -> Factors:
                           env_trans=loaded["ENV_TRANS"], sys_trans=loaded["SYS_TRANS"],
                           sys_liveness=loaded["SYS_LIVENESS"])
             fac.from_cache = True  # type: ignore[attr-defined]
+            os.utime(entry)  # most recently used: kept by prune_relations
             return fac
         except Exception:  # noqa: BLE001 - a damaged entry of any kind is rebuilt
             pass
@@ -220,6 +236,7 @@ def cached_factors(problem, rel: Relations, build) -> Factors:
         if entry.exists():
             shutil.rmtree(entry, ignore_errors=True)
         tmp.rename(entry)
+        prune_relations(folder)
     except OSError:  # a read-only or full cache is not an error
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)

@@ -387,3 +387,19 @@ def test_a_fine_map_over_the_memory_budget_is_not_checked_before_anything_is_bui
     rest = [c for c in out["claims"] if not c["claim"].startswith(("backend", "winning region"))]
     assert rest and all(c["status"] == "not checked" and "GiB" in c["reason"] for c in rest)
     assert out["sound"] is None
+
+
+def test_old_relation_entries_are_pruned(tmp_path):
+    """Only the most recently used relation entries stay in the cache."""
+    import os
+
+    from synth.check.concretize import prune_relations
+
+    for i in range(5):
+        d = tmp_path / f"relations-{i}"
+        d.mkdir()
+        os.utime(d, (1000 + i, 1000 + i))
+    (tmp_path / "arena-x.npz").write_bytes(b"")
+    prune_relations(tmp_path, keep=2)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arena-x.npz", "relations-3",
+                                                         "relations-4"]
