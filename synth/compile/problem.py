@@ -407,19 +407,20 @@ def _load_grid(spec: Spec) -> GridMap:
     pos = spec.map_path.pos
     map_path = spec.base_dir / str(spec.map_path.value)
     why = input_problem(map_path)  # a stat that never raises (a name too long, no access)
+    kind = None if why is None else why.kind
     if pos is None:
-        if why == "not found":
+        if kind == "missing":
             raise MapError("map file not found (given with --map)", file=str(map_path))
-        if why is not None and "folder" in why:
+        if kind == "folder":
             raise MapError("the map path is a folder (given with --map)", file=str(map_path))
-        if why is not None and why.startswith("cannot read"):
+        if kind == "unreadable":
             raise MapError(f"the map (given with --map): {why}", file=str(map_path))
         return load_map(map_path)
-    if why == "not found":
+    if kind == "missing":
         raise spec.error(f"map file not found: {map_path}", pos)
-    if why is not None and "folder" in why:
+    if kind == "folder":
         raise spec.error(f"map path is a folder: {map_path}", pos)
-    if why is not None and why.startswith("cannot read"):
+    if kind == "unreadable":
         raise spec.error(f"map {map_path}: {why}", pos)
     return load_map(map_path)
 

@@ -476,9 +476,9 @@ def load_spec(path: str | Path) -> Spec:
 
     path = str(path)
     why = input_problem(path, MAX_SPEC_BYTES)
-    if why == "not found":
+    if why is not None and why.kind == "missing":
         raise SpecError("spec file not found", file=path)
-    if why is not None and "folder" not in why:
+    if why is not None and why.kind != "folder":
         raise SpecError(f"cannot read spec: {why}", file=path)
     try:
         data = Path(path).read_bytes()

@@ -161,7 +161,7 @@ def sniff(path: str | os.PathLike) -> str | None:
     from synth.inputs import input_problem
 
     why = input_problem(path)
-    if why is not None and why != "not found" and "folder" not in why:
+    if why is not None and why.kind not in ("missing", "folder"):
         raise MapError(f"cannot read: {why}", file=str(path))
     with open(path, "rb") as fh:
         head = fh.read(16)

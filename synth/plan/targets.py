@@ -141,7 +141,7 @@ class ScriptedTarget:
         from synth.inputs import input_problem
 
         why = input_problem(path, 64 << 20)
-        if why is not None and "folder" not in why:
+        if why is not None and why.kind != "folder":
             raise SynthError(f"cannot read target script: {why}", file=path)
         try:
             data = Path(path).read_bytes()

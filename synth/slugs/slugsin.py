@@ -215,7 +215,7 @@ def read_slugsin(path: str | Path, formulas: bool = True) -> SlugsSpec:
     from synth.inputs import input_problem
 
     why = input_problem(path)
-    if why is not None and why != "not found" and "folder" not in why:
+    if why is not None and why.kind not in ("missing", "folder"):
         raise SlugsinError(0, f"cannot read {path}: {why}")
     return parse_slugsin(Path(path).read_text(), formulas)
 

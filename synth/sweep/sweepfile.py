@@ -159,7 +159,7 @@ def read_text(path: Path) -> str:
     from synth.inputs import input_problem
 
     why = input_problem(path, 64 << 20)
-    if why is not None and why != "not found" and "folder" not in why:
+    if why is not None and why.kind not in ("missing", "folder"):
         raise SweepFileError(f"cannot read the sweep file: {why}", file=str(path))
     try:
         data = path.read_bytes()
