@@ -144,6 +144,16 @@ def _step_failure(g: GameBDDs, name: str, target_next: cudd.Function, bad: cudd.
                             seconds=time.perf_counter() - t0)
 
 
+def initial_lost(g: GameBDDs, W: cudd.Function, initial: str = "realizable") -> cudd.Function:
+    """The initial states condition 4 finds outside ``W``: with ``"realizable"`` the initial
+    inputs that have no initial output in W (upstream's realizability), with ``"all"`` the
+    initial states (theta_e and theta_s) outside W.  FALSE when the condition holds."""
+    theta_e, theta_s = g.conj(g.env_init), g.conj(g.sys_init)
+    if initial == "all":
+        return theta_e & theta_s & ~W
+    return theta_e & ~g.bdd.exist(g.outputs, theta_s & W)
+
+
 def check_certificate(g: GameBDDs, cert: Certificate, initial: str = "realizable",
                       log=None) -> CertificateCheck:
     """Check the conditions of the module docstring, in order; the first failure is reported.
@@ -195,13 +205,9 @@ def check_certificate(g: GameBDDs, cert: Certificate, initial: str = "realizable
                                     state=_pick(g, missing, state_vars),
                                     seconds=time.perf_counter() - t0)
     if initial != "none":
-        theta_e, theta_s = g.conj(g.env_init), g.conj(g.sys_init)
-        if initial == "all":
-            checked.append("every initial state in W")
-            lost = theta_e & theta_s & ~W
-        else:
-            checked.append("every initial input has an initial output in W")
-            lost = theta_e & ~bdd.exist(g.outputs, theta_s & W)
+        checked.append("every initial state in W" if initial == "all"
+                       else "every initial input has an initial output in W")
+        lost = initial_lost(g, W, initial)
         if lost != bdd.false:
             return CertificateCheck(False, checked, failed=checked[-1],
                                     state=_pick(g, lost, state_vars),

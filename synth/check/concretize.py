@@ -20,11 +20,13 @@ trusted: the checker checks every pulled-back layer on the concrete game.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse as sp
 from dd import cudd
 
-from synth.check.certificate import GameBDDs
+from synth.check.certificate import CertificateCheck, GameBDDs
 from synth.check.soundness import ConcreteGame, relation
 from synth.compile.relations import Factors, Relations
 from synth.model.game import BeliefGame
@@ -33,14 +35,10 @@ from synth.model.game import BeliefGame
 def game_bdds(rel: Relations, fac: Factors) -> GameBDDs:
     """The compiled game's sections as a :class:`GameBDDs` (the target's bits are the
     inputs, the agent's the outputs)."""
-    enc = rel.enc
-    inputs = [v.bit(j) for v, j in enc.declaration() if v.kind == "input"]
-    outputs = [v.bit(j) for v, j in enc.declaration() if v.kind == "output"]
-
     def fs(lines: list) -> list[cudd.Function]:
         return [f for _, f in lines]
 
-    return GameBDDs(rel.bdd, inputs, outputs, fs(fac.env_init), fs(fac.sys_init),
+    return GameBDDs(rel.bdd, rel.enc.inputs, rel.enc.outputs, fs(fac.env_init), fs(fac.sys_init),
                     fs(fac.env_trans), fs(fac.sys_trans), [], fs(fac.sys_liveness))
 
 
@@ -90,6 +88,20 @@ def abstract_layers(game: BeliefGame, winning: np.ndarray, goal: np.ndarray
     return layers
 
 
+@dataclass
+class PulledBack:
+    """One objective's certificate on the concrete game, as the check built and checked it:
+    the concrete game's BDDs, the concretized W, the check's outcome, the objective's
+    conjuncts and the concretized layers of each goal (what :mod:`synth.check.saved`
+    writes)."""
+
+    game: GameBDDs
+    winning: cudd.Function
+    check: CertificateCheck
+    parts: list
+    layers: list[list[cudd.Function]]
+
+
 class ConcreteBDDs:
     """The concrete game's compiled relations, built once per check and shared by its claims:
     the environment and the agent's moves (:func:`synth.compile.relations.factors` with no
@@ -104,7 +116,6 @@ class ConcreteBDDs:
         cp = concrete_problem(problem, concrete, arena)
         self.rel = Relations(cp, Encoding.of(cp))
         self.base = cached_factors(cp, self.rel, lambda: factors(cp, self.rel, labels=[]))
-        self.cached = getattr(self.base, "from_cache", False)
         self.labels = {name: (self.rel.label(t, False), self.rel.label(t, True))
                        for name, t in labels.items()}
 

@@ -101,6 +101,8 @@ class _Context:
     log: Callable[[str], None]
     progress: Callable[[int, int], None] | None
     _cache: dict = field(default_factory=dict)
+    #: objective name -> its certificate on the concrete game (:class:`PulledBack`)
+    certificates: dict = field(default_factory=dict)
 
     @property
     def speeds(self) -> tuple[int, int]:
@@ -218,7 +220,8 @@ def certified_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
     fails proves nothing either way (the claim may still hold by another strategy), so the
     methods after this one decide; the failure is kept in the claim's details."""
     from synth.check.certificate import Certificate, check_certificate
-    from synth.check.concretize import abstract_layers, concretization
+    from synth.check.concretize import PulledBack, abstract_layers, concretization
+    from synth.check.soundness import relation
 
     opts = ctx.options
     if not opts.certificate:
@@ -243,25 +246,20 @@ def certified_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
     ctx.log(f"  pulling the abstract W of {objective_name(parts)} back to the concrete game")
     W = np.asarray(sol.winning, dtype=bool)
     layers = [abstract_layers(p.game, W, abstract_label(p, c)) for c in goals]
-    flat = [W] + [x for ls in layers for x in ls]
-    pulled = concretization(bdds.rel, p.game, conc, flat)
-    C, rest = pulled[0], pulled[1:]
-    cert_layers, i = [], 0
-    for ls in layers:
-        cert_layers.append(rest[i:i + len(ls)])
-        i += len(ls)
+    R = relation(p.game, conc)
+    (C,) = concretization(bdds.rel, p.game, conc, [W], R)
+    cert_layers = [concretization(bdds.rel, p.game, conc, ls, R) for ls in layers]
     game = bdds.game(safety, [c.name for c in goals])
     chk = check_certificate(game, Certificate(C, safe=bdds.safe(safety), layers=cert_layers),
                             initial="none", log=ctx.log)
     rel = bdds.rel
     nvars = sum(v.nbits for v, _ in rel.A + rel.T)
     covered = int(rel.bdd.count(C, nvars=nvars)) if C != rel.bdd.false else 0
-    ctx._cache[("certificate", objective_name(parts))] = (game, C, chk, parts, cert_layers)
+    ctx.certificates[objective_name(parts)] = PulledBack(game, C, chk, parts, cert_layers)
     details = {"certified": covered, "concrete_states": conc.game.n_states,
                "abstract_winning": int(W.sum()), "conditions": chk.checked,
                "layers": [len(ls) for ls in layers], "certificate_seconds": chk.seconds}
     if not chk.held:
-        ctx._cache.setdefault("certificate failures", {})[claim] = chk.to_json()
         return Skip(f"the pulled-back certificate failed ({chk.failed}); the concrete game "
                     "decides")
     return ClaimResult(
@@ -276,14 +274,16 @@ def initial_state_claim(ctx: _Context) -> ClaimResult:
     concrete game, the agent's start lies in the certified set of the whole objective."""
     claim = "every concrete initial state is won"
     parts = conjuncts(ctx.problem)
-    found = ctx._cache.get(("certificate", objective_name(parts)))
-    if found is None or not found[2].held:
+    from synth.check.certificate import initial_lost
+
+    found = ctx.certificates.get(objective_name(parts))
+    if found is None or not found.check.held:
         return ClaimResult(claim, NOT_CHECKED, reason="no certificate of the whole objective "
                            "held on the concrete game")
     t0 = time.perf_counter()
-    game, C = found[0], found[1]
+    game = found.game
     bdd = game.bdd
-    lost = game.conj(game.env_init) & ~bdd.exist(game.outputs, game.conj(game.sys_init) & C)
+    lost = initial_lost(game, found.winning)
     inits = len(ctx.concrete().game.init_values)
     res = ClaimResult(claim, CERTIFIED, held=lost == bdd.false,
                       method="the concrete initial states inside the certified set",
@@ -438,9 +438,9 @@ def soundness_claims(ctx: _Context) -> list[ClaimResult]:
             continue
         methods = [partial(m, ctx, claim, obj) for m in SOUNDNESS_METHODS]
         res = first_applicable(claim, methods)
-        failed = ctx._cache.get("certificate failures", {}).get(claim)
-        if failed is not None:
-            res.details["certificate_failed"] = failed
+        pulled = ctx.certificates.get(objective_name(obj))
+        if pulled is not None and not pulled.check.held:
+            res.details["certificate_failed"] = pulled.check.to_json()
         out.append(res)
         if res.status == CERTIFIED and ctx.options.solve_concrete:
             name = f"{claim} (cross-check: concrete game solved)"

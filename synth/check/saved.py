@@ -24,20 +24,19 @@ def save(ctx, folder: Path) -> Path | None:
     returns the manifest's path (None when no certificate held)."""
     from synth.check.provenance import file_digest, provenance
 
-    held = [(key[1], v) for key, v in ctx._cache.items()
-            if isinstance(key, tuple) and key[0] == "certificate" and v[2].held]
+    held = [(name, pb) for name, pb in ctx.certificates.items() if pb.check.held]
     if not held:
         return None
     out = folder / "certificate"
     out.mkdir(parents=True, exist_ok=True)
     bdd = ctx.concrete_bdds().rel.bdd
     entries = []
-    for i, (name, (_game, C, chk, parts, layers)) in enumerate(held):
+    for i, (name, pb) in enumerate(held):
         w_file = f"c{i}.W.dddmp"
-        bdd.dump(str(out / w_file), [C])
+        bdd.dump(str(out / w_file), [pb.winning])
         digests = {w_file: file_digest(out / w_file)}
         layer_files = []
-        for j, ls in enumerate(layers):
+        for j, ls in enumerate(pb.layers):
             files = []
             for r, layer in enumerate(ls, start=1):
                 f = f"c{i}.goal{j + 1}.L{r}.dddmp"
@@ -46,9 +45,9 @@ def save(ctx, folder: Path) -> Path | None:
                 files.append(f)
             layer_files.append(files)
         entries.append({"objective": name,
-                        "conjuncts": [{"kind": c.kind, "name": c.name} for c in parts],
+                        "conjuncts": [{"kind": c.kind, "name": c.name} for c in pb.parts],
                         "winning": w_file, "layers": layer_files, "sha256": digests,
-                        "conditions": chk.checked})
+                        "conditions": pb.check.checked})
     prov = provenance(ctx.problem)
     manifest = {"format": FORMAT, "game": "concrete", "inputs": prov["inputs"],
                 "provenance": prov, "certificates": entries}
