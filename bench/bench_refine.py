@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -144,10 +143,9 @@ def spec_text(path: Path, kind: str) -> str:
 
 
 def child(kind: str, spec: Path, out: Path, seconds: float, timeout: float) -> dict:
-    env = {**os.environ}
     try:
         r = subprocess.run([sys.executable, "-c", CHILD, kind, str(spec), str(out), str(seconds)],
-                           capture_output=True, text=True, cwd=ROOT, env=env, timeout=timeout)
+                           capture_output=True, text=True, cwd=ROOT, timeout=timeout)
     except subprocess.TimeoutExpired:
         return {"realizable": None, "note": f"over {timeout:.0f} s"}
     if r.returncode != 0:

@@ -20,7 +20,7 @@ def verify(folder: str | Path, log=None) -> dict:
     import time
 
     from synth.check.policy import CheckOptions, _Context
-    from synth.check.provenance import file_digest
+    from synth.check.provenance import file_digest, inputs
     from synth.compile.problem import load_problem
 
     t0 = time.perf_counter()
@@ -36,17 +36,13 @@ def verify(folder: str | Path, log=None) -> dict:
         raise SynthError(f"unreadable certificate manifest: {exc}", file=str(path)) from None
     if manifest.get("format") != FORMAT:
         raise SynthError(f"not a certificate manifest of format {FORMAT}", file=str(path))
-    spec = manifest["inputs"]["spec"]
-    problem = load_problem(spec["path"])
-    import hashlib
-
-    if hashlib.sha256(problem.spec.source.text.encode()).hexdigest() != spec["sha256"]:
-        raise SynthError("the spec changed since the certificate was saved (its SHA-256 "
-                         "differs)", file=spec["path"])
-    m = manifest["inputs"].get("map")
-    if m is not None and file_digest(m["path"]) != m["sha256"]:
-        raise SynthError("the map changed since the certificate was saved (its SHA-256 "
-                         "differs)", file=m["path"])
+    saved = manifest["inputs"]
+    problem = load_problem(saved["spec"]["path"])
+    now = inputs(problem)  # the same digests, of the files as they are now
+    for role, entry in saved.items():  # the spec, its map, block, region and unit images ...
+        if now.get(role, {}).get("sha256") != entry["sha256"]:
+            raise SynthError(f"the {role} changed since the certificate was saved (its "
+                             "SHA-256 differs)", file=entry["path"])
     say = log or (lambda msg: None)
     ctx = _Context(problem, None, CheckOptions(), say, None)  # type: ignore[arg-type]
     bdds = ctx.concrete_bdds()
