@@ -22,7 +22,9 @@ a lower bound of the best sum any agent could collect on that seed under the shi
 estimate from below of what no planner can exceed.
 
 Columns: receding-gain sum per run (median, quartiles, min-max over the seeds), the median ratio
-to the baseline, guard violations (all runs), steps, decision time (one re-plan; median and 95th
+to the baseline, guard violations (all runs), the fine map (violations of the spec's requirement
+in the steps tracked there, synth.plan.fine_track: the guard's count holds by construction, this
+one is measured), steps, decision time (one re-plan; median and 95th
 percentile over all decisions).  The table is printed; ``--json FILE`` writes every run, ``--png
 FILE`` redraws Fig. 4: the paper's two curves (read from the paper's source) beside ours for the
 case study's median seed, and the sums of all seeds against the paper's 2.07 and 0.52.
@@ -56,6 +58,7 @@ from synth.plan.episode import (  # noqa: E402
     RecedingController,
     StillController,
 )
+from synth.plan.fine_track import fine_run  # noqa: E402
 from synth.plan.planner import PatrolPlanner, vantage_cells  # noqa: E402
 from synth.plan.receding import RecedingPlanner  # noqa: E402
 from synth.plan.shield import Shield, observe, target_moves  # noqa: E402
@@ -227,12 +230,16 @@ def run_all(s: Setup, targets: list[str], seeds: list[int], planners: list[str],
                                  "beam": beam})
                     continue
                 policy = make_target_policy(target, sol, s.views)
+                # the oracle is told the abstract random target's future: no concrete target
+                fine = None if kind == "oracle" else fine_run(p, s.views.cells, seed=seed)
                 res = simulate(p.game, sol, p.grid, STEPS[target], policy,
                                controller(kind, s, seed, STEPS[target]), K=p.patrol_window,
-                               seed=seed, visibility=p.visibility, views=s.views)
+                               seed=seed, visibility=p.visibility, views=s.views, fine=fine)
                 rows.append({"map": s.name, "target": target, "planner": kind, "seed": seed,
                              "steps": res.steps, "sum": float(res.receding.sum()),
                              "guard": res.guard_violations, "escapes": res.escapes,
+                             "fine_steps": res.fine.steps if res.fine else None,
+                             "fine_violations": res.fine.violations if res.fine else None,
                              "decision_seconds": [d.seconds for _, d in res.decisions],
                              "receding": res.receding.tolist()})
             say(f"  {s.name} {target} {kind}: {len(seeds)} runs, "
@@ -247,8 +254,8 @@ def quartiles(xs: list[float]) -> tuple[float, float, float]:
 
 def table(rows: list[dict]) -> str:
     out = ["| map | target | planner | runs | steps | sum median | quartiles | min - max | "
-           "x still | guard | decision median | decision p95 |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "x still | guard | fine map | decision median | decision p95 |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(r["map"], r["target"]) for r in rows},
                   key=lambda k: (list(MAPS).index(k[0]), list(STEPS).index(k[1])))
     for m, t in keys:
@@ -267,9 +274,12 @@ def table(rows: list[dict]) -> str:
             ratio = f"{med / still:.1f}" if still > 0 else ("-" if still != still else "inf")
             played = [r["guard"] for r in runs if r["guard"] is not None]
             guard = sum(played) if played else "-"
+            tracked = [r for r in runs if r.get("fine_steps") is not None]
+            fine = (f"{sum(r['fine_violations'] for r in tracked)} in "
+                    f"{sum(r['fine_steps'] for r in tracked)}" if tracked else "-")
             out.append(f"| {m} | {t} | {kind} | {len(runs)} | {sum(r['steps'] for r in runs)} "
                        f"| {med:.3f} | {q1:.3f} - {q3:.3f} | {min(sums):.3f} - {max(sums):.3f} "
-                       f"| {ratio} | {guard} | {dmed} | {dp95} |")
+                       f"| {ratio} | {guard} | {fine} | {dmed} | {dp95} |")
     return "\n".join(out)
 
 
@@ -364,8 +374,11 @@ def main(argv: list[str] | None = None) -> int:
     played = [r for r in rows if r["guard"] is not None]  # the clairvoyant search plays nothing
     total = sum(r["steps"] for r in played)
     guard = sum(r["guard"] for r in played)
+    tracked = [r for r in played if r.get("fine_steps") is not None]
     print(f"\n{total} steps played in all, {guard} guard violations, "
-          f"{sum(r['escapes'] for r in played)} escapes")
+          f"{sum(r['escapes'] for r in played)} escapes; on the fine map "
+          f"{sum(r['fine_steps'] for r in tracked)} steps tracked, "
+          f"{sum(r['fine_violations'] for r in tracked)} violations of the requirement")
     if args.json:
         from synth.model.grid import atomic_write_bytes
 

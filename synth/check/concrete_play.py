@@ -62,7 +62,8 @@ class PlayReport:
                 "max_hidden_cells": self.max_hidden_cells}
 
 
-def _ball(free: np.ndarray, seed: np.ndarray, radius: int) -> np.ndarray:
+def ball(free: np.ndarray, seed: np.ndarray, radius: int) -> np.ndarray:
+    """The free cells within ``radius`` 4-connected steps of ``seed`` (through free cells)."""
     return ndimage.binary_dilation(seed, CROSS, iterations=radius, mask=free) | seed
 
 
@@ -207,13 +208,13 @@ class _Play:
         """One round; returns the failures (empty when every check passed)."""
         fv = self.fv
         Va = fv.V(self.a)
-        options = np.argwhere(_ball(fv.free, fv.singleton(self.t), target_reach))
+        options = np.argwhere(ball(fv.free, fv.singleton(self.t), target_reach))
         if evasive:
             hidden = options[~Va[options[:, 0], options[:, 1]]]
             options = hidden if len(hidden) else options
         self.t = _pick(self.rng, options)
         self.B = (fv.singleton(self.t) if Va[self.t]
-                  else _ball(fv.free, self.B, target_reach) & ~Va)
+                  else ball(fv.free, self.B, target_reach) & ~Va)
         w2, why = self._observe(int(fv.block_of[self.t]))
         if w2 is None:
             return [why]
@@ -223,7 +224,7 @@ class _Play:
         A2 = self._abstract_move(w2)
         if A2 is None:
             return failures + ["the abstract state has no winning move (it left W_psi)"]
-        cand = np.argwhere(_ball(fv.free, fv.singleton(self.a), agent_reach)
+        cand = np.argwhere(ball(fv.free, fv.singleton(self.a), agent_reach)
                            & (fv.block_of == A2))
         if len(cand) == 0:
             return failures + ["no concrete move into the chosen block (the 'for all' rule)"]

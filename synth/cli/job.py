@@ -148,7 +148,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     else:
         print(report)
     failed = (chk["sound"] is False) or (chk["backends_agree"] is False) or any(
-        r["guard_violations"] for r in runs.values())
+        r["guard_violations"] or r["fine_map"]["held"] is False for r in runs.values())
     return EXIT_CHECK_FAILED if failed else EXIT_OK
 
 

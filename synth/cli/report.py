@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from synth.check.claims import ClaimResult
+from synth.cli.simulate import fine_summary
 
 
 def check_cell(c: dict) -> str:
@@ -64,6 +65,10 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
         lines.append(f"| simulate {label} ({r['gain']}) | {r['steps']} steps, receding gain sum "
                      f"{r['receding_gain_sum']:.2f}, guard violations {r['guard_violations']}, "
                      f"decision median {r['decision_seconds_median']:.3f} s | |")
+    if s["simulation"]:
+        lines += ["", "## The runs on the fine map", ""]
+        lines += [f"* {label}: {fine_summary(r['fine_map'])}"
+                  for label, r in s["simulation"].items() if "fine_map" in r]
     if c.get("claims"):
         lines += ["", "## What was checked", ""]
         lines += [f"* {ClaimResult.from_json(x).summary()}" for x in c["claims"]]

@@ -85,6 +85,7 @@ def simulate_problem(problem, sol, *, steps: int, target: str, gain: str | None,
                      baseline: bool, seed: int, mode: str = "paper", planner: str = "receding"):
     """One simulation: a planner (``receding`` or ``paper``) with the gain ``gain``, or the
     baseline, against the target policy ``target``; returns ``(result, name of the gain used)``."""
+    from synth.plan.fine_track import fine_run
     from synth.plan.planner import vantage_cells
     from synth.plan.simulate import simulate
     from synth.plan.targets import make_target_policy
@@ -104,9 +105,10 @@ def simulate_problem(problem, sol, *, steps: int, target: str, gain: str | None,
     policy = make_target_policy(target, sol, views)
     controller, gain_used = make_controller(problem, sol, planner=planner, gain=gain,
                                             baseline=baseline, mode=mode, views=views)
+    fine = fine_run(problem, views.cells, seed=seed)
     res = simulate(problem.game, sol, problem.grid, steps, policy, controller,
                    K=problem.patrol_window, seed=seed, progress=progress("simulating"),
-                   visibility=problem.visibility, views=views)
+                   visibility=problem.visibility, views=views, fine=fine)
     return res, gain_used
 
 
@@ -160,4 +162,22 @@ def run(args: argparse.Namespace) -> int:
               f"{out['receding_gain_sum']:.3f} ({100 * out['receding_gain_mean']:.2f} % per "
               f"step), {out['decisions']} decisions (median {out['decision_seconds_median']:.3f}"
               f" s), guard violations {out['guard_violations']}")
-    return EXIT_OK if res.guard_violations == 0 else EXIT_CHECK_FAILED
+        print(fine_summary(out["fine_map"]))
+    fine_failed = res.fine is not None and not res.fine.held
+    return EXIT_OK if res.guard_violations == 0 and not fine_failed else EXIT_CHECK_FAILED
+
+
+def fine_summary(fine: dict) -> str:
+    """One line on a run's fine-map tracking (:mod:`synth.plan.fine_track`)."""
+    if fine["held"] is None:
+        return f"on the fine map: not tracked ({fine['untracked']})"
+    reqs = " & ".join(fine["requirement"]) or "no G p_k conjunct"
+    head = (f"on the fine map: {reqs} held at all {fine['steps_tracked']} tracked steps"
+            if fine["held"] else
+            f"on the fine map: {fine['violations']} violations of {reqs} in "
+            f"{fine['steps_tracked']} tracked steps ({'; '.join(fine['first_violations'])})")
+    tail = f" (at most {fine['max_hidden_units']} units, {fine['max_hidden_cells']} cells " \
+           "hidden)"
+    if fine["untracked"]:
+        tail += f"; tracking ended: {fine['untracked']}"
+    return head + tail

@@ -30,6 +30,7 @@ import numpy as np
 from synth.model.game import BeliefGame
 from synth.model.grid import GridMap
 from synth.model.visibility import VisibilityModel
+from synth.plan.fine_track import FineRun
 from synth.plan.planner import Decision, PatrolPlanner, vantage_cells
 from synth.plan.receding import RecedingPlanner
 from synth.plan.shield import Shield, observe, target_moves
@@ -67,8 +68,9 @@ class Episode:
     def __init__(self, game: BeliefGame, solution: Solution, vantage_map: GridMap,
                  controller: Controller, K: int = 5, seed: int = 0, target: int | None = None,
                  visibility: VisibilityModel | None = None, guard: bool = True,
-                 views: ViewTable | None = None) -> None:
+                 views: ViewTable | None = None, fine: FineRun | None = None) -> None:
         self.game = game
+        self.fine = fine
         self.solution = solution
         self.controller = controller
         self.K = K
@@ -86,6 +88,8 @@ class Episode:
         else:
             value = target if game.arena.vis[agent, target] else int(game.init_values[-1])
         self.agents, self.targets, self.values = [agent], [int(target)], [value]
+        if fine is not None:
+            fine.start(int(target), value)
         self.receding = [0.0]
         self.decisions: list[tuple[int, Decision]] = []
         self.guard_violations = 0
@@ -122,13 +126,16 @@ class Episode:
         return not bool(self.solution.safe[self.agent, self.value])
 
     def legal_target_moves(self) -> np.ndarray:
-        return target_moves(self.game, self.target)
+        """succ_t(target); with a fine run, the blocks the concrete target's cell reaches
+        (:meth:`~synth.plan.fine_track.FineRun.target_moves`)."""
+        moves = target_moves(self.game, self.target)
+        return moves if self.fine is None else self.fine.target_moves(moves)
 
     # one round ---------------------------------------------------------------------------------
     def step(self, target_next: int) -> Round:
         """Play one round with the target moving to ``target_next`` (``ValueError`` if that is
         not one of succ_t(target))."""
-        if int(target_next) not in set(self.legal_target_moves().tolist()):
+        if int(target_next) not in set(target_moves(self.game, self.target).tolist()):
             raise ValueError(f"location {target_next} is not a target move from {self.target}")
         i = self.steps
         before = self.controller.prepare(self)
@@ -149,6 +156,8 @@ class Episode:
         self.targets.append(int(target_next))
         self.values.append(int(value_next))
         self.receding.append(float(gain))
+        if self.fine is not None:
+            self.fine.advance(i + 1, int(target_next), int(value_next), int(nxt))
         return Round(i + 1, int(target_next), value_next, int(nxt), float(gain), fired,
                      decision or before)
 

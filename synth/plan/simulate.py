@@ -19,6 +19,7 @@ from synth.model.game import BeliefGame
 from synth.model.grid import GridMap
 from synth.model.visibility import VisibilityModel
 from synth.plan.episode import Controller, Episode
+from synth.plan.fine_track import FineReport, FineRun
 from synth.plan.planner import Decision
 from synth.plan.targets import TargetPolicy
 from synth.plan.views import ViewTable
@@ -36,6 +37,8 @@ class SimulationResult:
     cells: np.ndarray = field(repr=False)
     controller: str = "still"
     escapes: int = 0
+    #: the run tracked on the fine map (:class:`~synth.plan.fine_track.FineReport`), if it was
+    fine: FineReport | None = None
 
     @property
     def steps(self) -> int:
@@ -54,6 +57,11 @@ class SimulationResult:
             "decision_seconds_median": statistics.median(secs) if secs else 0.0,
             "decision_seconds_max": max(secs) if secs else 0.0,
             "target_lost_steps": int(sum(1 for v in self.values if v >= len(self.cells))),
+            "fine_map": (self.fine.to_json() if self.fine is not None else
+                         {"claim": "the spec's requirement held on the fine map at every "
+                                   "tracked step", "held": None,
+                          "untracked": "the game is played on the map itself (abstraction "
+                                       "none), or no fine run was asked for"}),
         }
 
 
@@ -61,11 +69,12 @@ def simulate(game: BeliefGame, solution: Solution, vantage_map: GridMap, steps: 
              target_policy: TargetPolicy, controller: Controller, K: int = 5, seed: int = 0,
              progress: Callable[[int, int], None] | None = None,
              visibility: VisibilityModel | None = None, guard: bool = True,
-             views: ViewTable | None = None) -> SimulationResult:
+             views: ViewTable | None = None, fine: FineRun | None = None) -> SimulationResult:
     """Play ``steps`` rounds of ``controller`` against ``target_policy`` from the initial state
-    (the target's start and its random choices from ``seed``)."""
+    (the target's start and its random choices from ``seed``); with ``fine`` the run is played
+    on the fine map beside the abstract one and checked there (:mod:`synth.plan.fine_track`)."""
     ep = Episode(game, solution, vantage_map, controller, K=K, seed=seed, visibility=visibility,
-                 guard=guard, views=views)
+                 guard=guard, views=views, fine=fine)
     escapes = 0
     for i in range(steps):
         ep.step(target_policy(ep, ep.rng))
@@ -73,4 +82,5 @@ def simulate(game: BeliefGame, solution: Solution, vantage_map: GridMap, steps: 
         if progress is not None:
             progress(i + 1, steps)
     return SimulationResult(ep.agents, ep.targets, ep.values, ep.decisions, ep.guard_violations,
-                            np.array(ep.receding), ep.cells, controller.name, escapes)
+                            np.array(ep.receding), ep.cells, controller.name, escapes,
+                            fine.report if fine is not None else None)

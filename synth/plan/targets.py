@@ -3,7 +3,8 @@ keyboard.
 
 A policy sees the situation before the target's move (the game, the target's true location, the
 agent's location and knowledge, the agent's recent vantage points) and returns the target's next
-location, one of succ_t(location).
+location, one of succ_t(location) (in a simulation on a block abstraction, only the blocks the
+concrete target's cell reaches: `Situation.legal_target_moves`, synth.plan.fine_track).
 
 **evasive** is an adversary of the surveillance game (paper section II-D; the dual fixpoint of
 :func:`synth.solve.explicit.dual_fixpoint`):
@@ -51,6 +52,8 @@ class Situation(Protocol):
     @property
     def window(self) -> list[int]: ...
 
+    def legal_target_moves(self) -> np.ndarray: ...
+
 
 class TargetPolicy(Protocol):
     def __call__(self, s: Situation, rng: np.random.Generator) -> int: ...
@@ -58,13 +61,13 @@ class TargetPolicy(Protocol):
 
 def random_target(s: Situation, rng: np.random.Generator) -> int:
     """A uniform choice among succ_t(target)."""
-    return int(rng.choice(target_moves(s.game, s.target)))
+    return int(rng.choice(s.legal_target_moves()))
 
 
 def flee_target(s: Situation, rng: np.random.Generator) -> int:
     """Hidden moves first, then the farthest from the agent (Manhattan on the game grid)."""
     game = s.game
-    moves = target_moves(game, s.target)
+    moves = s.legal_target_moves()
     hidden = moves[~game.arena.vis[s.agent, moves]]
     pool = hidden if len(hidden) else moves
     coords = game.arena.coords
@@ -84,7 +87,7 @@ class EvasiveTarget:
 
     def __call__(self, s: Situation, rng: np.random.Generator) -> int:
         game = s.game
-        moves = target_moves(game, s.target)
+        moves = s.legal_target_moves()
         values = np.array([observe(game, s.agent, s.value, int(t)) for t in moves])
         if self.shield.contains(s.agent, s.value) or not getattr(self.solution, "has_ranks",
                                                                    True):

@@ -1,0 +1,196 @@
+"""The run on the fine map: a simulation's play tracked cell by cell beside the abstract one.
+
+A simulation (:mod:`synth.plan.simulate`) plays the abstract game: the agent at a block l, the
+target at a block t, the knowledge v.  The abstraction theorem (docs/semantics.md) says that a
+concrete play related to it keeps the spec's requirement on the map itself.  This module plays
+that concrete play and checks it at every step, so that a run's "0 guard violations" (which
+holds by construction: the planners move inside W) has an independent companion measured on the
+fine map:
+
+* the concrete target stands on a cell c of its block; its moves are the blocks of the cells it
+  reaches within s * v_t steps on the free cells (a subset of succ_t(t) by the target rule,
+  "some cell of the block"), and a policy that is handed :meth:`FineRun.target_moves` picks among
+  those.  Inside the chosen block it goes to a reachable cell hidden from the agent when there is
+  one (the harder case for the belief), else to any reachable cell;
+* the concrete agent stands on a cell a of its block; when the abstract agent moves to l' it goes
+  to the cell of l' within s * v_a steps nearest to l''s vantage cell (one exists by the agent
+  rule, "for all cells of the block");
+* the exact belief B (a set of fine cells) follows the fine observation from a: B' = {c'} when
+  a sees c' (fine visibility), else (the cells within s * v_t of B) minus the cells a sees;
+* every step checks the relation, B' inside the cells of gamma(v'), and the spec's
+  requirement on the fine state (a', B'): for each ``G p_k`` conjunct, at most k units (the
+  spec's ``belief unit``, else its blocks) hold a cell of B' that a' does not see (p^psi_k).
+
+A check that fails is a violation of the theorem on this run (a bug to report); a move that the
+concrete target cannot make (a scripted or keyboard target naming a block its cell does not
+reach) ends the tracking, said in :attr:`FineReport.untracked`, and is not a violation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synth.check.concrete_play import FineView, ball
+from synth.model.game import BeliefGame
+
+
+@dataclass
+class FineReport:
+    """What the fine-map tracking of one run found."""
+
+    requirement: list[str]
+    steps: int = 0
+    violations: int = 0
+    first_violations: list[str] = field(default_factory=list)
+    untracked: str | None = None
+    max_hidden_units: int = 0
+    max_hidden_cells: int = 0
+
+    @property
+    def held(self) -> bool:
+        return self.violations == 0
+
+    def to_json(self) -> dict:
+        return {"claim": "the spec's requirement held on the fine map at every tracked step",
+                "requirement": self.requirement, "held": self.held,
+                "steps_tracked": self.steps, "violations": self.violations,
+                "first_violations": self.first_violations, "untracked": self.untracked,
+                "max_hidden_units": self.max_hidden_units,
+                "max_hidden_cells": self.max_hidden_cells}
+
+
+class FineRun:
+    """The concrete companion of one :class:`~synth.plan.episode.Episode` (module docstring).
+
+    ``ks``: the bounds k of the objective's ``G p_k`` conjuncts; ``unit_of_location``: the unit k
+    counts of every abstract location (None: the blocks themselves); ``agent_reach`` and
+    ``target_reach``: s * v_a and s * v_t in cells; ``vantage``: the vantage cell of every
+    location (:func:`~synth.plan.planner.vantage_cells`)."""
+
+    def __init__(self, fv: FineView, game: BeliefGame, ks: list[int],
+                 unit_of_location: np.ndarray | None, agent_reach: int, target_reach: int,
+                 agent_cell: tuple[int, int], target_start: np.ndarray, vantage: np.ndarray,
+                 seed: int = 0) -> None:
+        self.fv, self.game, self.ks = fv, game, ks
+        self.unit = np.where(fv.block_of >= 0, (fv.block_of if unit_of_location is None
+                                                else unit_of_location[np.maximum(fv.block_of,
+                                                                                 0)]), -1)
+        self.agent_reach, self.target_reach = agent_reach, target_reach
+        self.vantage = vantage
+        self.rng = np.random.default_rng(seed)
+        self.a = agent_cell
+        self.target_start = target_start & fv.free
+        self.c: tuple[int, int] | None = None
+        self.B = np.zeros_like(fv.free)
+        self.report = FineReport([f"G p_{k}" for k in ks])
+        self._reach: np.ndarray | None = None
+
+    @property
+    def tracking(self) -> bool:
+        return self.report.untracked is None
+
+    # the start -----------------------------------------------------------------------------
+    def start(self, target_block: int, value: int) -> None:
+        """The concrete target on a start cell of ``target_block``; its exact belief from the
+        agent's start cell; checked against the abstract initial value ``value``."""
+        fv = self.fv
+        cells = np.argwhere(self.target_start & (fv.block_of == target_block))
+        if len(cells) == 0:
+            self.report.untracked = (f"no start cell of the target lies in its start block "
+                                     f"{self._where(target_block)}")
+            return
+        self.c = _pick(self.rng, cells)
+        Va = fv.V(self.a)
+        if Va[self.c] or int(self.target_start.sum()) == 1:
+            self.B = fv.singleton(self.c)
+        else:
+            self.B = self.target_start & ~Va
+        self._check(0, value)
+
+    # one round -----------------------------------------------------------------------------
+    def target_moves(self, abstract_moves: np.ndarray) -> np.ndarray:
+        """The abstract moves the concrete target can make: blocks of cells within its reach."""
+        if not self.tracking or self.c is None:
+            return abstract_moves
+        self._reach = ball(self.fv.free, self.fv.singleton(self.c), self.target_reach)
+        reached = np.unique(self.fv.block_of[self._reach])
+        return abstract_moves[np.isin(abstract_moves, reached)]
+
+    def advance(self, step: int, target_block: int, value: int, agent_block: int) -> None:
+        """Round ``step``: the target into ``target_block``, the observation from the agent's
+        cell, the agent into ``agent_block``; then the checks against ``value``."""
+        if not self.tracking or self.c is None:
+            return
+        fv = self.fv
+        reach = (self._reach if self._reach is not None
+                 else ball(fv.free, fv.singleton(self.c), self.target_reach))
+        self._reach = None
+        into = reach & (fv.block_of == target_block)
+        if not into.any():
+            self.report.untracked = (f"step {step}: the target's move to block "
+                                     f"{self._where(target_block)} has no concrete counterpart "
+                                     f"from cell {self.c}")
+            return
+        Va = fv.V(self.a)
+        hidden = into & ~Va
+        self.c = _pick(self.rng, np.argwhere(hidden if hidden.any() else into))
+        self.B = fv.singleton(self.c) if Va[self.c] else (ball(fv.free, self.B,
+                                                              self.target_reach) & ~Va)
+        cand = np.argwhere(ball(fv.free, fv.singleton(self.a), self.agent_reach)
+                           & (fv.block_of == agent_block))
+        if len(cand) == 0:
+            self._fail(step, f"no cell of block {self._where(agent_block)} within the agent's "
+                             f"reach from {self.a} (the agent rule)")
+            self.report.untracked = f"step {step}: the concrete agent cannot follow"
+            return
+        d = np.abs(cand - self.vantage[agent_block]).sum(axis=1)
+        self.a = tuple(int(x) for x in cand[int(np.argmin(d))])  # type: ignore[assignment]
+        self._check(step, value)
+
+    # the checks ----------------------------------------------------------------------------
+    def _check(self, step: int, value: int) -> None:
+        fv, rep = self.fv, self.report
+        rep.steps += 1
+        if not fv.cells_of_blocks(self.game.gamma(value))[self.B].all():
+            self._fail(step, "the concrete belief is not inside the abstract one "
+                             f"({self.game.describe_value(value)})")
+        hidden = self.B & ~fv.V(self.a)
+        units = len(np.unique(self.unit[hidden]))
+        rep.max_hidden_units = max(rep.max_hidden_units, units)
+        rep.max_hidden_cells = max(rep.max_hidden_cells, int(hidden.sum()))
+        for k in self.ks:
+            if units > k:
+                self._fail(step, f"G p_{k}: {units} units hold a possible target cell hidden "
+                                 f"from the agent at {self.a}")
+
+    def _fail(self, step: int, why: str) -> None:
+        self.report.violations += 1
+        if len(self.report.first_violations) < 5:
+            self.report.first_violations.append(f"step {step}: {why}")
+
+    def _where(self, block: int) -> tuple[int, ...]:
+        return tuple(int(x) for x in self.game.arena.coords[block])
+
+
+def _pick(rng: np.random.Generator, cells: np.ndarray) -> tuple[int, int]:
+    return tuple(int(x) for x in cells[rng.integers(len(cells))])  # type: ignore[return-value]
+
+
+def fine_run(problem, vantage: np.ndarray, seed: int = 0, fine_view: FineView | None = None
+             ) -> FineRun | None:
+    """The :class:`FineRun` of a simulation of ``problem`` (None for ``abstraction none``:
+    the game is played on the map itself, the run is concrete)."""
+    from synth.check.objective import conjuncts
+    from synth.compile.problem import effective_speeds
+
+    if problem.block is None:
+        return None
+    game = problem.game
+    fv = fine_view or FineView(problem.grid, problem.arena, problem.visibility)
+    va, vt = effective_speeds(problem)
+    s = game.arena.block
+    ks = [c.k for c in conjuncts(problem) if c.kind == "G" and c.k is not None]
+    return FineRun(fv, game, ks, game.units, s * va, s * vt, problem.agent_start_cell,
+                   problem.target_start_mask, vantage, seed=seed)
