@@ -50,6 +50,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from synth.cli.simulate import fine_run  # noqa: E402
 from synth.compile.problem import build_problem  # noqa: E402
 from synth.compile.spec import load_spec  # noqa: E402
 from synth.model.gain import exact_gain  # noqa: E402
@@ -58,7 +59,6 @@ from synth.plan.episode import (  # noqa: E402
     RecedingController,
     StillController,
 )
-from synth.plan.fine_track import fine_run  # noqa: E402
 from synth.plan.planner import PatrolPlanner, vantage_cells  # noqa: E402
 from synth.plan.receding import RecedingPlanner  # noqa: E402
 from synth.plan.shield import Shield, observe, target_moves  # noqa: E402

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from synth.check.claims import EXHAUSTIVE, ClaimResult
+from synth.model.abstraction import blocks_of_cells
 from synth.model.arena import Arena
 from synth.model.grid import GridMap
 
@@ -127,25 +128,6 @@ def visibility_rule(abstract: Arena, fine: GridMap, fine_arena: Arena, block_of:
                                             _cell(fine, fine_arena, int(t_cells[blind[1]]))]}
     res.seconds = time.perf_counter() - t0
     return res
-
-
-def blocks_of_cells(abstract: Arena, fine: GridMap) -> np.ndarray:
-    """The block of every free fine cell (``fine.free_cells()`` order), for any partition: the
-    uniform s x s blocks of paper section VI (the block grid) or non-uniform blocks (a label
-    image, a quadtree), read from the arena's ``members``.  Raises :class:`GameError` unless
-    the members partition the free cells (every free cell in exactly one block)."""
-    from synth.errors import GameError
-    from synth.model.abstraction import block_of_free_cells, block_partition
-
-    if abstract.members is None:
-        if abstract.block > 1:
-            return block_partition(fine, abstract.block)[0]
-        raise GameError("the arena is not an abstraction (it has no blocks)")
-    listed = np.concatenate([np.asarray(m) for m in abstract.members])
-    if len(listed) != fine.n_free or len(np.unique(listed)) != len(listed):
-        raise GameError("the abstraction's blocks do not partition the map's free cells "
-                        f"({len(listed)} cells listed, {fine.n_free} free)")
-    return block_of_free_cells(abstract, fine)
 
 
 def rule_claims(abstract: Arena, fine: GridMap, fine_arena: Arena) -> list[ClaimResult]:

@@ -78,7 +78,7 @@ def concrete_counterpart(fine: GridMap, abstract_game: BeliefGame, arena: Arena,
     on the fine location ``agent_start`` (default: the first cell of the abstract start block)
     and the target anywhere in ``target_cells`` (fine locations; default: the cells of the
     abstract start blocks).  Both defaults relate the concrete initial states to abstract ones."""
-    from synth.check.rules import blocks_of_cells
+    from synth.model.abstraction import blocks_of_cells
 
     block_of = blocks_of_cells(abstract_game.arena, fine)
     if agent_start is None:

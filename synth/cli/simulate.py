@@ -7,6 +7,7 @@ import argparse
 import dataclasses
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from synth.cli.common import (
     EXIT_CHECK_FAILED,
@@ -23,6 +24,12 @@ from synth.cli.common import (
     write_json,
 )
 from synth.errors import SynthError
+
+if TYPE_CHECKING:  # the annotations only: the parser of every command imports this module
+    import numpy as np
+
+    from synth.model.fine_view import FineView
+    from synth.plan.fine_track import FineRun
 
 NAME = "simulate"
 HELP = "patrol under the surveillance guard (or the baseline), with pictures"
@@ -85,7 +92,6 @@ def simulate_problem(problem, sol, *, steps: int, target: str, gain: str | None,
                      baseline: bool, seed: int, mode: str = "paper", planner: str = "receding"):
     """One simulation: a planner (``receding`` or ``paper``) with the gain ``gain``, or the
     baseline, against the target policy ``target``; returns ``(result, name of the gain used)``."""
-    from synth.plan.fine_track import fine_run
     from synth.plan.planner import vantage_cells
     from synth.plan.simulate import simulate
     from synth.plan.targets import make_target_policy
@@ -110,6 +116,25 @@ def simulate_problem(problem, sol, *, steps: int, target: str, gain: str | None,
                    K=problem.patrol_window, seed=seed, progress=progress("simulating"),
                    visibility=problem.visibility, views=views, fine=fine)
     return res, gain_used
+
+
+def fine_run(problem, vantage: np.ndarray, seed: int = 0, fine_view: FineView | None = None
+             ) -> FineRun | None:
+    """The :class:`FineRun` of a simulation of ``problem`` (None for ``abstraction none``:
+    the game is played on the map itself, the run is concrete)."""
+    from synth.compile.problem import effective_speeds
+    from synth.model.fine_view import FineView
+    from synth.plan.fine_track import FineRun
+
+    if problem.block is None:
+        return None
+    game = problem.game
+    fv = fine_view or FineView(problem.grid, problem.arena, problem.visibility)
+    va, vt = effective_speeds(problem)
+    s = game.arena.block
+    ks = [problem.k] if problem.objective in ("G", "G+GF") else []  # the G p_k conjunct
+    return FineRun(fv, game, ks, game.units, s * va, s * vt, problem.agent_start_cell,
+                   problem.target_start_mask, vantage, seed=seed)
 
 
 def render_simulation(problem, res, out_dir: Path, name: str) -> dict:

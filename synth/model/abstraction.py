@@ -326,3 +326,19 @@ def block_of_free_cells(arena: Arena, grid: GridMap) -> np.ndarray:
     if (out < 0).any():
         raise GameError("the abstraction's blocks do not cover the map's free cells")
     return out
+
+
+def blocks_of_cells(abstract: Arena, fine: GridMap) -> np.ndarray:
+    """The block of every free fine cell (``fine.free_cells()`` order), for any partition: the
+    uniform s x s blocks of paper section VI (the block grid) or non-uniform blocks (a label
+    image, a quadtree), read from the arena's ``members``.  Raises :class:`GameError` unless
+    the members partition the free cells (every free cell in exactly one block)."""
+    if abstract.members is None:
+        if abstract.block > 1:
+            return block_partition(fine, abstract.block)[0]
+        raise GameError("the arena is not an abstraction (it has no blocks)")
+    listed = np.concatenate([np.asarray(m) for m in abstract.members])
+    if len(listed) != fine.n_free or len(np.unique(listed)) != len(listed):
+        raise GameError("the abstraction's blocks do not partition the map's free cells "
+                        f"({len(listed)} cells listed, {fine.n_free} free)")
+    return block_of_free_cells(abstract, fine)

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from synth.check.concrete_play import FineView, ball
+from synth.model.fine_view import FineView, ball
 from synth.model.game import BeliefGame
 
 
@@ -176,21 +176,3 @@ class FineRun:
 
 def _pick(rng: np.random.Generator, cells: np.ndarray) -> tuple[int, int]:
     return tuple(int(x) for x in cells[rng.integers(len(cells))])  # type: ignore[return-value]
-
-
-def fine_run(problem, vantage: np.ndarray, seed: int = 0, fine_view: FineView | None = None
-             ) -> FineRun | None:
-    """The :class:`FineRun` of a simulation of ``problem`` (None for ``abstraction none``:
-    the game is played on the map itself, the run is concrete)."""
-    from synth.check.objective import conjuncts
-    from synth.compile.problem import effective_speeds
-
-    if problem.block is None:
-        return None
-    game = problem.game
-    fv = fine_view or FineView(problem.grid, problem.arena, problem.visibility)
-    va, vt = effective_speeds(problem)
-    s = game.arena.block
-    ks = [c.k for c in conjuncts(problem) if c.kind == "G" and c.k is not None]
-    return FineRun(fv, game, ks, game.units, s * va, s * vt, problem.agent_start_cell,
-                   problem.target_start_mask, vantage, seed=seed)

@@ -67,7 +67,7 @@ class ConcreteVerdict:
 def region_labels(problem: Problem) -> np.ndarray | None:
     """The original regions pulled back to map cells (a label grid, -1 on obstacles), or None
     for one region."""
-    from synth.check.rules import blocks_of_cells
+    from synth.model.abstraction import blocks_of_cells
 
     game = problem.game
     if game.n_regions <= 1:

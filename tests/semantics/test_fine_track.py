@@ -13,10 +13,9 @@ from scipy import ndimage
 from support import random_grid, with_arena
 from test_soundness import make_problem, visibility_by_exists
 
-from synth.check.concrete_play import FineView
-from synth.cli.simulate import fine_summary, simulate_problem
+from synth.cli.simulate import fine_run, fine_summary, simulate_problem
+from synth.model.fine_view import FineView
 from synth.model.visibility import visible_from
-from synth.plan.fine_track import fine_run
 from synth.solve.explicit import solve_problem
 
 
