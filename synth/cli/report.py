@@ -60,7 +60,10 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
                  f"{s['reach']['depth']} | |")
     c = s["check"]
     cons = "" if c["conservatism"] is None else f"; conservatism {c['conservatism']:.3f}"
-    lines.append(f"| check | {check_cell(c)}{cons} | {c['seconds']:.2f} |")
+    served = {k: v for k, v in (s.get("cache") or {}).items() if v.get("served_from_cache")}
+    check_secs = "stored" if "check" in served else f"{c['seconds']:.2f}"
+    lines.append(f"| check ({s.get('check_mode', 'full')}) | {check_cell(c)}{cons} | "
+                 f"{check_secs} |")
     for label, r in s["simulation"].items():
         lines.append(f"| simulate {label} ({r['gain']}) | {r['steps']} steps, receding gain sum "
                      f"{r['receding_gain_sum']:.2f}, guard violations {r['guard_violations']}, "
@@ -77,5 +80,12 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
     pictures += [f"{label}.gif" for label in s["simulation"]]
     for stage in ("explanation", "refinement"):
         pictures += [Path(p).name for p in (s.get(stage) or {}).get("pictures", [])]
+    if served:
+        lines += ["", "Served from the stage store (the same inputs, code and solver, stored by "
+                  "content: docs/architecture.md): " + "; ".join(
+                      f"{k} (computed {v['computed_at']} in {v['computed_seconds']:.1f} s)"
+                      for k, v in served.items())
+                  + ". `synth main --no-cache` recomputes them; `synth check --verify "
+                  "DIR/certificate` re-checks the saved certificate."]
     lines += ["", f"total {s['seconds']:.1f} s; pictures: {', '.join(pictures)}"]
     return "\n".join(lines) + "\n"

@@ -32,7 +32,7 @@ from synth.explain.counterplay import (
 from synth.explain.reason import Reason, explain_play
 from synth.explain.search import Search, search_flips
 from synth.solve.backends import EXPLICIT_PREFERRED, choose_backend, winning_region
-from synth.solve.explicit import solve_problem
+from synth.solve.explicit import Solution, solve_problem
 
 DEFAULT_BUDGET = 6.0  # seconds for the searches (the least k and the flips)
 MAX_ROUNDS = 1000
@@ -167,10 +167,12 @@ class Explanation:
 
 
 def explain(problem: Problem, out_dir: Path | None, log: Callable[[str], None] | None = None,
-            budget: float = DEFAULT_BUDGET, backend: str | None = None) -> Explanation:
+            budget: float = DEFAULT_BUDGET, backend: str | None = None,
+            solution: Solution | None = None) -> Explanation:
     """Solve ``problem`` and explain its verdict (module docstring); the pictures go to
     ``out_dir`` (none when it is None).  ``backend`` None: the explicit solver on games of at
-    most 5,000,000 states, else the native solver (no counter-play then)."""
+    most 5,000,000 states, else the native solver (no counter-play then).  ``solution``: the
+    problem's explicit solution when the caller has solved it already (not solved again)."""
     log = log or (lambda _msg: None)
     t0 = time.perf_counter()
     cells = MapCells(problem)
@@ -194,7 +196,7 @@ def explain(problem: Problem, out_dir: Path | None, log: Callable[[str], None] |
         raise SolverError(f"the game has {game.n_states:,} states, too many for the explicit "
                           "solver, and the native solver is not built (make test builds it)",
                           file=problem.spec.file)
-    sol = solve_problem(problem)
+    sol = solution if isinstance(solution, Solution) else solve_problem(problem)
     ex = Explanation(problem, bool(sol.realizable), "explicit", sol.seconds, cells)
     log(f"explain: {'realizable' if ex.realizable else 'unrealizable'} "
         f"({sol.seconds:.2f} s)")
