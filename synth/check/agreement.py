@@ -21,7 +21,8 @@ EXPLICIT_LIMIT = 30_000_000  # states up to which the explicit solver runs (abou
 
 
 def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | None = None,
-              results: dict | None = None) -> tuple[Solution | RegionSolution, dict]:
+              results: dict | None = None, explicit: Solution | None = None
+              ) -> tuple[Solution | RegionSolution, dict]:
     """The explicit solution (the oracle, on games of at most :data:`EXPLICIT_LIMIT` states)
     and, for ``backend`` (default: native when built), its W compared with the explicit one.
     Returns ``(solution, report)``: the explicit solution, or the slugs backend's
@@ -30,7 +31,8 @@ def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | No
     ``compared_states`` and, when they differ, ``disagreeing_states`` and
     ``first_disagreement`` (or, with no explicit solution, ``compared_states: 0`` and
     ``not_compared``: why).  ``results``, when given, receives each slugs backend's
-    :class:`~synth.solve.backends.BackendResult` by name (for its certificate)."""
+    :class:`~synth.solve.backends.BackendResult` by name (for its certificate).  ``explicit``:
+    the problem's explicit solution when the caller has it already (not solved again)."""
     game = problem.game
     wanted = [backend] if backend and backend != "explicit" else []
     if backend is None and NATIVE_BINARY.exists():
@@ -48,7 +50,7 @@ def solve_all(problem: Problem, backend: str | None = None, slugs_path: str | No
                          "compared_states": 0, "not_compared": why}
             primary = primary or res.solution
         return primary, report
-    sol = solve_problem(problem)
+    sol = explicit if explicit is not None else solve_problem(problem)
     report = {"explicit": {"realizable": bool(sol.realizable),
                            "winning_states": sol.winning_states,
                            "seconds": sol.seconds}}

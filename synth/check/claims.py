@@ -112,7 +112,8 @@ class ClaimResult:
         held = "held" if self.held else f"VIOLATED ({self.violations} violations)"
         if self.status in PROOFS:
             what = ", ".join(f"{v:,} {k.replace('_', ' ')}" for k, v in self.cases.items())
-            return f"{self.claim}: {self.status} ({self.method}; {what}): {held}"
+            how = f"{self.method}; {what}" if what else self.method
+            return f"{self.claim}: {self.status} ({how}): {held}"
         plays, steps = self.cases.get("plays", 0), self.cases.get("steps", 0)
         return (f"{self.claim}: sampled ({plays} plays, {steps} steps; not a proof): {held}"
                 + (f"; exhaustive not run: {self.reason}" if self.reason else ""))

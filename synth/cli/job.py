@@ -150,7 +150,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     solved = solve_stage(problem)
     sections: list[str] = []
     if not solved.solution.realizable:
-        refined = _explain_and_refine(problem, solved, out, summary, sections)
+        refined, refined_solution = _explain_and_refine(problem, solved, out, summary, sections)
         if refined is not None:  # the rest of the job runs on the refined spec
             (out_dir / "original").mkdir()
             for key, path in compiled.files.items():  # the original's compiled files, apart
@@ -168,8 +168,8 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
             say(f"[2/6] compiling the refined spec ({game.n_states:,} states)")
             compiled = compile_stage(problem, out, keys)
             summary["compile"], cache["compile"] = compiled.record, compiled.record.pop("cache")
-            say("[3/6] solving the refined spec")
-            solved = solve_stage(problem)
+            say("[3/6] solving the refined spec (the native solver beside the loop's W)")
+            solved = solve_stage(problem, explicit=refined_solution)
     sol = solved.solution
     summary["solve"] = solved.backends
     summary["realizable"] = bool(sol.realizable)
@@ -252,13 +252,14 @@ def compile_stage(problem, out, keys: Keys) -> Compiled:
                             "cache": how})
 
 
-def solve_stage(problem) -> Solved:
+def solve_stage(problem, explicit=None) -> Solved:
     """W by the explicit oracle and the native solver, compared state by state where the
-    explicit solver fits (:func:`synth.check.agreement.solve_all`); solved once per game."""
+    explicit solver fits (:func:`synth.check.agreement.solve_all`); solved once per game
+    (``explicit``: the explicit solution an earlier stage computed, reused)."""
     from synth.check.agreement import solve_all
 
     results: dict = {}
-    sol, backends = solve_all(problem, None, results=results)
+    sol, backends = solve_all(problem, None, results=results, explicit=explicit)
     return Solved(sol, backends, results)
 
 
@@ -380,7 +381,7 @@ def _explain_and_refine(problem, solved: Solved, out, summary: dict, sections: l
     except SynthError as exc:  # e.g. the forbidden collision rule: said, not fatal
         summary["refinement"] = {"realizable": None, "skipped": exc.message}
         sections.append(f"## Refinement (CEGAR)\n\nNot run: {exc.message}.\n")
-        return None
+        return None, None
     summary["refinement"] = res.to_json()
     sections.append(res.markdown())
     if res.decided_by_concrete:
@@ -396,5 +397,5 @@ def _explain_and_refine(problem, solved: Solved, out, summary: dict, sections: l
     if res.realizable and res.decided_by_concrete:
         say("[3/6] the concrete game is realizable (its W certified); the job goes on with the "
             "original spec's abstraction, which does not prove it")
-        return None
-    return res.problem if res.realizable else None
+        return None, None
+    return (res.problem, res.refinement.solution) if res.realizable else (None, None)
