@@ -22,6 +22,7 @@ cells per step, and k counts blocks.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,7 +40,7 @@ from synth.compile.spec import (
     Spec,
     load_spec,
 )
-from synth.errors import MapError, SpecError
+from synth.errors import MapError, SpecError, SynthError
 from synth.model.abstraction import block_arena, label_partition, partition_arena
 from synth.model.arena import Arena, grid_arena
 from synth.model.cache import cached_arena
@@ -457,8 +458,63 @@ def _digest(arr: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(arr, dtype=np.int64).tobytes()).hexdigest()
 
 
-def build_problem(spec: Spec) -> Problem:
-    """Load the map, build the arena and the belief game, resolve starts and goals."""
+#: the default of ``$SYNTH_MAX_VIEW_SECONDS``: the longest arena build started (estimated)
+MAX_VIEW_SECONDS = 3600.0
+LONG_BUILD_SECONDS = 20.0  # an arena build estimated longer than this is announced
+
+
+def view_budget(spec: Spec, grid: GridMap, visibility, log: Callable[[str], None] | None
+                ) -> None:
+    """Before an arena is built (not when it is cached): its fields of view, one per free map
+    cell, estimated by :func:`~synth.model.visibility.views_seconds`.  Over
+    ``$SYNTH_MAX_VIEW_SECONDS`` (default :data:`MAX_VIEW_SECONDS`) the spec is refused at its
+    abstraction (or map) line with the estimate, instead of a build that runs for hours; a long
+    build is announced through ``log``."""
+    import os
+
+    from synth.model.pool import resolve_workers
+    from synth.model.visibility import views_seconds
+
+    text = os.environ.get("SYNTH_MAX_VIEW_SECONDS", "")
+    try:
+        limit = float(text) if text else MAX_VIEW_SECONDS
+        if not limit > 0 or limit == float("inf"):
+            raise ValueError
+    except ValueError:
+        raise SynthError(f"SYNTH_MAX_VIEW_SECONDS must be a positive number of seconds, got "
+                         f"{text!r}") from None
+    workers = resolve_workers()
+    est = views_seconds(grid.free, visibility, grid.n_free) / workers
+    if est > limit:
+        pos = spec.block.pos if spec.block is not None else spec.map_path.pos
+        raise spec.error(
+            f"building this game's arena takes one field of view per free map cell: "
+            f"{grid.n_free:,} cells of the {grid.height} x {grid.width} map, each scanning the "
+            f"map, about {_duration(est)} on this machine"
+            + (f" with {workers} workers" if workers > 1 else "")
+            + f", over the limit of {_duration(limit)} (SYNTH_MAX_VIEW_SECONDS raises it, "
+            "SYNTH_WORKERS=N splits the work over N processes; a smaller map or a crop of it "
+            "is the way today)", pos)
+    if est > LONG_BUILD_SECONDS and log is not None:
+        log(f"  building the arena: {grid.n_free:,} fields of view, about {_duration(est)} "
+            "(cached for the next run)")
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 10:
+        return f"{seconds:.2g} s"
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 172_800:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86_400:.0f} days"
+
+
+def build_problem(spec: Spec, log: Callable[[str], None] | None = None) -> Problem:
+    """Load the map, build the arena and the belief game, resolve starts and goals; an arena
+    not in the cache is first weighed by :func:`view_budget` (``log``: its announcement)."""
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()
     grid = _load_grid(spec)
@@ -476,17 +532,26 @@ def build_problem(spec: Spec) -> Problem:
     va = effective_speed(int(spec.agent_speed.value), grid.n_free, block)  # type: ignore
     vt = effective_speed(int(spec.target_speed.value), grid.n_free, block)  # type: ignore
     t0 = time.perf_counter()
+
+    def weighed(build: Callable[[], Arena]) -> Callable[[], Arena]:
+        def run() -> Arena:
+            view_budget(spec, grid, visibility, log)
+            return build()
+        return run
+
     if blocks_file:
         labels = load_blocks(spec, grid)
         part = label_partition(grid, labels)
-        arena = cached_arena(grid, lambda: partition_arena(grid, part, va, vt, visibility),
+        arena = cached_arena(grid, weighed(lambda: partition_arena(grid, part, va, vt,
+                                                                   visibility)),
                              "blocks", _digest(part.block_of_free), va, vt, visibility,
                              name=f"{grid.name}/blocks")
     elif block is None:
-        arena = cached_arena(grid, lambda: grid_arena(grid, va, vt, visibility),
+        arena = cached_arena(grid, weighed(lambda: grid_arena(grid, va, vt, visibility)),
                              "grid", va, vt, visibility, name=grid.name)
     else:
-        arena = cached_arena(grid, lambda: block_arena(grid, block, va, vt, visibility),
+        arena = cached_arena(grid, weighed(lambda: block_arena(grid, block, va, vt,
+                                                               visibility)),
                              "block", block, va, vt, visibility,
                              name=f"{grid.name}/{block}")
     seconds["arena"] = time.perf_counter() - t0

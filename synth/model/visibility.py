@@ -175,15 +175,52 @@ def visible_from(
     r, c = cell
     if not free[r, c]:
         return np.zeros(free.shape, dtype=bool)
+    if model.model == "permissive" and model.radius is not None:
+        return _ranged_view(free, (int(r), int(c)), model.radius)
     if model.model == "permissive":
-        radius = 0 if model.radius is None else int(np.ceil(model.radius)) + 1
-        seen = permissive_fov(free, r, c, radius)
+        seen = permissive_fov(free, r, c, 0)
     else:
         seen = los_visible_from(free, cell)
     seen &= free
     if model.radius is not None:
         seen &= _range_mask(free.shape, cell, model.radius)
     return seen
+
+
+def _ranged_view(free: np.ndarray, cell: tuple[int, int], radius: float) -> np.ndarray:
+    """The permissive view of range ``radius`` computed on the window of the map that holds
+    every cell within range (visibility between two cells depends only on their bounding box,
+    :func:`fov_padding`, so the window changes nothing): O(radius^2) work instead of O(map)."""
+    h, w = free.shape
+    r, c = cell
+    R = int(np.ceil(radius)) + 1
+    r0, r1, c0, c1 = max(0, r - R), min(h, r + R + 1), max(0, c - R), min(w, c + R + 1)
+    sub = free[r0:r1, c0:c1]
+    seen = permissive_fov(sub, r - r0, c - c0, R) & sub
+    seen &= _range_mask(sub.shape, (r - r0, c - c0), radius)
+    out = np.zeros(free.shape, dtype=bool)
+    out[r0:r1, c0:c1] = seen
+    return out
+
+
+#: the measured cost of one field of view (tcod's permissive FOV on generated cities of 128^2 to
+#: 2048^2 cells, this 2-core machine): a fixed part and a part per map cell (every view of
+#: unlimited range scans the map, and the arena builds combine whole-map grids); a ranged view
+#: scans its window only; the exact line-of-sight model tests every free cell in Python
+VIEW_SECONDS = 1e-4
+VIEW_SECONDS_PER_MAP_CELL = 5e-9
+LOS_SECONDS_PER_FREE_CELL = 3e-5
+
+
+def views_seconds(free: np.ndarray, model: VisibilityModel | None, views: int) -> float:
+    """The estimated seconds of ``views`` fields of view on ``free`` (the constants above):
+    what an arena build costs before it starts, so that a map too large for it is refused with
+    the estimate instead of running for hours."""
+    model = model or VisibilityModel()
+    if model.model != "permissive":
+        return views * LOS_SECONDS_PER_FREE_CELL * int(free.sum())
+    per_cell = VIEW_SECONDS_PER_MAP_CELL * free.size
+    return views * (VIEW_SECONDS + per_cell)
 
 
 # exact centre-to-centre line of sight -----------------------------------------------------------

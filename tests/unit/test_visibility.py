@@ -180,3 +180,31 @@ def test_small_maps_do_not_corrupt_memory():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        env={**os.environ, "MALLOC_CHECK_": "3"}, timeout=120)
     assert p.returncode == 0 and p.stdout.strip() == "ok", p.stderr[-500:]
+
+
+@given(st.integers(0, 10_000), st.integers(2, 30), st.integers(2, 30),
+       st.floats(0, 14), st.booleans())
+def test_a_ranged_view_on_its_window_equals_the_whole_map_view(seed, h, w, radius, corner):
+    """The ranged view is computed on the window of cells within range (O(range^2)); it equals
+    tcod's view on the whole map with the same radius, masked to the range."""
+    from synth.model.visibility import _range_mask, permissive_fov
+
+    grid = random_grid(seed, h, w, 0.3)
+    cells = np.argwhere(grid.free)
+    r, c = (int(x) for x in (cells[0] if corner else cells[len(cells) // 2]))
+    R = int(np.ceil(radius)) + 1
+    full = permissive_fov(grid.free, r, c, R) & grid.free
+    full &= _range_mask(grid.free.shape, (r, c), radius)
+    assert (visible_from(grid.free, (r, c), VisibilityModel("permissive", radius)) == full).all()
+
+
+def test_the_view_estimate_grows_with_the_map():
+    """The arena's cost estimate (views_seconds): one view per free cell, each scanning the map;
+    a 4096 x 4096 open map is days of work, a 128 x 128 one about a second."""
+    from synth.model.visibility import views_seconds
+
+    small, big = np.ones((128, 128), dtype=bool), np.ones((4096, 4096), dtype=bool)
+    assert views_seconds(small, None, int(small.sum())) < 10
+    assert views_seconds(big, None, int(big.sum())) > 86_400
+    assert views_seconds(small, VisibilityModel("los"), 10) > \
+        views_seconds(small, None, 10)
