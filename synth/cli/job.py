@@ -60,7 +60,7 @@ class Keys:
     """What a stage's key is made of (:func:`synth.cli.stage_store.stage_key`)."""
 
     inputs: dict
-    code: str
+    code: str  # the sources' digest, library versions, the gain weights' digest (JSON)
     solver: str | None
     use_store: bool
 
@@ -120,10 +120,17 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _keys(problem, use_store: bool) -> Keys:
-    from synth.check.provenance import file_digest, inputs, source_digest
+    """The parts of every stage key: the inputs' digests, the code (the toolkit's sources, the
+    versions of the libraries the results rest on, the gain model's shipped weights) and the
+    native solver binary."""
+    from synth.check.provenance import PACKAGE_ROOT, file_digest, inputs, libraries, \
+        source_digest
     from synth.solve.slugs_backend import NATIVE_BINARY
 
-    return Keys(inputs(problem), source_digest(), file_digest(NATIVE_BINARY), use_store)
+    weights = PACKAGE_ROOT.parent / "gain_model" / "weights" / "gain_unet.pt"
+    code = json.dumps({"sources": source_digest(), "libraries": libraries(),
+                       "gain_weights": file_digest(weights)}, sort_keys=True)
+    return Keys(inputs(problem), code, file_digest(NATIVE_BINARY), use_store)
 
 
 def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
