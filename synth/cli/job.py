@@ -123,8 +123,7 @@ def _keys(problem, use_store: bool) -> Keys:
     """The parts of every stage key: the inputs' digests, the code (the toolkit's sources, the
     versions of the libraries the results rest on, the gain model's shipped weights) and the
     native solver binary."""
-    from synth.check.provenance import PACKAGE_ROOT, file_digest, inputs, libraries, \
-        source_digest
+    from synth.check.provenance import PACKAGE_ROOT, file_digest, inputs, libraries, source_digest
     from synth.solve.slugs_backend import NATIVE_BINARY
 
     weights = PACKAGE_ROOT.parent / "gain_model" / "weights" / "gain_unet.pt"
