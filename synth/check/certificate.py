@@ -107,18 +107,35 @@ def bad_states(g: GameBDDs, target_next: cudd.Function, within: cudd.Function
     """The states of ``within`` outside cpre(T), for ``target_next`` = T' (over primed
     variables): those with an environment move that no system answer keeps in T."""
     survives = _and_exist(g, [target_next, *g.sys_trans], [y + "'" for y in g.outputs])
-    return _and_exist(g, [within & ~survives, *g.env_trans], [x + "'" for x in g.inputs])
+    # within(a, t) is conjoined after the quantification: before it, its conjunction with a
+    # set over the next target values (a, t') is a product over (a, t, t') that blows up
+    spoiled = _and_exist(g, [~survives, *g.env_trans], [x + "'" for x in g.inputs])
+    return within & spoiled
 
 
 def _and_exist(g: GameBDDs, factors: list[cudd.Function], names: list[str]) -> cudd.Function:
-    """exists names. (the conjunction of ``factors``), the last conjunction fused with the
-    quantification (CUDD's relational product: the whole conjunction is never built)."""
-    acc = factors[0]
-    for f in factors[1:-1]:
-        acc &= f
+    """exists names. (the conjunction of ``factors``), scheduled as a relational product: the
+    factors whose variables outside ``names`` lie among the first factor's are conjoined with
+    it, the others (a relation to other variables: the agent's moves from the current location
+    to the next) are conjoined apart, and the two are joined by CUDD's fused conjunction and
+    quantification, so the conjunction of all of them (over current, next and target
+    variables at once) is never built."""
     if len(factors) == 1:
+        return g.bdd.exist(names, factors[0])
+    quantified = set(names)
+    head, rest = factors[0], factors[1:]
+    kept = g.bdd.support(head) - quantified
+    same = [f for f in rest if g.bdd.support(f) - quantified <= kept]
+    other = [f for f in rest if not g.bdd.support(f) - quantified <= kept]
+    acc = head
+    for f in same:
+        acc &= f
+    if not other:
         return g.bdd.exist(names, acc)
-    return cudd.and_exists(acc, factors[-1], names)
+    rel = other[0]
+    for f in other[1:]:
+        rel &= f
+    return cudd.and_exists(acc, rel, names)
 
 
 def _pick(g: GameBDDs, u: cudd.Function, names: list[str]) -> dict:
