@@ -38,11 +38,30 @@ def goal_layers(g: GameBDDs, W, goal) -> list:
     return layers
 
 
+#: games from which the relations with no objective come from the relations cache (building the
+#: visibility and hidden-successor relations of a concrete 128 x 128 game takes about 30 s)
+CACHED_FROM_STATES = 2_000_000
+
+
+def certificate_factors(problem, rel):
+    """The game's factors (:func:`synth.compile.relations.factors`); on large games the part
+    without the objective from the relations cache (:func:`synth.check.concretize.
+    cached_factors`, shared with the concrete game of an abstraction's check), the objective
+    added (:func:`synth.compile.relations.with_objective`)."""
+    from synth.check.concretize import cached_factors
+    from synth.compile.relations import factors, with_objective
+
+    if problem.game.n_states < CACHED_FROM_STATES:
+        return factors(problem, rel)
+    base = cached_factors(problem, rel, lambda: factors(problem, rel, labels=[]))
+    return with_objective(problem, rel, base)
+
+
 def native_certificate_claim(problem, result) -> ClaimResult:
     """``winning region certificate (native)`` for a native :class:`BackendResult`."""
     from synth.check.concretize import game_bdds
     from synth.compile.encoding import Encoding
-    from synth.compile.relations import Relations, factors
+    from synth.compile.relations import Relations
 
     t0 = time.perf_counter()
     region = result.region
@@ -51,7 +70,7 @@ def native_certificate_claim(problem, result) -> ClaimResult:
     # need would come last, far from their unprimed ones (a 3.5 x 10^6-state game's one CPre:
     # 220 s there, a second here)
     rel = Relations(problem, Encoding.of(problem))
-    g = game_bdds(rel, factors(problem, rel))
+    g = game_bdds(rel, certificate_factors(problem, rel))
     W = region.bdd.copy(region.f, rel.bdd)
     layers = [goal_layers(g, W, goal) for goal in g.sys_live]
     realizable = bool(result.info["realizable"])

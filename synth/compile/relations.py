@@ -352,26 +352,41 @@ def factors(problem: Problem, rel: Relations,
     objective, the conjunction of ``(kind, name, table)`` with kind ``"G"`` or ``"GF"`` and
     table an (n, n_values) label (:meth:`Relations.label`)."""
     game = problem.game
-    k = problem.k
-    safe = problem.objective in ("G", "G+GF")
     vis = rel.visibility()
     sys_init = [(f"the agent starts at location {game.init_agent} = "
                  f"{problem.describe_location(game.init_agent)}",
                  rel.locations(False, np.array([game.init_agent])))]
     if labels is not None:
         return _labelled(problem, rel, vis, sys_init, labels)
-    if safe:
-        sys_init.append((f"p_{k} holds initially", rel.surveillance(k, False)))
+    init, trans, live = _objective(problem, rel)
     env_trans = _environment(rel, vis)
-    sys_trans = [("agent moves", rel.agent_moves())]
-    if safe:
-        sys_trans.append((f"G p_{k}: the next state satisfies p_{k}", rel.surveillance(k, True)))
-    live = []
+    sys_trans = [("agent moves", rel.agent_moves()), *trans]
+    return _assemble(game, rel, sys_init + init, env_trans, sys_trans, live)
+
+
+def _objective(problem: Problem, rel: Relations) -> tuple[list, list, list]:
+    """The objective's lines: SYS_INIT (p_k initially), SYS_TRANS (p_k of the next state) and
+    SYS_LIVENESS (GF p_k', the agent's goals)."""
+    k = problem.k
+    init, trans, live = [], [], []
+    if problem.objective in ("G", "G+GF"):
+        init.append((f"p_{k} holds initially", rel.surveillance(k, False)))
+        trans.append((f"G p_{k}: the next state satisfies p_{k}", rel.surveillance(k, True)))
     if problem.objective in ("GF", "G+GF"):
         live.append((f"GF p_{problem.k_live}", rel.surveillance(int(problem.k_live), False)))
     for g in problem.goals:
         live.append((f"GF agent in {g.text}", rel.agent_goal(g.mask)))
-    return _assemble(game, rel, sys_init, env_trans, sys_trans, live)
+    return init, trans, live
+
+
+def with_objective(problem: Problem, rel: Relations, base: Factors) -> Factors:
+    """``base`` (the factors of ``problem``'s game with no objective, ``labels=[]``) with the
+    problem's own objective added: the same conjunction as :func:`factors` (its lines in
+    another order), for a base read from a cache."""
+    init, trans, live = _objective(problem, rel)
+    return Factors(env_init=list(base.env_init), sys_init=base.sys_init + init,
+                   env_trans=list(base.env_trans), sys_trans=base.sys_trans + trans,
+                   sys_liveness=base.sys_liveness + live)
 
 
 def _environment(rel: Relations, vis: cudd.Function) -> list[tuple[str, cudd.Function]]:

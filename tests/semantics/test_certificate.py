@@ -403,3 +403,48 @@ def test_old_relation_entries_are_pruned(tmp_path):
     prune_relations(tmp_path, keep=2)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["arena-x.npz", "relations-3",
                                                          "relations-4"]
+
+
+@settings(max_examples=4, deadline=None)
+@given(st.integers(0, 40), st.sampled_from(OBJECTIVES))
+def test_the_objective_on_a_cached_base_is_the_compilers_conjunction(seed, objective):
+    """with_objective(factors(labels=[])) has, section by section, the conjunction of
+    factors(): the native certificate of a large game may take its base from the cache."""
+    from synth.compile.encoding import Encoding
+    from synth.compile.relations import Relations, factors, with_objective
+
+    problem = make_problem(city_map(12, seed=seed), block=2, va=1, objective=objective,
+                           target="anywhere")
+    rel = Relations(problem, Encoding.of(problem))
+    whole = factors(problem, rel)
+    mixed = with_objective(problem, rel, factors(problem, rel, labels=[]))
+    for name, lines in whole.sections().items():
+        a, b = rel.bdd.true, rel.bdd.true
+        for _, f in lines:
+            a &= f
+        for _, f in mixed.sections()[name]:
+            b &= f
+        assert a == b, name
+        assert len(lines) == len(mixed.sections()[name]), name
+
+
+def test_a_large_games_native_certificate_reads_its_base_from_the_cache(tmp_path,
+                                                                         monkeypatch):
+    """Above CACHED_FROM_STATES the relations with no objective come from the cache: the
+    first certificate writes them, the second reads them, both hold."""
+    from synth.check import solver_certificate
+    from synth.check.agreement import solve_all
+    from synth.solve.slugs_backend import NATIVE_BINARY
+
+    if not NATIVE_BINARY.exists():
+        pytest.skip("native solver not built")
+    monkeypatch.setenv("SYNTH_CACHE", str(tmp_path))
+    monkeypatch.setattr(solver_certificate, "CACHED_FROM_STATES", 0)
+    problem = make_problem(city_map(12, seed=3), block=2, va=1, objective="always belief <= 1",
+                           target="anywhere")
+    results: dict = {}
+    solve_all(problem, None, results=results)
+    first = solver_certificate.native_certificate_claim(problem, results["native"])
+    assert list(tmp_path.glob("relations-*"))
+    second = solver_certificate.native_certificate_claim(problem, results["native"])
+    assert first.status == second.status == CERTIFIED and first.held and second.held
