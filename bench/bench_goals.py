@@ -4,7 +4,8 @@ the command a user runs, end to end, in a fresh process, under a stated cache st
     .venv/bin/python bench/bench_goals.py                 # the quick goals (about 4 minutes)
     .venv/bin/python bench/bench_goals.py --repeat 3      # medians of 3
     .venv/bin/python bench/bench_goals.py --chicago       # + make synth MAP=<the shared map>
-    .venv/bin/python bench/bench_goals.py --concrete      # + the concrete 128 x 128 game (minutes)
+    .venv/bin/python bench/bench_goals.py --concrete      # + the concrete game's W certificate
+                                                          #   (two native solves: 15 minutes)
     .venv/bin/python bench/bench_goals.py --large         # + synth check on city_256 and 1024^2
 
 Cache states (``$SYNTH_CACHE``, a fresh folder per state so nothing else leaks in):
@@ -125,11 +126,7 @@ def main() -> None:
                             ["arenas", "warm"], 1, "<= 120 s", work,
                             prepare=SYNTH + ["solve", case, "--map", str(CHICAGO)])
         if args.concrete:
-            rows += measure("synth check case_study_concrete",
-                            SYNTH + ["check", str(ROOT / "specs" / "case_study_concrete.surv")],
-                            ["arenas"], 1, "W certified <= 60 s after its solve", work,
-                            prepare=SYNTH + ["solve", str(ROOT / "specs" /
-                                                          "case_study_concrete.surv")])
+            rows += concrete_certificate(work)
         if args.large:
             for spec in large_specs(work):
                 rows += measure(f"synth check {spec.stem}", SYNTH + ["check", str(spec)],
@@ -146,6 +143,44 @@ def main() -> None:
     if explicit and native:
         print(f"\nsynth solve at block 2: native / explicit = "
               f"{native[0]['seconds'] / explicit[0]['seconds']:.2f}")
+
+
+CERTIFICATE_CHILD = r"""
+import json, sys, time
+from synth.check.solver_certificate import native_certificate_claim
+from synth.compile.problem import load_problem
+from synth.solve.backends import winning_region
+p = load_problem(sys.argv[1])
+t = time.perf_counter(); res = winning_region(p, "native"); solve = time.perf_counter() - t
+t = time.perf_counter(); c = native_certificate_claim(p, res); cert = time.perf_counter() - t
+print(json.dumps({"solve": solve, "certificate": cert, "held": c.held, "status": c.status}))
+"""
+
+
+def concrete_certificate(work: Path) -> list[dict]:
+    """The native W of the concrete 128 x 128 game certified after its solve (the goal's own
+    measure: the certificate's seconds, not the solve's), with the concrete relations cold and
+    then warm (after ``synth check specs/case_study.surv``, whose concrete game has the same
+    relations)."""
+    import json
+
+    spec = str(ROOT / "specs" / "case_study_concrete.surv")
+    rows = []
+    cache = Path(tempfile.mkdtemp(prefix="concrete-", dir=work))
+    for state in ("cold", "warm"):
+        if state == "warm":
+            timed(SYNTH + ["check", str(ROOT / "specs" / "case_study.surv")], cache)
+        env = {**os.environ, "SYNTH_CACHE": str(cache)}
+        r = subprocess.run([sys.executable, "-c", CERTIFICATE_CHILD, spec], cwd=ROOT, env=env,
+                           capture_output=True, text=True)
+        out = json.loads(r.stdout.strip().splitlines()[-1])
+        rows.append({"command": f"certificate of the concrete W (solve {out['solve']:.0f} s, "
+                                f"{out['status']}, held {out['held']})", "cache": state,
+                     "seconds": out["certificate"], "rc": r.returncode, "peak_gib": 0.0,
+                     "goal": "<= 60 s after its solve"})
+        print(f"  concrete certificate [{state}]: {out['certificate']:.1f} s", file=sys.stderr,
+              flush=True)
+    return rows
 
 
 def large_specs(work: Path) -> list[Path]:
