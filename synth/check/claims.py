@@ -138,7 +138,7 @@ def first_applicable(claim: str, methods: list[Callable[[], ClaimResult | Skip]]
     for method in methods:
         res = method()
         if isinstance(res, Skip):
-            if res.reason:
+            if res.reason and res.reason not in reasons:  # one reason said once
                 reasons.append(res.reason)
             continue
         if res.status == SAMPLED and reasons and not res.reason:

@@ -48,7 +48,8 @@ def symbolic_concrete_game(ctx, claim: str, parts: list[Conjunct]) -> ClaimResul
     if ctx.options.full == "no":
         return Skip("the concrete game was switched off (--full no)")
     if not isinstance(ctx.abstract_solution(parts).winning, np.ndarray):
-        return Skip("the abstract winning region is symbolic; the pair check needs a matrix")
+        return Skip("the abstract winning region is symbolic (the abstract game is over the "
+                    "explicit solver's limit), and this method needs it as a matrix")
     if not NATIVE_BINARY.exists():
         return Skip("the native solver is not built (make -C tools/slugs)")
     size = ctx.estimate()

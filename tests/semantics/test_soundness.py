@@ -329,3 +329,13 @@ def test_case_study_configuration_scaled_down():
     assert cert["status"] == CERTIFIED and cross["status"] == EXHAUSTIVE
     # the certified states are exactly the concrete states related to a winning abstract one
     assert cert["states"] == cross["certified"]
+
+
+def test_a_reason_shared_by_several_methods_is_said_once():
+    """first_applicable joins the methods' reasons, each said once."""
+    from synth.check.claims import NOT_CHECKED, Skip, first_applicable
+
+    same = Skip("the abstract winning region is symbolic")
+    res = first_applicable("c", [lambda: same, lambda: Skip("other"), lambda: same])
+    assert res.status == NOT_CHECKED
+    assert res.reason == "the abstract winning region is symbolic; other"
