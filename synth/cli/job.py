@@ -404,4 +404,9 @@ def _explain_and_refine(problem, solved: Solved, out, summary: dict, sections: l
         say("[3/6] the concrete game is realizable (its W certified); the job goes on with the "
             "original spec's abstraction, which does not prove it")
         return None, None
-    return (res.problem, res.refinement.solution) if res.realizable else (None, None)
+    if not res.realizable:
+        return None, None
+    from synth.solve.explicit import Solution
+
+    loop_solution = res.refinement.solution  # the explicit one, unless the round was native
+    return res.problem, loop_solution if isinstance(loop_solution, Solution) else None

@@ -103,9 +103,22 @@ class RoundReport:
     closure_blocks: int = 0
     why: dict[str, int] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
+    solver: str = "explicit"  # the must game's solver: native over EXPLICIT_LIMIT states
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
+
+
+@dataclass
+class NativeRound:
+    """A round's must game over :data:`EXPLICIT_LIMIT` states, solved by the native solver: W
+    as a matrix and the verdict, no ranks.  Only a won round ends on it (a win needs no ranks);
+    a lost one stops the loop (its split step needs the explicit solver's counter-strategy)."""
+
+    winning: np.ndarray
+    realizable: bool
+    winning_states: int
+    seconds: float
 
 
 @dataclass
@@ -117,7 +130,7 @@ class Refinement:
 
     realizable: bool | None
     problem: Problem
-    solution: Solution
+    solution: Solution | NativeRound
     tree: Quadtree
     leaf_regions: np.ndarray
     rounds: list[RoundReport]
@@ -237,7 +250,7 @@ class RoundGames:
     tree: Quadtree
     leaf_regions: np.ndarray
     must: Problem
-    must_sol: Solution
+    must_sol: Solution | NativeRound
     leaf_of_block: np.ndarray
     may: Problem | None = None
     may_sol: Solution | None = None
@@ -260,9 +273,12 @@ def solve_round(loop: _Loop, i: int, tree: Quadtree, leaf_regions: np.ndarray,
     t0 = time.perf_counter()
     must, leaf_of_block = round_game(loop, tree, leaf_regions, f"{loop.problem.grid.name}/"
                                      f"refined{i}", "must")
-    _check_size(loop, must)
     t1 = time.perf_counter()
-    sol = solve_problem(must)
+    if must.game.n_states > EXPLICIT_LIMIT:
+        sol = _native_must(loop, must)
+        rep.solver = "native"
+    else:
+        sol = solve_problem(must)
     rep.locations, rep.regions, rep.states = must.game.n, must.game.n_regions, must.game.n_states
     rep.realizable, rep.winning_states = bool(sol.realizable), int(sol.winning_states)
     rep.seconds.update(arena=t1 - t0, solve=time.perf_counter() - t1)
@@ -285,6 +301,26 @@ def solve_round(loop: _Loop, i: int, tree: Quadtree, leaf_regions: np.ndarray,
 
 class _TooLarge(Exception):
     pass
+
+
+def _native_must(loop: _Loop, must: Problem) -> NativeRound:
+    """The must game of a round over the explicit solver's limit, by the native solver; a win
+    is returned, anything else stops the loop (:class:`_TooLarge`) with the reason."""
+    from synth.solve.backends import winning_region
+    from synth.solve.slugs_backend import NATIVE_BINARY
+
+    over = (f"the refined game has {must.game.n_states:,} states, over the explicit solver's "
+            f"limit of {EXPLICIT_LIMIT:,}")
+    if not NATIVE_BINARY.exists():
+        raise _TooLarge(f"{over}, and the native solver is not built")
+    res = winning_region(must, "native")
+    if not res.realizable or res.winning is None:
+        raise _TooLarge(f"{over}; the native solver says its must game "
+                        + ("loses, and the split step needs the explicit solver's "
+                           "counter-strategy" if not res.realizable else
+                           "wins, but its W is too large to compare as a matrix"))
+    return NativeRound(np.asarray(res.winning, dtype=bool), True,
+                       int(res.info["winning_states"]), float(res.info["seconds"]))
 
 
 def _check_size(loop: _Loop, p: Problem) -> None:

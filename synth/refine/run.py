@@ -226,17 +226,26 @@ def check_written_spec(path: Path, refinement: Refinement, map_path: Path | None
     if map_path is not None:
         spec = dataclasses.replace(spec, map_path=Value(str(map_path), None))
     p = build_problem(spec)
-    sol = solve_problem(p)
+    from synth.refine import cegar
+
+    if p.game.n_states > cegar.EXPLICIT_LIMIT:  # as the loop's round was: the native solver
+        from synth.solve.backends import winning_region
+
+        res = winning_region(p, "native")
+        W, realizable, count = res.winning, res.realizable, int(res.info["winning_states"])
+    else:
+        sol = solve_problem(p)
+        W, realizable, count = sol.winning, bool(sol.realizable), int(sol.winning_states)
     mine = refinement.problem
     same_locs = (p.game.n == mine.game.n and bool((p.arena.coords == mine.arena.coords).all()))
-    same = same_locs and canonical_winning(p, sol.winning) \
+    same = same_locs and W is not None and canonical_winning(p, W) \
         == canonical_winning(mine, refinement.solution.winning)
     init = same_locs and _canonical_states(p, p.game.initial_states()) \
         == _canonical_states(mine, mine.game.initial_states())
     return {"locations": int(p.game.n), "regions": int(p.game.n_regions),
-            "realizable": bool(sol.realizable), "winning_states": int(sol.winning_states),
+            "realizable": bool(realizable), "winning_states": count,
             "same_winning_region": bool(same),
-            "same_verdict": bool(sol.realizable) == bool(refinement.solution.realizable),
+            "same_verdict": bool(realizable) == bool(refinement.solution.realizable),
             "same_initial_states": bool(init), "seconds": time.perf_counter() - t0}
 
 

@@ -344,3 +344,39 @@ def test_the_library_entry_gives_the_refined_problem(tmp_path):
     want = canonical(res.problem, res.refinement.solution.winning)
     assert canonical(written, sol.winning) == want
     assert "Refinement (CEGAR)" in res.markdown() and res.to_json()["spec"] == str(res.spec_path)
+
+
+def test_a_round_over_the_explicit_limit_is_solved_natively(tmp_path, monkeypatch):
+    """A round whose must game is over the explicit solver's limit is solved by the native
+    solver: a win ends the loop as before (the same blocks and W as the explicit run), the
+    written spec is read back natively; a loss there stops the loop at a named limit."""
+    import pytest
+
+    from synth.refine import cegar
+    from synth.solve.slugs_backend import NATIVE_BINARY
+
+    if not NATIVE_BINARY.exists():
+        pytest.skip("native solver not built")
+    problem = load_problem(write_spec(random_grid(51, 12, 12, 0.25), "block 2", va=2, vt=1))
+    (tmp_path / "a").mkdir()
+    explicit = run(problem, tmp_path / "a", pictures=False)
+    assert explicit.realizable and len(explicit.refinement.rounds) > 1
+    # every round but the last (the won one) fits the explicit solver
+    monkeypatch.setattr(cegar, "EXPLICIT_LIMIT", explicit.refinement.rounds[-2].states)
+    (tmp_path / "b").mkdir()
+    native = run(problem, tmp_path / "b", pictures=False)
+    last = native.refinement.rounds[-1]
+    assert native.refinement.realizable and last.solver == "native"
+    assert [r.solver for r in native.refinement.rounds[:-1]] == \
+        ["explicit"] * (len(native.refinement.rounds) - 1)
+    assert native.refinement.problem.game.n == explicit.refinement.problem.game.n
+    assert canonical(native.problem, native.refinement.solution.winning) == \
+        canonical(explicit.problem, explicit.refinement.solution.winning)
+    check = native.spec_check
+    assert check["same_verdict"] and check["same_winning_region"], check
+    # a lost round over the limit: the loop stops at a named limit (the concrete game decides)
+    monkeypatch.setattr(cegar, "EXPLICIT_LIMIT", problem.game.n_states)
+    (tmp_path / "c").mkdir()
+    stopped = run(problem, tmp_path / "c", pictures=False)
+    assert stopped.refinement.realizable is None
+    assert "the native solver says its must game loses" in stopped.refinement.stopped
