@@ -28,7 +28,7 @@ from dd import cudd
 
 from synth.check.certificate import CertificateCheck, GameBDDs
 from synth.check.soundness import ConcreteGame, relation
-from synth.compile.relations import Factors, Relations
+from synth.compile.relations import Factors, Relations, relations_key
 from synth.model.game import BeliefGame
 
 
@@ -141,40 +141,6 @@ class ConcreteBDDs:
 
 
 # the concrete relations, cached by content -----------------------------------------------------
-#: the modules whose code builds the relations: any change to their source is a new key
-RELATION_MODULES = ("synth.compile.relations", "synth.compile.nodes", "synth.compile.encoding",
-                    "synth.slugs.intvar")
-RELATIONS_VERSION = 2
-
-
-def relations_key(problem) -> str:
-    """A digest of everything :func:`synth.compile.relations.factors` reads of ``problem``'s
-    game with no objective (the arena's moves and visibility, the regions, beliefs, the initial
-    states, the collision rule, the game grid's shape), of the code that builds them
-    (:data:`RELATION_MODULES`, :func:`synth.model.cache.source_digest`) and of dd's version."""
-    import hashlib
-    import importlib
-    from importlib import metadata
-    from pathlib import Path
-
-    from synth.model.cache import source_digest
-
-    game = problem.game
-    arena = game.arena
-    h = hashlib.sha256()
-    code = source_digest([Path(importlib.import_module(m).__file__ or "")
-                          for m in RELATION_MODULES])
-    h.update(f"relations{RELATIONS_VERSION}|{code}|dd{metadata.version('dd')}|"
-             f"{tuple(arena.shape)}|{game.collision}|{game.init_agent}|".encode())
-    for m in (arena.agent_moves.tocsr(), arena.target_moves.tocsr()):
-        h.update(np.asarray(m.indptr, dtype=np.int64).tobytes())
-        h.update(np.asarray(m.indices, dtype=np.int64).tobytes())
-    h.update(np.packbits(np.asarray(arena.vis, dtype=bool)).tobytes())
-    for arr in (arena.coords, game.regions, game.beliefs, game.init_values):
-        h.update(np.ascontiguousarray(arr).tobytes())
-    return h.hexdigest()[:32]
-
-
 KEEP_RELATIONS = 8  # relation entries kept in the cache (the most recently used)
 
 

@@ -74,3 +74,72 @@ def compile_problem(problem: Problem, structured: bool = True, order: str = "tar
     man["bdd_nodes"] = low.nodes
     seconds["manifest"] = time.perf_counter() - t0
     return Compiled(problem, enc, text_s, low.text, man, low.nodes, seconds)
+
+
+#: the modules whose code writes a .slugsin (with the relations' own, RELATION_MODULES)
+SLUGSIN_MODULES = ("synth.compile.compiler", "synth.compile.to_slugsin", "synth.compile.dag")
+
+
+def slugsin_key(problem: Problem) -> str:
+    """A digest of everything the ``.slugsin`` of ``problem`` depends on: its game
+    (:func:`~synth.compile.relations.relations_key`), its objective (kind, k, the live k, the
+    agents' goal masks) and the code that writes it (:data:`SLUGSIN_MODULES`)."""
+    import hashlib
+    import importlib
+
+    import numpy as np
+
+    from synth.compile.relations import relations_key
+    from synth.model.cache import source_digest
+
+    h = hashlib.sha256()
+    code = source_digest([Path(importlib.import_module(m).__file__ or "")
+                          for m in SLUGSIN_MODULES])
+    h.update(f"slugsin1|{relations_key(problem)}|{code}|{problem.objective}|{problem.k}|"
+             f"{problem.k_live}|".encode())
+    for g in problem.goals:
+        h.update(np.packbits(np.asarray(g.mask, dtype=bool)).tobytes() + b"|")
+    return h.hexdigest()[:32]
+
+
+KEEP_SLUGSIN = 8  # cached .slugsin texts kept (the most recently used)
+
+
+def cached_slugsin(problem: Problem) -> tuple[str, Encoding, bool]:
+    """The ``.slugsin`` text of ``problem`` (:func:`compile_problem` without the structured
+    file) and its encoding; from the cache (``$SYNTH_CACHE``, keyed by :func:`slugsin_key`,
+    the text's SHA-256 beside it and checked on reading) when an earlier run wrote it, so a
+    second solve of the same game skips the compile.  Returns ``(text, encoding,
+    from_cache)``.  Only for solving: comments in a cached text may name another spec's
+    locations of the same game."""
+    import hashlib
+    import os
+
+    from synth.model.cache import cache_dir
+
+    enc = Encoding.of(problem)
+    folder = cache_dir()
+    key = None if folder is None else slugsin_key(problem)
+    if folder is not None:
+        path, digest = folder / f"slugsin-{key}.slugsin", folder / f"slugsin-{key}.sha256"
+        try:
+            data = path.read_bytes()
+            if hashlib.sha256(data).hexdigest() == digest.read_text().strip():
+                os.utime(path)  # most recently used
+                return data.decode(), enc, True
+        except (OSError, UnicodeDecodeError):
+            pass
+    text = compile_problem(problem, structured=False).slugsin
+    if folder is not None:
+        try:
+            data = text.encode()
+            atomic_write_bytes(path, data)
+            atomic_write_bytes(digest, hashlib.sha256(data).hexdigest().encode())
+            texts = sorted(folder.glob("slugsin-*.slugsin"), key=lambda p: p.stat().st_mtime,
+                           reverse=True)
+            for old in texts[KEEP_SLUGSIN:]:
+                old.unlink(missing_ok=True)
+                old.with_suffix(".sha256").unlink(missing_ok=True)
+        except OSError:
+            pass  # a read-only cache is not an error
+    return text, enc, False

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from synth.compile import compile_problem
+from synth.compile.compiler import cached_slugsin
 from synth.compile.problem import Problem
 from synth.compile.relations import Relations
 from synth.errors import SolverError
@@ -112,21 +113,26 @@ def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
                    dense: bool = True) -> BackendResult:
     t0 = time.perf_counter()
     log(f"  compiling {problem.game.n_states:,} states to .slugsin")
-    compiled = compile_problem(problem, structured=out_dir is not None)
+    if out_dir is not None:  # the user's files: compiled here, every format
+        compiled = compile_problem(problem, structured=True)
+        slugsin, enc, cached = compiled.slugsin, compiled.encoding, False
+    else:  # for the solver only: the same game's text from the cache when there is one
+        slugsin, enc, cached = cached_slugsin(problem)
     compile_seconds = time.perf_counter() - t0
-    log(f"  solving with the {backend} solver (compiled in {compile_seconds:.1f} s)")
+    log(f"  solving with the {backend} solver ("
+        + ("the .slugsin from the cache" if cached else f"compiled in {compile_seconds:.1f} s")
+        + ")")
     with tempfile.TemporaryDirectory(prefix="synth-solve-") as tmp:
         if out_dir is not None:
             path = compiled.write(out_dir)["slugsin"]
         else:
             path = Path(tmp) / f"{problem.name}.slugsin"
-            atomic_write_bytes(path, compiled.slugsin.encode())
+            atomic_write_bytes(path, slugsin.encode())
         try:
             res = solve_slugsin(path, backend=backend, slugs_path=slugs_path)
         except SlugsError as exc:
             where = str(path) if out_dir is not None else problem.spec.file
             raise SolverError(str(exc), file=where) from None
-    enc = compiled.encoding
     t1 = time.perf_counter()
     log(f"  importing W as a BDD (solved in {t1 - t0 - compile_seconds:.1f} s)")
     bdd = res.bdd
@@ -152,7 +158,8 @@ def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
         "compile_seconds": compile_seconds,
         "import_seconds": time.perf_counter() - t1,
         "solver_peak_mb": res.summary.get("peak_memory_mb"),
-        "slugsin_bytes": len(compiled.slugsin.encode()),
+        "slugsin_bytes": len(slugsin.encode()),
+        "slugsin_from_cache": cached,
     }
     matrix = None
     if dense and problem.game.n_states <= DENSE_LIMIT:

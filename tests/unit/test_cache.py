@@ -64,3 +64,40 @@ def test_an_unwritable_cache_is_not_an_error(tmp_path, monkeypatch) -> None:
     arena = cache.cached_arena(grid, lambda: block_arena(grid, 2, 1, 1), "block", 2, 1, 1,
                                name="g/2")
     assert arena.n > 0 and arena.name == "g/2"
+
+
+def _small_problem(tmp_path, k: int = 1):
+    from synth.compile.problem import load_problem
+    from synth.model.grid import save_ascii
+
+    grid = random_grid(7, 8, 10, 0.25)
+    cells = np.argwhere(grid.free)
+    save_ascii(grid, tmp_path / "map.txt")
+    (tmp_path / "s.surv").write_text(
+        f'map "map.txt"\nabstraction block 2\nagent speed 1 start ({cells[0][0]}, '
+        f'{cells[0][1]})\ntarget speed 1 start ({cells[-1][0]}, {cells[-1][1]})\n'
+        f"always belief <= {k}\n")
+    return load_problem(tmp_path / "s.surv")
+
+
+def test_the_slugsin_for_a_solve_is_cached_by_the_game_and_checked(tmp_path, monkeypatch):
+    """A second solve of the same game reads its .slugsin from the cache (the same text as the
+    compiler's); a damaged entry is compiled again; another objective is another key."""
+    from synth.compile import compile_problem
+    from synth.compile.compiler import cached_slugsin, slugsin_key
+
+    monkeypatch.setenv("SYNTH_CACHE", str(tmp_path / "cache"))
+    problem = _small_problem(tmp_path)
+    text, _, hit = cached_slugsin(problem)
+    assert not hit and text == compile_problem(problem, structured=False).slugsin
+    again, _, hit = cached_slugsin(problem)
+    assert hit and again == text
+    (entry,) = (tmp_path / "cache").glob("slugsin-*.slugsin")
+    entry.write_text(text.replace("[SYS_TRANS]", "[SYS_TRANS]\n0"))  # a damaged entry
+    repaired, _, hit = cached_slugsin(problem)
+    assert not hit and repaired == text
+    (tmp_path / "k2").mkdir()
+    other = _small_problem(tmp_path / "k2", k=2)
+    assert slugsin_key(other) != slugsin_key(problem)
+    monkeypatch.setenv("SYNTH_CACHE", "off")
+    assert cached_slugsin(problem)[2] is False
