@@ -236,6 +236,7 @@ def compile_stage(problem, out, keys: Keys) -> Compiled:
     """The problem's slugs files written into the job's folder (or served from the store)."""
     from synth.cli import stage_store
     from synth.compile import compile_problem
+    from synth.compile.compiler import remember_slugsin
 
     key = keys.of("compile", name=problem.name)
     entry = stage_store.load("compile", key) if keys.use_store else None
@@ -243,9 +244,12 @@ def compile_stage(problem, out, keys: Keys) -> Compiled:
     if entry is not None:
         entry.copy_into(out.path)
         files = {k: out.path / rel for k, rel in entry.result["files"].items()}
+        remember_slugsin(problem, files["slugsin"].read_text())
         how = entry.served()
     else:
-        files = compile_problem(problem).write(out.path)
+        compiled = compile_problem(problem)
+        files = compiled.write(out.path)
+        remember_slugsin(problem, compiled.slugsin)  # the solve stage then compiles nothing
         how = _computed()
     seconds = time.perf_counter() - t0
     if entry is None and keys.use_store:

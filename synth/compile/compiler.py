@@ -130,16 +130,31 @@ def cached_slugsin(problem: Problem) -> tuple[str, Encoding, bool]:
         except (OSError, UnicodeDecodeError):
             pass
     text = compile_problem(problem, structured=False).slugsin
-    if folder is not None:
-        try:
-            data = text.encode()
-            atomic_write_bytes(path, data)
-            atomic_write_bytes(digest, hashlib.sha256(data).hexdigest().encode())
-            texts = sorted(folder.glob("slugsin-*.slugsin"), key=lambda p: p.stat().st_mtime,
-                           reverse=True)
-            for old in texts[KEEP_SLUGSIN:]:
-                old.unlink(missing_ok=True)
-                old.with_suffix(".sha256").unlink(missing_ok=True)
-        except OSError:
-            pass  # a read-only cache is not an error
+    remember_slugsin(problem, text)
     return text, enc, False
+
+
+def remember_slugsin(problem: Problem, text: str) -> None:
+    """Put the ``.slugsin`` text of ``problem`` in the cache of :func:`cached_slugsin` (a
+    caller that compiled the game anyway, such as ``synth main``'s compile stage, so that its
+    solve does not compile it again).  A cache that cannot be written is not an error."""
+    import hashlib
+
+    from synth.model.cache import cache_dir
+
+    folder = cache_dir()
+    if folder is None:
+        return
+    key = slugsin_key(problem)
+    path, digest = folder / f"slugsin-{key}.slugsin", folder / f"slugsin-{key}.sha256"
+    try:
+        data = text.encode()
+        atomic_write_bytes(path, data)
+        atomic_write_bytes(digest, hashlib.sha256(data).hexdigest().encode())
+        texts = sorted(folder.glob("slugsin-*.slugsin"), key=lambda p: p.stat().st_mtime,
+                       reverse=True)
+        for old in texts[KEEP_SLUGSIN:]:
+            old.unlink(missing_ok=True)
+            old.with_suffix(".sha256").unlink(missing_ok=True)
+    except OSError:
+        pass  # a read-only cache is not an error
