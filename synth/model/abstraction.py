@@ -307,11 +307,37 @@ def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
 
     for b in range(lo, hi):
         stop = starts[b + 1] if b + 1 < nb else len(cells)
-        acc = seen(starts[b])
-        for i in range(starts[b] + 1, stop):
-            combine(acc, seen(i), out=acc)
+        if direct and quantifier == "all":
+            acc = _windowed_intersection(free, rr[starts[b]:stop], cc[starts[b]:stop])
+        else:
+            acc = seen(starts[b])
+            for i in range(starts[b] + 1, stop):
+                combine(acc, seen(i), out=acc)
         vis[b - lo] = combine.reduceat(acc.ravel()[ordered_cells], starts)
     return vis
+
+
+def _windowed_intersection(free: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """The intersection of the permissive views (unlimited range) of the cells (rows, cols),
+    each view after the first computed on the window that holds the block's cells and what the
+    intersection still contains.  Exact: visibility between two cells depends only on their
+    bounding box (:func:`~synth.model.visibility.fov_padding`), and a cell outside the window
+    is already out of the intersection; the window only shrinks, so most views scan a small
+    part of the map instead of all of it."""
+    h, w = free.shape
+    acc = permissive_fov(free, int(rows[0]), int(cols[0]))
+    b_r0, b_r1 = int(rows.min()), int(rows.max()) + 1  # the block's own bounding box
+    b_c0, b_c1 = int(cols.min()), int(cols.max()) + 1
+    r0, r1, c0, c1 = 0, h, 0, w  # every True cell of acc lies inside this window
+    for r, c in zip(rows[1:].tolist(), cols[1:].tolist(), strict=True):
+        part = acc[r0:r1, c0:c1]
+        hit_r, hit_c = np.flatnonzero(part.any(axis=1)), np.flatnonzero(part.any(axis=0))
+        if not len(hit_r):
+            break  # nothing left that every cell sees
+        r0, r1 = min(b_r0, r0 + int(hit_r[0])), max(b_r1, r0 + int(hit_r[-1]) + 1)
+        c0, c1 = min(b_c0, c0 + int(hit_c[0])), max(b_c1, c0 + int(hit_c[-1]) + 1)
+        acc[r0:r1, c0:c1] &= permissive_fov(free[r0:r1, c0:c1], r - r0, c - c0)
+    return acc
 
 
 def block_of_free_cells(arena: Arena, grid: GridMap) -> np.ndarray:

@@ -57,3 +57,31 @@ def test_parallel_block_visibility_is_identical(monkeypatch):
     monkeypatch.setenv("SYNTH_WORKERS", "2")
     two = block_arena(grid, 2, 1, 1)
     assert one.n >= 64 and np.array_equal(one.vis, two.vis)
+
+
+@given(st.integers(0, 10_000), st.integers(3, 22), st.integers(3, 22), st.integers(2, 5),
+       st.floats(0.0, 0.45))
+def test_block_visibility_on_shrinking_windows_equals_every_cells_whole_view(seed, h, w, s,
+                                                                           density):
+    """vis_psi by "for all pairs", computed with each block's views after the first on the
+    window of what the intersection still holds, equals the intersection of every cell's
+    view of the whole map (the definition)."""
+    from synth.model.abstraction import partition_visibility, uniform_partition
+    from synth.model.visibility import visible_from
+
+    grid = random_grid(seed, h, w, density)
+    part = uniform_partition(grid, s)
+    got = partition_visibility(grid, part.block_of_free, part.n, None, "all")
+    cells = grid.free_cells()
+    nb = part.n
+    want = np.zeros((nb, nb), dtype=bool)
+    for b in range(nb):
+        mine = cells[part.block_of_free == b]
+        acc = np.ones(grid.free.shape, dtype=bool)
+        for x in mine:
+            acc &= visible_from(grid.free, divmod(int(x), grid.width))
+        seen = acc.ravel()[cells]
+        for t in range(nb):
+            want[b, t] = bool(seen[part.block_of_free == t].all())
+    want &= want.T
+    assert (got == want).all()
