@@ -107,10 +107,9 @@ def bad_states(g: GameBDDs, target_next: cudd.Function, within: cudd.Function
     """The states of ``within`` outside cpre(T), for ``target_next`` = T' (over primed
     variables): those with an environment move that no system answer keeps in T."""
     survives = _and_exist(g, [target_next, *g.sys_trans], [y + "'" for y in g.outputs])
-    # within(a, t) is conjoined after the quantification: before it, its conjunction with a
-    # set over the next target values (a, t') is a product over (a, t, t') that blows up
-    spoiled = _and_exist(g, [~survives, *g.env_trans], [x + "'" for x in g.inputs])
-    return within & spoiled
+    # within(a, t) restricts the transition factors (over a, t, t'), never the set over the
+    # next target values (a, t'): that conjunction is a product over (a, t, t') that blows up
+    return _and_exist(g, [~survives, *g.env_trans, within], [x + "'" for x in g.inputs])
 
 
 def _and_exist(g: GameBDDs, factors: list[cudd.Function], names: list[str]) -> cudd.Function:
