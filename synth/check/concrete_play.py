@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from synth.model.fine_view import FineView, ball
+from synth.model.fine_view import FineView, pick
 from synth.model.game import BeliefGame
 from synth.model.grid import GridMap
 from synth.model.visibility import VisibilityModel
@@ -90,10 +90,6 @@ def goal_label(name: str, abstract_mask: np.ndarray, n_values: int) -> Label:
     return Label(name, np.repeat(abstract_mask[:, None], n_values, axis=1), holds)
 
 
-def _pick(rng: np.random.Generator, cells: np.ndarray) -> tuple[int, int]:
-    return tuple(int(x) for x in cells[rng.integers(len(cells))])  # type: ignore[return-value]
-
-
 class _Play:
     """One concrete play with its abstract companion."""
 
@@ -108,12 +104,11 @@ class _Play:
         """The concrete initial state and its related abstract initial state."""
         fv, game = self.fv, self.game
         self.a, self.A = agent_cell, game.init_agent
-        self.t = _pick(self.rng, start_cells)
+        self.t = pick(self.rng, start_cells)
         if len(start_cells) == 1:
             self.B, self.w = fv.singleton(self.t), int(game.init_values[0])
             return
-        Va = fv.V(self.a)
-        self.B = fv.singleton(self.t) if Va[self.t] else target_start & fv.free & ~Va
+        self.B = fv.initial_belief(self.a, self.t, target_start)
         T = int(fv.block_of[self.t])
         self.w = T if game.arena.vis[self.A, T] else int(game.init_values[-1])
 
@@ -123,9 +118,9 @@ class _Play:
         states = np.argwhere(winning)
         A, w = (int(x) for x in states[self.rng.integers(len(states))])
         self.A, self.w = A, w
-        self.a = _pick(self.rng, np.argwhere(fv.block_of == A))
+        self.a = pick(self.rng, np.argwhere(fv.block_of == A))
         self.B = fv.cells_of_blocks(game.gamma(w))
-        self.t = _pick(self.rng, np.argwhere(self.B))
+        self.t = pick(self.rng, np.argwhere(self.B))
         if w < game.n:
             self.B = fv.singleton(self.t)
 
@@ -169,13 +164,12 @@ class _Play:
         """One round; returns the failures (empty when every check passed)."""
         fv = self.fv
         Va = fv.V(self.a)
-        options = np.argwhere(ball(fv.free, fv.singleton(self.t), target_reach))
+        options = np.argwhere(fv.reach(self.t, target_reach))
         if evasive:
             hidden = options[~Va[options[:, 0], options[:, 1]]]
             options = hidden if len(hidden) else options
-        self.t = _pick(self.rng, options)
-        self.B = (fv.singleton(self.t) if Va[self.t]
-                  else ball(fv.free, self.B, target_reach) & ~Va)
+        self.t = pick(self.rng, options)
+        self.B = fv.next_belief(self.B, self.a, self.t, target_reach)
         w2, why = self._observe(int(fv.block_of[self.t]))
         if w2 is None:
             return [why]
@@ -185,11 +179,10 @@ class _Play:
         A2 = self._abstract_move(w2)
         if A2 is None:
             return failures + ["the abstract state has no winning move (it left W_psi)"]
-        cand = np.argwhere(ball(fv.free, fv.singleton(self.a), agent_reach)
-                           & (fv.block_of == A2))
+        cand = np.argwhere(fv.reach(self.a, agent_reach) & (fv.block_of == A2))
         if len(cand) == 0:
             return failures + ["no concrete move into the chosen block (the 'for all' rule)"]
-        self.a, self.A, self.w = _pick(self.rng, cand), A2, w2
+        self.a, self.A, self.w = pick(self.rng, cand), A2, w2
         self.record()
         for lab in labels:
             if lab.abstract[self.A, self.w] and not lab.holds(fv, self.a, self.B):

@@ -48,6 +48,34 @@ class FineView:
         out[cell] = True
         return out
 
+    def reach(self, cell: tuple[int, int], radius: int) -> np.ndarray:
+        """The free cells a mover on ``cell`` reaches within ``radius`` steps."""
+        return ball(self.free, self.singleton(cell), radius)
+
+    def initial_belief(self, agent: tuple[int, int], target: tuple[int, int],
+                       start: np.ndarray) -> np.ndarray:
+        """The target's exact belief at the start: its cell when the agent sees it or when it
+        has one start cell, else the start cells (``start``, free) the agent does not see."""
+        Va = self.V(agent)
+        if Va[target] or int(start.sum()) == 1:
+            return self.singleton(target)
+        return start & self.free & ~Va
+
+    def next_belief(self, belief: np.ndarray, agent: tuple[int, int],
+                    target: tuple[int, int], radius: int) -> np.ndarray:
+        """The exact belief after the target moved to ``target`` (``radius``: its reach),
+        observed from ``agent``: the target's cell when seen, else the cells within reach of
+        ``belief`` that the agent does not see."""
+        Va = self.V(agent)
+        if Va[target]:
+            return self.singleton(target)
+        return ball(self.free, belief, radius) & ~Va
+
     def cells_of_blocks(self, blocks: np.ndarray) -> np.ndarray:
         """The free cells of the blocks where ``blocks`` (a mask over blocks) is True."""
         return blocks[np.maximum(self.block_of, 0)] & (self.block_of >= 0)
+
+
+def pick(rng: np.random.Generator, cells: np.ndarray) -> tuple[int, int]:
+    """One of ``cells`` (rows of (r, c)) uniformly at random."""
+    return tuple(int(x) for x in cells[rng.integers(len(cells))])  # type: ignore[return-value]

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from synth.model.fine_view import FineView, ball
+from synth.model.fine_view import FineView, pick
 from synth.model.game import BeliefGame
 
 
@@ -101,12 +101,8 @@ class FineRun:
             self.report.untracked = (f"no start cell of the target lies in its start block "
                                      f"{self._where(target_block)}")
             return
-        self.c = _pick(self.rng, cells)
-        Va = fv.V(self.a)
-        if Va[self.c] or int(self.target_start.sum()) == 1:
-            self.B = fv.singleton(self.c)
-        else:
-            self.B = self.target_start & ~Va
+        self.c = pick(self.rng, cells)
+        self.B = fv.initial_belief(self.a, self.c, self.target_start)
         self._check(0, value)
 
     # one round -----------------------------------------------------------------------------
@@ -114,7 +110,7 @@ class FineRun:
         """The abstract moves the concrete target can make: blocks of cells within its reach."""
         if not self.tracking or self.c is None:
             return abstract_moves
-        self._reach = ball(self.fv.free, self.fv.singleton(self.c), self.target_reach)
+        self._reach = self.fv.reach(self.c, self.target_reach)
         reached = np.unique(self.fv.block_of[self._reach])
         return abstract_moves[np.isin(abstract_moves, reached)]
 
@@ -124,8 +120,7 @@ class FineRun:
         if not self.tracking or self.c is None:
             return
         fv = self.fv
-        reach = (self._reach if self._reach is not None
-                 else ball(fv.free, fv.singleton(self.c), self.target_reach))
+        reach = self._reach if self._reach is not None else fv.reach(self.c, self.target_reach)
         self._reach = None
         into = reach & (fv.block_of == target_block)
         if not into.any():
@@ -133,13 +128,10 @@ class FineRun:
                                      f"{self._where(target_block)} has no concrete counterpart "
                                      f"from cell {self.c}")
             return
-        Va = fv.V(self.a)
-        hidden = into & ~Va
-        self.c = _pick(self.rng, np.argwhere(hidden if hidden.any() else into))
-        self.B = fv.singleton(self.c) if Va[self.c] else (ball(fv.free, self.B,
-                                                              self.target_reach) & ~Va)
-        cand = np.argwhere(ball(fv.free, fv.singleton(self.a), self.agent_reach)
-                           & (fv.block_of == agent_block))
+        hidden = into & ~fv.V(self.a)
+        self.c = pick(self.rng, np.argwhere(hidden if hidden.any() else into))
+        self.B = fv.next_belief(self.B, self.a, self.c, self.target_reach)
+        cand = np.argwhere(fv.reach(self.a, self.agent_reach) & (fv.block_of == agent_block))
         if len(cand) == 0:
             self._fail(step, f"no cell of block {self._where(agent_block)} within the agent's "
                              f"reach from {self.a} (the agent rule)")
@@ -172,7 +164,3 @@ class FineRun:
 
     def _where(self, block: int) -> tuple[int, ...]:
         return tuple(int(x) for x in self.game.arena.coords[block])
-
-
-def _pick(rng: np.random.Generator, cells: np.ndarray) -> tuple[int, int]:
-    return tuple(int(x) for x in cells[rng.integers(len(cells))])  # type: ignore[return-value]
