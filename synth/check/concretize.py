@@ -149,9 +149,9 @@ def prune_relations(folder, keep: int = KEEP_RELATIONS) -> None:
     be tens of MB, and a change to the relations' code makes every old one unreachable)."""
     import shutil
 
-    entries = [e for e in folder.glob("relations-*") if e.is_dir()]
-    entries.sort(key=lambda e: e.stat().st_mtime, reverse=True)
-    for old in entries[keep:]:
+    from synth.model.cache import least_recent
+
+    for old in least_recent((e for e in folder.glob("relations-*") if e.is_dir()), keep):
         shutil.rmtree(old, ignore_errors=True)
 
 

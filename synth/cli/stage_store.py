@@ -24,7 +24,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from synth.model.cache import cache_dir
+from synth.check.provenance import file_digest
+from synth.model.cache import cache_dir, least_recent
 
 KEEP = 8  # entries kept per stage
 STORE_VERSION = 1
@@ -72,14 +73,6 @@ def _root() -> Path | None:
     return None if base is None else base / "stages"
 
 
-def _digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def load(stage: str, key: str) -> Entry | None:
     """The entry of ``stage`` under ``key`` when it is whole (every file matches its digest),
     else None.  A hit refreshes the entry's time, for :func:`prune`."""
@@ -94,7 +87,7 @@ def load(stage: str, key: str) -> Entry | None:
             return None
         for rel, digest in files.items():
             if Path(rel).is_absolute() or ".." in Path(rel).parts or \
-                    _digest(folder / rel) != digest:
+                    file_digest(folder / rel) != digest:
                 return None
         os.utime(folder)
     except (OSError, ValueError, KeyError, TypeError):
@@ -120,7 +113,7 @@ def store(stage: str, key: str, base: Path, files: list[Path], result: dict,
             rel = path.relative_to(base).as_posix()
             (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(path, tmp / rel)
-            digests[rel] = _digest(tmp / rel)
+            digests[rel] = file_digest(tmp / rel)
         record = {"key": key, "stage": stage, "files": digests, "result": result,
                   "seconds": seconds,
                   "computed_at": time.strftime("%Y-%m-%d %H:%M:%S %Z", time.localtime())}
@@ -138,10 +131,5 @@ def prune(stage: str, keep: int = KEEP) -> None:
     root = _root()
     if root is None:
         return
-    try:
-        entries = sorted((p for p in root.glob(f"{stage}-*") if p.is_dir()),
-                         key=lambda p: p.stat().st_mtime, reverse=True)
-    except OSError:
-        return
-    for old in entries[keep:]:
+    for old in least_recent((p for p in root.glob(f"{stage}-*") if p.is_dir()), keep):
         shutil.rmtree(old, ignore_errors=True)

@@ -105,6 +105,11 @@ def slugsin_key(problem: Problem) -> str:
 KEEP_SLUGSIN = 8  # cached .slugsin texts kept (the most recently used)
 
 
+def _slugsin_entry(folder: Path, key: str) -> tuple[Path, Path]:
+    """The cached text of key ``key`` and the file holding its SHA-256."""
+    return folder / f"slugsin-{key}.slugsin", folder / f"slugsin-{key}.sha256"
+
+
 def cached_slugsin(problem: Problem) -> tuple[str, Encoding, bool]:
     """The ``.slugsin`` text of ``problem`` (:func:`compile_problem` without the structured
     file) and its encoding; from the cache (``$SYNTH_CACHE``, keyed by :func:`slugsin_key`,
@@ -119,9 +124,9 @@ def cached_slugsin(problem: Problem) -> tuple[str, Encoding, bool]:
 
     enc = Encoding.of(problem)
     folder = cache_dir()
-    key = None if folder is None else slugsin_key(problem)
+    key = "" if folder is None else slugsin_key(problem)
     if folder is not None:
-        path, digest = folder / f"slugsin-{key}.slugsin", folder / f"slugsin-{key}.sha256"
+        path, digest = _slugsin_entry(folder, key)
         try:
             data = path.read_bytes()
             if hashlib.sha256(data).hexdigest() == digest.read_text().strip():
@@ -130,30 +135,35 @@ def cached_slugsin(problem: Problem) -> tuple[str, Encoding, bool]:
         except (OSError, UnicodeDecodeError):
             pass
     text = compile_problem(problem, structured=False).slugsin
-    remember_slugsin(problem, text)
+    if folder is not None:
+        _store_slugsin(folder, key, text)
     return text, enc, False
 
 
 def remember_slugsin(problem: Problem, text: str) -> None:
     """Put the ``.slugsin`` text of ``problem`` in the cache of :func:`cached_slugsin` (a
     caller that compiled the game anyway, such as ``synth main``'s compile stage, so that its
-    solve does not compile it again).  A cache that cannot be written is not an error."""
-    import hashlib
-
+    solve does not compile it again)."""
     from synth.model.cache import cache_dir
 
     folder = cache_dir()
-    if folder is None:
-        return
-    key = slugsin_key(problem)
-    path, digest = folder / f"slugsin-{key}.slugsin", folder / f"slugsin-{key}.sha256"
+    if folder is not None:
+        _store_slugsin(folder, slugsin_key(problem), text)
+
+
+def _store_slugsin(folder: Path, key: str, text: str) -> None:
+    """Write the text and its SHA-256, then prune to :data:`KEEP_SLUGSIN` texts.  A cache that
+    cannot be written is not an error."""
+    import hashlib
+
+    from synth.model.cache import least_recent
+
+    path, digest = _slugsin_entry(folder, key)
     try:
         data = text.encode()
         atomic_write_bytes(path, data)
         atomic_write_bytes(digest, hashlib.sha256(data).hexdigest().encode())
-        texts = sorted(folder.glob("slugsin-*.slugsin"), key=lambda p: p.stat().st_mtime,
-                       reverse=True)
-        for old in texts[KEEP_SLUGSIN:]:
+        for old in least_recent(folder.glob("slugsin-*.slugsin"), KEEP_SLUGSIN):
             old.unlink(missing_ok=True)
             old.with_suffix(".sha256").unlink(missing_ok=True)
     except OSError:

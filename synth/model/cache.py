@@ -63,6 +63,19 @@ def cache_dir() -> Path | None:
     return Path(value) if value else Path.home() / ".cache" / "surveillance-synth"
 
 
+def least_recent(paths, keep: int) -> list[Path]:
+    """All but the ``keep`` most recently used (modified) of ``paths``: what a cache prunes
+    (the relations, the main job's stages and the ``.slugsin`` texts each keep a few)."""
+    entries = []
+    for path in paths:
+        try:
+            entries.append((path.stat().st_mtime, path))
+        except OSError:
+            continue
+    entries.sort(key=lambda e: e[0], reverse=True)
+    return [path for _, path in entries[keep:]]
+
+
 def arena_key(grid: GridMap, *parts: object) -> str:
     h = hashlib.sha256()
     h.update(f"arena{ARENA_VERSION}|code{code_digest()}|vis{VISIBILITY_VERSION}|"
