@@ -65,7 +65,7 @@ from synth.check.objective import (
     solve_objective,
 )
 from synth.check.provenance import provenance
-from synth.check.symbolic import symbolic_concrete_game
+from synth.check.symbolic import symbolic_concrete_game, symbolic_w
 from synth.compile.problem import Problem
 from synth.solve.explicit import Solution
 
@@ -188,19 +188,10 @@ class _Context:
         return self._cache["view"]
 
 
-def _symbolic_w(ctx: _Context, parts: list[Conjunct]) -> Skip | None:
-    """A Skip when the abstract W of ``parts`` is symbolic (the abstract game is over the
-    explicit solver's limit): the methods below need it as a matrix."""
-    if isinstance(ctx.abstract_solution(parts).winning, np.ndarray):
-        return None
-    return Skip("the abstract winning region is symbolic (the abstract game is over the "
-                "explicit solver's limit), and this method needs it as a matrix")
-
-
 # the methods of a soundness claim -----------------------------------------------------------
 def vacuous(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResult | Skip:
     """Exhaustive when the abstract winning region is empty: no related pair can fail."""
-    if (skip := _symbolic_w(ctx, parts)) is not None:
+    if (skip := symbolic_w(ctx, parts)) is not None:
         return skip
     t0 = time.perf_counter()
     if ctx.abstract_solution(parts).winning.any():
@@ -228,7 +219,7 @@ def certified_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
         return Skip("the certificate was switched off")
     p = ctx.problem
     sol = ctx.abstract_solution(parts)
-    if (skip := _symbolic_w(ctx, parts)) is not None:
+    if (skip := symbolic_w(ctx, parts)) is not None:
         return skip
     if not sol.winning.any():
         return Skip("")  # nothing to certify: the empty W is settled by the methods after
@@ -302,7 +293,7 @@ def explicit_concrete_game(ctx: _Context, claim: str, parts: list[Conjunct]
     opts = ctx.options
     if opts.full == "no":
         return Skip("the explicit concrete game was switched off (--full no)")
-    if (skip := _symbolic_w(ctx, parts)) is not None:
+    if (skip := symbolic_w(ctx, parts)) is not None:
         return skip
     t0 = time.perf_counter()
     budget = memory_budget(opts.memory_gib)
@@ -346,7 +337,7 @@ def sampled_plays(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResu
     opts = ctx.options
     if opts.plays == 0:
         return Skip("no concrete plays were asked for (--plays 0)")
-    if (skip := _symbolic_w(ctx, parts)) is not None:
+    if (skip := symbolic_w(ctx, parts)) is not None:
         return skip
     t0 = time.perf_counter()
     p = ctx.problem

@@ -38,6 +38,15 @@ def concrete_problem(problem, concrete, arena):
                                seconds={})
 
 
+def symbolic_w(ctx, parts: list[Conjunct]) -> Skip | None:
+    """A Skip when the abstract W of ``parts`` is symbolic (the abstract game is over the
+    explicit solver's limit): the methods that compare or pull back W need it as a matrix."""
+    if isinstance(ctx.abstract_solution(parts).winning, np.ndarray):
+        return None
+    return Skip("the abstract winning region is symbolic (the abstract game is over the "
+                "explicit solver's limit), and this method needs it as a matrix")
+
+
 def symbolic_concrete_game(ctx, claim: str, parts: list[Conjunct]) -> ClaimResult | Skip:
     """Solve the concrete game with the native solver and check every related pair."""
     from synth.check.soundness import related_pairs, relation
@@ -47,9 +56,8 @@ def symbolic_concrete_game(ctx, claim: str, parts: list[Conjunct]) -> ClaimResul
 
     if ctx.options.full == "no":
         return Skip("the concrete game was switched off (--full no)")
-    if not isinstance(ctx.abstract_solution(parts).winning, np.ndarray):
-        return Skip("the abstract winning region is symbolic (the abstract game is over the "
-                    "explicit solver's limit), and this method needs it as a matrix")
+    if (skip := symbolic_w(ctx, parts)) is not None:
+        return skip
     if not NATIVE_BINARY.exists():
         return Skip("the native solver is not built (make -C tools/slugs)")
     size = ctx.estimate()
