@@ -347,28 +347,27 @@ def simulate_stage(problem, sol, out, keys: Keys, steps: int) -> Runs:
     entry = stage_store.load("simulate", key) if keys.use_store else None
     if entry is not None:
         entry.copy_into(out.path)
-        runs = entry.result["runs"]
-        for m in runs.values():
-            m["files"] = {k: str(out.final(out.path / rel)) for k, rel in m["files"].items()}
-        return Runs(runs, entry.served())
-    t0 = time.perf_counter()
-    runs, written = {}, []
-    for label, baseline in (("run", False), ("baseline", True)):
-        res, gain_used = simulate_problem(problem, sol, steps=steps, target=target, gain=gain,
-                                          baseline=baseline, seed=seed)
-        m = res.to_json()
-        m["gain"] = gain_used or "none (baseline)"
-        files = render_simulation(problem, res, out.path, label)
-        m["files"] = {k: v.relative_to(out.path).as_posix() for k, v in files.items()}
-        write_json(out.path / f"{label}.json", m)
-        written += [out.path / f"{label}.json", *files.values()]
-        runs[label] = m
-    if keys.use_store:
-        stage_store.store("simulate", key, out.path, written, {"runs": runs},
-                          time.perf_counter() - t0)
-    for m in runs.values():
+        runs, how = entry.result["runs"], entry.served()
+    else:
+        t0 = time.perf_counter()
+        runs, written = {}, []
+        for label, baseline in (("run", False), ("baseline", True)):
+            res, gain_used = simulate_problem(problem, sol, steps=steps, target=target,
+                                              gain=gain, baseline=baseline, seed=seed)
+            m = res.to_json()
+            m["gain"] = gain_used or "none (baseline)"
+            files = render_simulation(problem, res, out.path, label)
+            m["files"] = {k: v.relative_to(out.path).as_posix() for k, v in files.items()}
+            write_json(out.path / f"{label}.json", m)
+            written += [out.path / f"{label}.json", *files.values()]
+            runs[label] = m
+        if keys.use_store:
+            stage_store.store("simulate", key, out.path, written, {"runs": runs},
+                              time.perf_counter() - t0)
+        how = _computed()
+    for m in runs.values():  # the summary names the pictures where they end up
         m["files"] = {k: str(out.final(out.path / rel)) for k, rel in m["files"].items()}
-    return Runs(runs, _computed())
+    return Runs(runs, how)
 
 
 def _explain_and_refine(problem, solved: Solved, out, summary: dict, sections: list[str]):
