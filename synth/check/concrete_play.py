@@ -70,12 +70,19 @@ class Label:
     holds: Callable[[FineView, tuple[int, int], np.ndarray], bool]
 
 
-def surveillance_label(name: str, abstract: np.ndarray, k: int) -> Label:
-    """p_k abstractly, p^psi_k concretely."""
+def surveillance_label(name: str, abstract: np.ndarray, k: int, units: np.ndarray | None
+                       ) -> Label:
+    """p_k abstractly, p^psi_k concretely: at most k units (``units[b]`` of each location b, the
+    spec's ``belief unit``; the locations themselves when None) hold a cell of the belief that
+    the agent does not see."""
+    grids: dict[int, np.ndarray] = {}
 
     def holds(fv: FineView, a: tuple[int, int], B: np.ndarray) -> bool:
+        if id(fv) not in grids:
+            grids[id(fv)] = fv.unit_grid(units)
+        unit = grids[id(fv)]
         hidden = B & ~fv.V(a)
-        return len(np.unique(fv.block_of[hidden])) <= k
+        return len(np.unique(unit[hidden])) <= k
 
     return Label(name, abstract, holds)
 

@@ -344,7 +344,7 @@ def sampled_plays(ctx: _Context, claim: str, parts: list[Conjunct]) -> ClaimResu
     labels = []
     for c in parts:
         if c.k is not None:
-            labels.append(surveillance_label(c.name, p.game.p(c.k), c.k))
+            labels.append(surveillance_label(c.name, p.game.p(c.k), c.k, p.game.units))
         else:
             labels.append(goal_label(c.name, p.goals[c.goal].mask, p.game.n_values))
     va, vt = ctx.speeds

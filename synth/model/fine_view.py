@@ -71,6 +71,13 @@ class FineView:
             return self.singleton(target)
         return ball(self.free, belief, radius) & ~Va
 
+    def unit_grid(self, units: np.ndarray | None) -> np.ndarray:
+        """The unit k counts of every cell (-1 off free cells): ``units[b]`` of the cell's block
+        b (the spec's ``belief unit``), or the block itself when ``units`` is None."""
+        if units is None:
+            return self.block_of
+        return np.where(self.block_of >= 0, units[np.maximum(self.block_of, 0)], -1)
+
     def cells_of_blocks(self, blocks: np.ndarray) -> np.ndarray:
         """The free cells of the blocks where ``blocks`` (a mask over blocks) is True."""
         return blocks[np.maximum(self.block_of, 0)] & (self.block_of >= 0)

@@ -74,9 +74,7 @@ class FineRun:
                  agent_cell: tuple[int, int], target_start: np.ndarray, vantage: np.ndarray,
                  seed: int = 0) -> None:
         self.fv, self.game, self.ks = fv, game, ks
-        self.unit = np.where(fv.block_of >= 0, (fv.block_of if unit_of_location is None
-                                                else unit_of_location[np.maximum(fv.block_of,
-                                                                                 0)]), -1)
+        self.unit = fv.unit_grid(unit_of_location)
         self.agent_reach, self.target_reach = agent_reach, target_reach
         self.vantage = vantage
         self.rng = np.random.default_rng(seed)

@@ -177,6 +177,33 @@ def test_unrealizable_is_proved_with_a_concrete_counterplay():
     assert res.spec_agrees
 
 
+def assert_units_counted(problem) -> None:
+    """p^psi_1 of the sampled plays on a belief hiding one cell in each of two refined blocks
+    of one unit: it holds (one unit), where counting the blocks would say it fails."""
+    from synth.check.concrete_play import surveillance_label
+    from synth.model.fine_view import FineView
+
+    game = problem.game
+    fv = FineView(problem.grid, problem.arena, problem.visibility)
+    unit_of = fv.unit_grid(game.units)
+    label = surveillance_label("G p_1", game.p(1), 1, game.units)
+    by_blocks = surveillance_label("blocks", game.p(1), 1, None)
+    for u in np.unique(game.units):
+        blocks = np.flatnonzero(game.units == u)
+        if len(blocks) < 2:
+            continue
+        cells = [tuple(np.argwhere(fv.block_of == b)[0]) for b in blocks[:2]]
+        B = np.zeros_like(fv.free)
+        for c in cells:
+            B[c] = True
+        for a in map(tuple, np.argwhere(fv.free)):
+            if not (fv.V(a) & B).any():
+                assert unit_of[cells[0]] == unit_of[cells[1]] == u
+                assert label.holds(fv, a, B) and not by_blocks.holds(fv, a, B)
+                return
+    raise AssertionError("no unit with two refined blocks hidden from some cell")
+
+
 def test_region_splits_reach_a_realizable_spec_and_the_written_spec_is_that_game():
     """With ``split_regions`` (a finer belief partition: the exact belief game's guarantee) the
     loop reaches a realizable spec; the written spec is that game."""
@@ -204,6 +231,11 @@ def test_region_splits_reach_a_realizable_spec_and_the_written_spec_is_that_game
     chk = check_problem(written, CheckOptions(plays=0))
     assert chk["sound"] is True, chk
     assert all(c["status"] in (CERTIFIED, EXHAUSTIVE) for c in chk["claims"])
+    # the sampled plays judge p^psi_k in the spec's unit too, not in the refined blocks
+    chk = check_problem(written, CheckOptions(full="no", plays=6, steps=40))
+    assert chk["sound"] is not False and all(c.get("violations", 0) == 0
+                                              for c in chk["claims"]), chk
+    assert_units_counted(written)
     j = res.to_json()
     assert j["k_counts"].startswith("the original spec's unit")
     assert {"realizable", "ending", "counterplay", "locations", "regions", "rounds", "seconds",
@@ -380,3 +412,4 @@ def test_a_round_over_the_explicit_limit_is_solved_natively(tmp_path, monkeypatc
     stopped = run(problem, tmp_path / "c", pictures=False)
     assert stopped.refinement.realizable is None
     assert "the native solver says its must game loses" in stopped.refinement.stopped
+
