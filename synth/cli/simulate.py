@@ -65,6 +65,7 @@ def make_controller(problem, sol, *, planner: str, gain: str | None, baseline: b
     ``gain`` (``views``: a :class:`~synth.plan.views.ViewTable` to share); returns
     ``(controller, name of the gain used)``."""
     from synth.cli.gains import gain_function
+    from synth.model.visibility import watched_cells
     from synth.plan.episode import PaperController, RecedingController, StillController
     from synth.plan.planner import PatrolPlanner
     from synth.plan.receding import RecedingPlanner
@@ -79,7 +80,8 @@ def make_controller(problem, sol, *, planner: str, gain: str | None, baseline: b
         fn, gain_used = gain_function(gain or "auto", problem.grid.free.size)
     if planner == "paper":
         patrol = PatrolPlanner(problem.game, sol.winning, problem.grid, fn,
-                               K=problem.patrol_window, reach_mode=mode)
+                               K=problem.patrol_window, reach_mode=mode,
+                               watched=watched_cells(problem.grid.free, problem.visibility))
         return PaperController(patrol, sol), gain_used
     receding = RecedingPlanner(problem.game, sol.winning, problem.grid,
                                None if gain_used.startswith("exact") else fn,

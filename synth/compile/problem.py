@@ -46,7 +46,7 @@ from synth.model.arena import Arena, grid_arena
 from synth.model.cache import cached_arena
 from synth.model.game import MAX_REGIONS, BeliefGame, block_regions, build_game
 from synth.model.grid import GridMap, load_map
-from synth.model.visibility import VisibilityModel
+from synth.model.visibility import Camera, Sensors, VisibilityModel
 
 
 @dataclass(frozen=True)
@@ -142,12 +142,18 @@ class Problem:
 
 # cells and sets -------------------------------------------------------------------------------
 class _Resolver:
-    def __init__(self, spec: Spec, grid: GridMap, arena: Arena, block: int | None) -> None:
+    """Cell sets of the spec on the map, and on the arena's locations (``arena`` None: map cells
+    only, for what is fixed before the arena is built: the static sensors)."""
+
+    def __init__(self, spec: Spec, grid: GridMap, arena: Arena | None, block: int | None
+                 ) -> None:
         self.spec, self.grid, self.arena, self.block = spec, grid, arena, block
         h, w = grid.shape
         # location of every map cell (-1 for obstacles); for blocks: of every free cell
         self.loc_of_cell = -np.ones(h * w, dtype=np.int64)
-        if arena.members is None:
+        if arena is None:
+            pass
+        elif arena.members is None:
             flat = arena.coords[:, 0] * w + arena.coords[:, 1]
             self.loc_of_cell[flat] = np.arange(arena.n)
         else:
@@ -435,9 +441,38 @@ def spec_block(spec: Spec) -> int | None:
     return 1 if isinstance(v, BlocksFile) else int(v)  # type: ignore[arg-type]
 
 
-def spec_visibility(spec: Spec) -> VisibilityModel:
+def spec_visibility(spec: Spec, grid: GridMap | None = None) -> VisibilityModel:
+    """The spec's line of sight, with its static sensors checked on ``grid`` when given."""
     vis_model, radius = spec.visibility.value if spec.visibility else ("permissive", None)
-    return VisibilityModel(vis_model, radius)  # type: ignore[arg-type]
+    sensors = None if grid is None else spec_sensors(spec, grid)
+    return VisibilityModel(vis_model, radius, sensors)  # type: ignore[arg-type]
+
+
+def spec_sensors(spec: Spec, grid: GridMap) -> Sensors | None:
+    """The spec's cameras and alarms on the map (docs/spec-language.md, "Cameras and alarms"):
+    a camera stands on a free map cell, an alarm's cells are free map cells (a rect keeps its
+    free ones); a camera without ``range`` sees as far as the agent (``visibility ... range``)."""
+    if not spec.cameras and not spec.alarms:
+        return None
+    res = _Resolver(spec, grid, None, None)
+    radius = spec.visibility.value[1] if spec.visibility else None  # type: ignore[index]
+    cameras = []
+    for cam in spec.cameras:
+        c = cam.cell
+        h, w = grid.shape
+        if not (0 <= c.row < h and 0 <= c.col < w):
+            raise spec.error(f"camera at ({c.row}, {c.col}) is outside the map ({h} rows x {w} "
+                             "columns)", c.pos)
+        if not grid.free[c.row, c.col]:
+            raise spec.error(f"camera at ({c.row}, {c.col}) stands on an obstacle: a camera "
+                             "needs a free cell", c.pos)
+        cameras.append(Camera((c.row, c.col), radius if cam.radius is None else cam.radius))
+    alarms: set[tuple[int, int]] = set()
+    for cs in spec.alarms:
+        flat = np.flatnonzero(res.cell_mask(cs))
+        alarms.update((int(r), int(c)) for r, c in zip(*np.divmod(flat, grid.width),
+                                                      strict=True))
+    return Sensors(tuple(cameras), tuple(sorted(alarms)))
 
 
 def load_blocks(spec: Spec, grid: GridMap) -> np.ndarray:
@@ -520,7 +555,7 @@ def build_problem(spec: Spec, log: Callable[[str], None] | None = None) -> Probl
     grid = _load_grid(spec)
     seconds["map"] = time.perf_counter() - t0
 
-    visibility = spec_visibility(spec)
+    visibility = spec_visibility(spec, grid)
     block = spec_block(spec)
     blocks_file = spec.block is not None and isinstance(spec.block.value, BlocksFile)
     if block is not None and not blocks_file:

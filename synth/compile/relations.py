@@ -167,8 +167,10 @@ class Relations:
         reduced over the a bits, then the columns are joined over the t' bits; memory stays at
         one chunk's pairs."""
         enc, table = self.enc, self.table
-        vis = np.asarray(self.game.arena.vis)
-        n = len(vis)
+        arena = self.game.arena
+        # who_sees[c, a] = vis(a, c): vis itself when symmetric, its transpose with sensors
+        who_sees = np.ascontiguousarray(arena.vis.T) if arena.sensed else np.asarray(arena.vis)
+        n = len(who_sees)
         t_names = [v.bit(j, True) for v, _ in self.Tp for j in range(v.nbits)]
         a_names = [v.bit(j) for v, _ in self.A for j in range(v.nbits)]
         t_levels = [table.level[x] for x in t_names]
@@ -176,7 +178,7 @@ class Relations:
         if max(t_levels) > min(a_levels):  # interleaved: one reduction over all pairs
             src, dst = [], []
             for c0 in range(0, n, 1024):
-                ci, ai = np.nonzero(vis[c0:c0 + 1024])
+                ci, ai = np.nonzero(who_sees[c0:c0 + 1024])
                 src.append(enc.agent_code[ai])
                 dst.append(enc.value_code[c0 + ci])
             return self.pairs(self.A, self.Tp, np.concatenate(src), np.concatenate(dst))
@@ -186,7 +188,7 @@ class Relations:
         columns = np.zeros(n, dtype=np.int64)  # FALSE where no location sees the target
         chunk = 512
         for c0 in range(0, n, chunk):
-            block = vis[c0:c0 + chunk][:, a_order]  # vis is symmetric: row c = who sees c
+            block = who_sees[c0:c0 + chunk][:, a_order]
             ci, ai = np.nonzero(block)
             keys = (ci.astype(np.uint64) << np.uint64(len(a_names))) | a_sorted[ai]
             pref, ids = table.reduce_low(keys, sorted(a_levels))

@@ -154,6 +154,15 @@ class Value:
 
 
 @dataclass(frozen=True)
+class CameraStmt:
+    """``camera at (r, c) [range R]``: a static camera on map cell (r, c)."""
+
+    cell: Cell
+    radius: float | None
+    pos: Pos
+
+
+@dataclass(frozen=True)
 class Goal:
     cells: CellSet
     pos: Pos
@@ -182,6 +191,8 @@ class Spec:
     patrol_window: Value | None = None
     planner: dict[str, Value] = field(default_factory=dict)
     regions: dict[str, CellSet] = field(default_factory=dict)
+    cameras: list[CameraStmt] = field(default_factory=list)
+    alarms: list[CellSet] = field(default_factory=list)
 
     @property
     def file(self) -> str | None:
@@ -366,7 +377,7 @@ def _syntax_error(src: SourceText, exc: UnexpectedInput) -> SpecError:
 
 
 STATEMENT_WORDS = ("map", "abstraction", "agent", "target", "visibility", "belief", "always",
-                   "collision", "patrol", "planner", "region")
+                   "collision", "patrol", "planner", "region", "camera", "alarm")
 
 
 def _odd_character(src: SourceText, rest: str, pos: Pos) -> SpecError | None:
@@ -409,6 +420,8 @@ class _ToAst(Transformer):
     def cell(self, tree: Tree) -> Cell:
         r, c = tree.children
         return Cell(int(r), int(c), _pos(tree))
+
+    camera_cell = cell
 
     @v_args(tree=True)
     def block_cell(self, tree: Tree) -> Cell:
@@ -511,6 +524,8 @@ class _Collector:
         self.region_pos: dict[str, Pos] = {}
         self.planner: dict[str, Value] = {}
         self.later: dict[str, Pos] = {}  # every region definition, for "used before" messages
+        self.cameras: list[CameraStmt] = []
+        self.alarms: list[CellSet] = []
 
     def once(self, key: str, what: str, value: object, pos: Pos) -> None:
         if key in self.fields:
@@ -654,6 +669,25 @@ class _Collector:
                                      _pos(item))
             self.planner[key] = v
 
+    def camera_stmt(self, ch: list, pos: Pos) -> None:
+        cell = ch[0]
+        radius = float(ch[1]) if len(ch) > 1 else None
+        if radius is not None and not 0 <= radius <= LIMITS["visibility range"]:
+            raise self.src.error(f"camera range must be between 0 and "
+                                 f"{LIMITS['visibility range']:,}, got {_short(ch[1])}",
+                                 _pos(ch[1]))
+        self.cameras.append(CameraStmt(cell, radius, pos))
+
+    def alarm_stmt(self, ch: list, pos: Pos) -> None:
+        cs = ch[0]
+        for term in cs.terms:
+            on_map = isinstance(term, Rect | CellList) or (isinstance(term, Cell)
+                                                            and not term.block)
+            if not on_map:
+                raise self.src.error("an alarm lies on map cells: use `(r, c)`, "
+                                     "`rect (r0, c0) to (r1, c1)` or `{(r, c), ...}`", term.pos)
+        self.alarms.append(cs)
+
     def region_stmt(self, ch: list, pos: Pos) -> None:
         name_tok, cs = ch
         name = str(name_tok)
@@ -749,4 +783,6 @@ def _build(src: SourceText, tree: Tree) -> Spec:
         patrol_window=f.get("patrol_window"),  # type: ignore[arg-type]
         planner=col.planner,
         regions=col.regions,
+        cameras=col.cameras,
+        alarms=col.alarms,
     )

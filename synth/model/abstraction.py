@@ -40,7 +40,7 @@ from synth.errors import GameError
 from synth.model.arena import Arena, check_speeds
 from synth.model.grid import GridMap
 from synth.model.pool import process_pool, resolve_workers
-from synth.model.visibility import VisibilityModel, permissive_fov, visible_from
+from synth.model.visibility import VisibilityModel, permissive_fov, visible_from, watched_cells
 
 SIDES = ("must", "may")  # the agent's side of the verdict (the paper's rules) and the other
 
@@ -199,6 +199,7 @@ def partition_arena(
         block=part.unit,
         fine_shape=grid.shape,
         members=members,
+        sensed=bool(visibility is not None and visibility.sensed),
     )
 
 
@@ -270,16 +271,47 @@ def partition_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
     cells), one field of view per fine free cell.  ``SYNTH_WORKERS=2`` splits the blocks over
     two processes (same result).
     """
+    if visibility is not None and visibility.sensed:
+        return _sensed_visibility(grid, block_of_free, nb, visibility, quantifier)
+    vis = _visibility_table_rows(grid, block_of_free, nb, visibility, quantifier)
+    return vis & vis.T if quantifier == "all" else vis | vis.T
+
+
+def _sensed_visibility(grid: GridMap, block_of_free: np.ndarray, nb: int,
+                       visibility: VisibilityModel, quantifier: str) -> np.ndarray:
+    """vis_psi of the team: the agent's (symmetric) visibility and the cells C the static
+    sensors watch, vis_team(a, t) = vis(a, t) or t in C (docs/semantics.md, "Static sensors").
+
+    "For all": every a in A and t in T with t not in C see each other, i.e. T minus C lies in
+    the intersection of A's views and A in the intersection of the views of T minus C: two
+    passes of the agent's block rows, the second over the blocks cut down to their unwatched
+    cells (a block inside C is seen from everywhere).  "Some pair": some pair sees each other,
+    or T meets C."""
+    agent = visibility.agent_only()
+    watched = watched_cells(grid.free, visibility).ravel()[grid.free_cells()]
+    if quantifier == "any":
+        vis = _visibility_table_rows(grid, block_of_free, nb, agent, quantifier)
+        meets = np.bincount(block_of_free[watched], minlength=nb) > 0
+        return vis | vis.T | meets[None, :]
+    r1 = _visibility_table_rows(grid, block_of_free, nb, agent, quantifier, count=~watched)
+    r2 = _visibility_table_rows(grid, block_of_free, nb, agent, quantifier, source=~watched)
+    return r1 & r2.T
+
+
+def _visibility_table_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
+                           visibility: VisibilityModel | None, quantifier: str,
+                           source: np.ndarray | None = None, count: np.ndarray | None = None
+                           ) -> np.ndarray:
+    """Every row of :func:`_visibility_rows`, in worker processes when asked."""
     workers = resolve_workers()
     if workers > 1 and nb >= 64:
         bounds = np.linspace(0, nb, 2 * workers + 1).astype(int)
-        jobs = [(grid, block_of_free, nb, visibility, int(lo), int(hi), quantifier)
-                for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
+        jobs = [(grid, block_of_free, nb, visibility, int(lo), int(hi), quantifier, source,
+                 count) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
         with process_pool(workers) as pool:
-            vis = np.concatenate(pool.map(_visibility_job, jobs))
-    else:
-        vis = _visibility_rows(grid, block_of_free, nb, visibility, 0, nb, quantifier)
-    return vis & vis.T if quantifier == "all" else vis | vis.T
+            return np.concatenate(pool.map(_visibility_job, jobs))
+    return _visibility_rows(grid, block_of_free, nb, visibility, 0, nb, quantifier, source,
+                            count)
 
 
 def _visibility_job(args: tuple) -> np.ndarray:
@@ -288,8 +320,15 @@ def _visibility_job(args: tuple) -> np.ndarray:
 
 def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
                      visibility: VisibilityModel | None, lo: int, hi: int,
-                     quantifier: str = "all") -> np.ndarray:
-    """Rows ``lo:hi`` of vis_psi (see :func:`partition_visibility`)."""
+                     quantifier: str = "all", source: np.ndarray | None = None,
+                     count: np.ndarray | None = None) -> np.ndarray:
+    """Rows ``lo:hi`` of vis_psi before symmetrisation (see :func:`partition_visibility`).
+
+    ``source`` and ``count`` (masks over the free cells, "for all" only): the views of a block
+    A are those of its cells in ``source`` (all cells seen when there are none), and T is seen
+    when its cells in ``count`` are (always when there are none)."""
+    if source is not None or count is not None:
+        return _masked_rows(grid, block_of_free, nb, visibility, lo, hi, source, count)
     cells = grid.free_cells()
     order = np.argsort(block_of_free, kind="stable")
     starts = np.searchsorted(block_of_free[order], np.arange(nb))
@@ -314,6 +353,33 @@ def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
             for i in range(starts[b] + 1, stop):
                 combine(acc, seen(i), out=acc)
         vis[b - lo] = combine.reduceat(acc.ravel()[ordered_cells], starts)
+    return vis
+
+
+def _masked_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
+                 visibility: VisibilityModel | None, lo: int, hi: int,
+                 source: np.ndarray | None, count: np.ndarray | None) -> np.ndarray:
+    """The "for all" rows of :func:`_visibility_rows` with a source and a count mask."""
+    cells = grid.free_cells()
+    n = len(cells)
+    source = np.ones(n, dtype=bool) if source is None else source
+    count = np.ones(n, dtype=bool) if count is None else count
+    direct = visibility is None or (visibility.model == "permissive" and visibility.radius is None)
+    vis = np.zeros((hi - lo, nb), dtype=bool)
+    for b in range(lo, hi):
+        members = np.flatnonzero((block_of_free == b) & source)
+        if not len(members):
+            vis[b - lo] = True  # no view to intersect: the empty intersection is every cell
+            continue
+        rr, cc = np.divmod(cells[members], grid.width)
+        if direct:
+            acc = _windowed_intersection(grid.free, rr, cc)
+        else:
+            acc = visible_from(grid.free, (int(rr[0]), int(cc[0])), visibility)
+            for r, c in zip(rr[1:].tolist(), cc[1:].tolist(), strict=True):
+                acc &= visible_from(grid.free, (r, c), visibility)
+        blind = ~acc.ravel()[cells] & count
+        vis[b - lo] = np.bincount(block_of_free[blind], minlength=nb) == 0
     return vis
 
 

@@ -29,7 +29,9 @@ class Arena:
     * ``coords[i]`` is the (row, col) of location i on the game grid of shape ``shape`` (the map
       itself, or the block grid of an abstraction).
     * ``agent_moves[i, j]`` iff the agent may move from i to j in one step; ``target_moves`` alike.
-    * ``vis[i, j]`` iff a player at i sees j (symmetric).
+    * ``vis[i, j]`` iff a player at i sees j: symmetric, unless ``sensed``; then ``vis[i, j]``
+      iff the team of the agent at i and the static sensors sees j (docs/semantics.md, "Static
+      sensors"), and the sensors' part is not symmetric.
     * ``members``: for an abstraction, ``members[i]`` are the flat fine-map indices of the free
       cells of block i (``fine_shape`` is the fine map's shape); ``None`` for a concrete arena.
     """
@@ -43,6 +45,7 @@ class Arena:
     block: int = 1
     fine_shape: tuple[int, int] | None = None
     members: tuple[np.ndarray, ...] | None = field(default=None, repr=False)
+    sensed: bool = False
 
     def __post_init__(self) -> None:
         n = len(self.coords)
@@ -51,7 +54,7 @@ class Arena:
                 raise GameError(f"{nm} has shape {m.shape}, expected {(n, n)}")
         if self.vis.shape != (n, n) or self.vis.dtype != np.bool_:
             raise GameError("vis must be a boolean n x n matrix")
-        if not np.array_equal(self.vis, self.vis.T):
+        if not self.sensed and not np.array_equal(self.vis, self.vis.T):
             raise GameError("visibility must be symmetric")
         if n and (self.target_moves.sum(axis=1) == 0).any():
             raise GameError("every location needs at least one target move (staying)")
@@ -98,6 +101,7 @@ class Arena:
             "arena_target_ptr": tm.indptr, "arena_target_idx": tm.indices,
             "arena_vis": np.packbits(self.vis, axis=1),
             "arena_block": np.asarray(self.block),
+            "arena_sensed": np.asarray(self.sensed),
         }
         if self.members is not None:
             out["arena_fine_shape"] = np.asarray(self.fine_shape)
@@ -130,6 +134,7 @@ class Arena:
             block=int(d["arena_block"]),
             fine_shape=fine_shape,  # type: ignore[arg-type]
             members=members,
+            sensed=bool(d["arena_sensed"]) if "arena_sensed" in d else False,
         )
 
 
@@ -156,4 +161,5 @@ def grid_arena(
         target_moves=reach_within(grid.free, target_speed),
         vis=table.matrix(),
         name=grid.name,
+        sensed=bool(visibility is not None and visibility.sensed),
     )

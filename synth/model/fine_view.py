@@ -13,7 +13,7 @@ from scipy import ndimage
 from synth.model.abstraction import blocks_of_cells
 from synth.model.arena import Arena
 from synth.model.grid import GridMap
-from synth.model.visibility import VisibilityModel, visible_from
+from synth.model.visibility import VisibilityModel, visible_from, watched_cells
 
 CROSS = ndimage.generate_binary_structure(2, 1)
 
@@ -25,7 +25,8 @@ def ball(free: np.ndarray, seed: np.ndarray, radius: int) -> np.ndarray:
 
 class FineView:
     """The fine map as the plays see it: free cells, the block of every cell (-1 off free
-    cells), and fields of view computed once per cell (shared by every claim's plays)."""
+    cells), and fields of view computed once per cell (shared by every claim's plays).  A view
+    is the team's: the agent's own and the cells the static sensors watch."""
 
     def __init__(self, fine: GridMap, abstract: Arena, visibility: VisibilityModel | None
                  ) -> None:
@@ -36,11 +37,12 @@ class FineView:
         grid = -np.ones(self.free.size, dtype=np.int64)
         grid[fine.free_cells()] = block_of_free
         self.block_of = grid.reshape(self.free.shape)
+        self.watched = watched_cells(self.free, visibility)
         self._views: dict[tuple[int, int], np.ndarray] = {}
 
     def V(self, cell: tuple[int, int]) -> np.ndarray:
         if cell not in self._views:
-            self._views[cell] = visible_from(self.free, cell, self.visibility)
+            self._views[cell] = visible_from(self.free, cell, self.visibility) | self.watched
         return self._views[cell]
 
     def singleton(self, cell: tuple[int, int]) -> np.ndarray:

@@ -45,17 +45,66 @@ TCOD_VERSION = tcod.__version__
 
 
 @dataclass(frozen=True)
+class Camera:
+    """A static camera on a free cell: it sees its field of view (the spec's line-of-sight
+    model, its own ``radius``; None: unlimited) at every step."""
+
+    cell: tuple[int, int]
+    radius: float | None = None
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """The static sensors of a team (docs/semantics.md, "Static sensors"): cameras, and alarm
+    cells (the target is seen whenever it stands on one).  Hashable so it keys caches."""
+
+    cameras: tuple[Camera, ...] = ()
+    alarms: tuple[tuple[int, int], ...] = ()
+
+    def __bool__(self) -> bool:
+        return bool(self.cameras or self.alarms)
+
+
+@dataclass(frozen=True)
 class VisibilityModel:
-    """Which line-of-sight rule and which range; hashable so it can key caches."""
+    """Which line-of-sight rule and which range; hashable so it can key caches.
+
+    ``sensors``: the static sensors whose watched cells C (:func:`watched_cells`) every
+    location's team sees besides its own view: vis_team(a, t) = vis(a, t) or t in C.  The
+    agent's own view (:func:`visible_from`) never includes them."""
 
     model: str = "permissive"
     radius: float | None = None
+    sensors: Sensors | None = None
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
             raise GameError(f"unknown visibility model {self.model!r} (known: {', '.join(MODELS)})")
         if self.radius is not None and self.radius < 0:
             raise GameError(f"visibility range must be >= 0, got {self.radius}")
+
+    @property
+    def sensed(self) -> bool:
+        """Whether static sensors watch some cells (then vis_team is not symmetric)."""
+        return bool(self.sensors)
+
+    def agent_only(self) -> VisibilityModel:
+        """The same line of sight without the static sensors."""
+        return VisibilityModel(self.model, self.radius)
+
+
+def watched_cells(free: np.ndarray, model: VisibilityModel | None) -> np.ndarray:
+    """C: the free cells the static sensors see at every step, as a boolean grid (all False
+    without sensors): the union of every camera's field of view (the model's line of sight,
+    the camera's range) and the alarm cells."""
+    out = np.zeros(free.shape, dtype=bool)
+    if model is None or not model.sensors:
+        return out
+    for cam in model.sensors.cameras:
+        out |= visible_from(free, cam.cell, VisibilityModel(model.model, cam.radius))
+    for r, c in model.sensors.alarms:
+        out[r, c] = True
+    return out & free
 
 
 def _range_mask(shape: tuple[int, int], cell: tuple[int, int], radius: float | None) -> np.ndarray:
@@ -262,7 +311,8 @@ class VisibilityTable:
     """V(l) for every free cell l, as packed bitsets over the free cells.
 
     ``cells`` are the flat indices of the free cells (ascending); ``bits[i]`` packs the boolean row
-    ``vis(cells[i], cells[j])`` for all j.  Symmetric by construction.
+    ``vis(cells[i], cells[j])`` for all j.  Symmetric by construction, but for the columns of
+    the cells the model's static sensors watch (:func:`watched_cells`), which every row sees.
     """
 
     shape: tuple[int, int]
@@ -335,6 +385,8 @@ def visibility_table(
         dense = _rows(free, model, cells, 0, n)
     if symmetrise:
         dense &= dense.T
+    if model.sensed:  # the team also sees what the static sensors watch (not symmetric)
+        dense |= watched_cells(free, model).ravel()[cells][None, :]
     return VisibilityTable(free.shape, cells, np.packbits(dense, axis=1), model)
 
 

@@ -64,8 +64,10 @@ class Decision:
 
 class PatrolPlanner:
     def __init__(self, game: BeliefGame, winning: np.ndarray, vantage_map: GridMap,
-                 gain: GainFunction, K: int = 5, reach_mode: str = "paper") -> None:
+                 gain: GainFunction, K: int = 5, reach_mode: str = "paper",
+                 watched: np.ndarray | None = None) -> None:
         self.game = game
+        self.watched = watched  # the cells the static sensors see at every step
         self.winning = winning
         self.vantage_map = vantage_map
         self.gain = gain
@@ -74,9 +76,11 @@ class PatrolPlanner:
         self.cells = vantage_cells(game, vantage_map)
 
     def seen(self, history: list[int]) -> np.ndarray:
-        """Omega: cells of the vantage map seen from the last K vantage points."""
+        """Omega: cells of the vantage map seen from the last K vantage points (and those the
+        static sensors watch)."""
         pts = [tuple(self.cells[loc]) for loc in history]
-        return window_seen(self.vantage_map.free, pts, self.K)
+        seen = window_seen(self.vantage_map.free, pts, self.K)
+        return seen if self.watched is None else seen | self.watched
 
     def decide(self, agent: int, value: int, history: list[int]) -> Decision:
         t0 = time.perf_counter()

@@ -23,7 +23,7 @@ from typing import Protocol
 import numpy as np
 
 from synth.model.grid import GridMap
-from synth.model.visibility import VisibilityModel, visible_from
+from synth.model.visibility import VisibilityModel, visible_from, watched_cells
 
 GainFunction = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
@@ -57,6 +57,9 @@ class ViewTable:
         self._packed = np.zeros((n if self.dense else 0, self._bytes), dtype=np.uint8)
         self._rows: dict[int, np.ndarray] = {}
         self._known = np.zeros(n, dtype=bool)
+        watched = np.packbits(watched_cells(self.free, self.model).ravel())
+        self._watched = np.zeros(self._bytes, dtype=np.uint8)  # C, seen at every step
+        self._watched[: len(watched)] = watched
 
     def packed(self, locations: np.ndarray | Sequence[int]) -> np.ndarray:
         """The packed V(l) of ``locations``, one row each."""
@@ -90,10 +93,11 @@ class ViewTable:
         return True
 
     def omega(self, window: Sequence[int]) -> np.ndarray:
-        """Omega of the window, packed (all zero for an empty window)."""
+        """Omega of the window and the cells the static sensors watch, packed (C alone for an
+        empty window)."""
         if len(window) == 0:
-            return np.zeros(self._bytes, dtype=np.uint8)
-        return np.bitwise_or.reduce(self.packed(list(window)), axis=0)
+            return self._watched.copy()
+        return np.bitwise_or.reduce(self.packed(list(window)), axis=0) | self._watched
 
     def seen(self, window: Sequence[int]) -> np.ndarray:
         """Omega of the window as a boolean grid of the vantage map's shape."""
@@ -128,7 +132,7 @@ class ViewTable:
             rows = table[used]
         else:
             rows, table = self.packed(used).view(np.uint64), None
-        not_omega = rows[at[:, 0]]
+        not_omega = rows[at[:, 0]] | self._watched.view(np.uint64)[None, :]
         for j in range(1, at.shape[1]):
             not_omega |= rows[at[:, j]]
         np.invert(not_omega, out=not_omega)

@@ -115,15 +115,16 @@ class ArenaBuilder:
         starts = np.searchsorted(block_of[order], np.arange(nb))
         known = self._seen if must else self._seen_any
         seen = np.stack([known[tree.leaves[leaf_of_block[b]]] for b in range(nb)])
+        # the fine table's quantified rows are the block relation itself: symmetric when the
+        # fine one is, the team's (docs/semantics.md, "Static sensors") when it is sensed
         if must:
             vis = np.logical_and.reduceat(seen[:, order], starts, axis=1)
-            vis &= vis.T
         else:
             vis = np.logical_or.reduceat(seen[:, order], starts, axis=1)
-            vis |= vis.T
         arena = Arena(shape=part.shape, coords=part.coords.copy(), agent_moves=agent,
                       target_moves=target, vis=vis, name=name, block=1,
-                      fine_shape=self.grid.shape, members=part.members(self.grid))
+                      fine_shape=self.grid.shape, members=part.members(self.grid),
+                      sensed=self.fine.sensed)
         self._last = (key, arena, block_of_leaf)
         return arena, block_of_leaf
 

@@ -13,7 +13,8 @@ The refined spec is the original with
   non-uniform blocks (docs/spec-language.md);
 * paths written relative to the refined spec's own folder.
 
-Everything else (objective, k, visibility, collision, patrol window, planner) is copied.  A
+Everything else (objective, k, visibility, cameras and alarms, collision, patrol window, planner)
+is copied.  A
 scripted target's file lists cells of the original game grid, which are not locations of the
 refined one: the refined spec's planner target is ``random`` instead, and its header says so.
 """
@@ -109,6 +110,11 @@ def spec_text(spec: Spec, header: list[str] | None = None) -> str:
     if spec.visibility is not None:
         model, radius = spec.visibility.value  # type: ignore[misc]
         lines.append(f"visibility {model}" + ("" if radius is None else f" range {radius:g}"))
+    for cam in spec.cameras:
+        lines.append(f"camera at {cell_text(cam.cell)}"
+                     + ("" if cam.radius is None else f" range {cam.radius:g}"))
+    for cs in spec.alarms:
+        lines.append(f"alarm at {cell_set_text(cs.terms)}")
     if spec.partition is not None:
         p = spec.partition.value
         if p[0] == "one":  # type: ignore[index]
