@@ -142,7 +142,7 @@ class Explanation:
             lines.append("")
             if s.flips:
                 lines += ["| change | flips to realizable | note |", "|---|---|---|"]
-                lines += [f"| {f.parameter} {f.spec_value} -> {f.value} | yes | {f.note} |"
+                lines += [f"| {f.change()} | yes | {f.note} |"
                           for f in s.flips]
                 lines.append("")
             elif not self.realizable:

@@ -29,6 +29,12 @@ before), killed when the budget runs out:
   and that neighbour are not all solved: the claim rests on the monotonicity). The agent's
   speed is proven monotone, so its flip can be the least; the target's is not, so its flip is
   reported with ``least: false`` and the reason.
+* ``camera``: one more static camera (docs/spec-language.md, "Cameras and alarms"), the smallest
+  change in the team: the free cells with the largest fields of view (the camera's model and
+  range), at most :data:`CAMERA_CANDIDATES` of them, each at least an eighth of the map's
+  shorter side from the others so that the candidates watch different parts of the map (a
+  camera only adds visibility, so it never turns a won state into a lost one; which cell helps
+  most is not known in advance, so the first that flips is reported, ``least: false``);
 * ``partition``: the grid partitions 2 x 2 .. 8 x 8 with more regions than the spec's (the arena
   is reused; only the belief game is rebuilt);
 
@@ -48,7 +54,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synth.compile.problem import Problem, assemble_problem, build_problem, spec_block
-from synth.compile.spec import Value
+from synth.compile.spec import CameraStmt, Cell, Pos, Value
 from synth.errors import SynthError
 from synth.model.game import MAX_REGIONS
 from synth.solve.backends import EXPLICIT_PREFERRED
@@ -56,6 +62,8 @@ from synth.solve.explicit import Solution, solve_gr1, solve_safety
 
 Log = Callable[[str], None]
 MIN_START = 0.25  # seconds of budget below which no further candidate is started
+CAMERA_CANDIDATES = 8  # cells tried for one more camera
+CAMERA_VIEWS = 4000  # fields of view measured (a stride over the free cells) to rank them
 
 
 @dataclass
@@ -88,9 +96,14 @@ class Flip:
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
 
+    def change(self) -> str:
+        """The change in words: ``k 1 -> 3``, ``one more camera at (17, 81)``."""
+        if self.parameter == "camera":
+            return f"one more camera at {self.value}"
+        return f"{self.parameter} {self.spec_value} -> {self.value}"
+
     def words(self) -> str:
-        s = f"{self.parameter} {self.spec_value} -> {self.value}"
-        return s + (f" ({self.note})" if self.note else "")
+        return self.change() + (f" ({self.note})" if self.note else "")
 
 
 @dataclass
@@ -461,6 +474,17 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
     _monotone(problem, "target speed", vt, list(range(vt - 1, 0, -1)),
               lambda v: {"target_speed": Value(v, None)}, deadline, search, log,
               proven=False)  # a slower target has other beliefs: not proven monotone
+    # one more camera
+    if deadline - time.perf_counter() <= MIN_START:
+        search.not_tried.append("camera: one more camera (budget spent)")
+    else:
+        where = Pos(1, 1)  # candidates are free map cells: no message will point at it
+        cams = [(f"({r}, {c})",
+                 {"cameras": [*spec.cameras, CameraStmt(Cell(r, c, where), None, where)]}, False)
+                for r, c in camera_candidates(problem)]
+        _in_order(problem, "camera", f"{len(spec.cameras)} cameras", cams, deadline, search,
+                  log)
+
     # belief partition
     m = _regions_count(problem)
     cands = []
@@ -472,6 +496,32 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
                   search, log)
     else:
         search.not_tried.append(f"partition: {m} regions already")
-
     search.seconds = time.perf_counter() - t0
     return search
+
+
+def camera_candidates(problem: Problem, count: int = CAMERA_CANDIDATES,
+                      views: int = CAMERA_VIEWS) -> list[tuple[int, int]]:
+    """Where one more camera is tried (module docstring): free cells, not already a camera's,
+    by the size of their field of view (the spec's model and range; measured on a stride of at
+    most ``views`` free cells), each at least an eighth of the map's shorter side (at least 2
+    cells) from those picked before."""
+    from synth.model.visibility import VisibilityModel, visible_from
+
+    free = problem.grid.free
+    model = VisibilityModel(problem.visibility.model, problem.visibility.radius)
+    taken = {cam.cell for cam in (problem.visibility.sensors.cameras
+                                  if problem.visibility.sensors else ())}
+    cells = np.argwhere(free)[:: max(1, int(free.sum()) // views)]
+    sizes = np.array([int(visible_from(free, (int(r), int(c)), model).sum()) for r, c in cells])
+    spread = max(2, min(free.shape) // 8)
+    picked: list[tuple[int, int]] = []
+    for i in np.argsort(-sizes, kind="stable"):
+        cell = (int(cells[i][0]), int(cells[i][1]))
+        if cell in taken or any(max(abs(cell[0] - r), abs(cell[1] - c)) < spread
+                                for r, c in picked):
+            continue
+        picked.append(cell)
+        if len(picked) == count:
+            break
+    return picked
