@@ -27,6 +27,9 @@ SEEN = (1.0, 0.96, 0.70)
 AGENT = "#1f5fbf"
 TARGET = "#f07f1a"
 REACH = "#2ca02c"
+WATCHED = (0.80, 0.91, 0.97)  # cells the static sensors see at every step
+CAMERA = "#6a3d9a"
+ALARM = "#d62728"
 
 
 def _save(fig, path: str | Path, fmt: str = "png") -> Path:
@@ -37,19 +40,54 @@ def _save(fig, path: str | Path, fmt: str = "png") -> Path:
     return Path(path)
 
 
-def _base(ax, free: np.ndarray, seen: np.ndarray | None = None) -> None:
+def _base(ax, free: np.ndarray, seen: np.ndarray | None = None, sensors=None) -> None:
+    """The map (obstacles dark), ``seen`` cells yellow, and with ``sensors`` (a
+    :class:`SensorOverlay`) the cells they watch light blue, cameras and alarms marked."""
     img = np.where(free, 1, 0)
+    if sensors is not None:
+        img = np.where(free & sensors.watched, 3, img)
     if seen is not None:
         img = np.where(free & seen, 2, img)
-    ax.imshow(img, cmap=ListedColormap([OBSTACLE, FREE, SEEN]), vmin=0, vmax=2,
+    ax.imshow(img, cmap=ListedColormap([OBSTACLE, FREE, SEEN, WATCHED]), vmin=0, vmax=3,
               interpolation="nearest")
+    if sensors is not None:
+        sensors.mark(ax)
     ax.set_xticks([])
     ax.set_yticks([])
 
 
-def render_map(grid: GridMap, path: str | Path, title: str | None = None) -> Path:
+class SensorOverlay:
+    """The static sensors on a picture: what they watch, the cameras (triangles) and the alarm
+    cells (small squares), on the map's cells."""
+
+    def __init__(self, free: np.ndarray, visibility) -> None:
+        from synth.model.visibility import watched_cells
+
+        sensors = visibility.sensors if visibility is not None else None
+        self.watched = watched_cells(free, visibility)
+        self.cameras = np.array([c.cell for c in sensors.cameras] if sensors else [],
+                                dtype=np.int64).reshape(-1, 2)
+        self.alarms = np.array(list(sensors.alarms) if sensors else [],
+                               dtype=np.int64).reshape(-1, 2)
+
+    @classmethod
+    def of(cls, free: np.ndarray, visibility) -> SensorOverlay | None:
+        """The overlay, or None when the spec has no sensors."""
+        return cls(free, visibility) if visibility is not None and visibility.sensed else None
+
+    def mark(self, ax) -> None:
+        if len(self.alarms):
+            ax.plot(self.alarms[:, 1], self.alarms[:, 0], "s", color=ALARM, ms=2.5, lw=0)
+        if len(self.cameras):
+            ax.plot(self.cameras[:, 1], self.cameras[:, 0], "^", color=CAMERA, ms=9, mec="k",
+                    lw=0)
+
+
+def render_map(grid: GridMap, path: str | Path, title: str | None = None,
+               visibility=None) -> Path:
+    """The map, with the static sensors of ``visibility`` (a VisibilityModel) when it has any."""
     fig, ax = plt.subplots(figsize=(5, 5))
-    _base(ax, grid.free)
+    _base(ax, grid.free, sensors=SensorOverlay.of(grid.free, visibility))
     ax.set_title(title or f"{grid.name} ({grid.height}x{grid.width}, {grid.n_free} free)")
     return _save(fig, path)
 
@@ -112,11 +150,12 @@ def render_reach(game: BeliefGame, reach, agent: int, target: int | None, path: 
     return _save(fig, path)
 
 
-def _run_frame(ax, vantage_map: GridMap, result, step: int, K: int, seen_fn) -> None:
+def _run_frame(ax, vantage_map: GridMap, result, step: int, K: int, seen_fn,
+               sensors: SensorOverlay | None = None) -> None:
     ax.clear()
     hist = result.agent[max(0, step - K + 1) : step + 1]
     seen = seen_fn(hist)
-    _base(ax, vantage_map.free, seen)
+    _base(ax, vantage_map.free, seen, sensors)
     cells = result.cells
     trail = cells[result.agent[: step + 1]]
     ax.plot(trail[:, 1], trail[:, 0], "-", color=AGENT, lw=0.8, alpha=0.5)
@@ -134,21 +173,23 @@ def _run_frame(ax, vantage_map: GridMap, result, step: int, K: int, seen_fn) -> 
 
 
 def render_run(vantage_map: GridMap, result, out_dir: str | Path, K: int, seen_fn,
-               name: str = "run", gif: bool = True, max_frames: int = 120) -> dict[str, Path]:
-    """The last frame as PNG, every frame as a GIF, and the receding gain plot."""
+               name: str = "run", gif: bool = True, max_frames: int = 120,
+               sensors: SensorOverlay | None = None) -> dict[str, Path]:
+    """The last frame as PNG, every frame as a GIF, and the receding gain plot (``sensors``:
+    the static sensors drawn on every frame)."""
     import imageio.v2 as imageio
 
     out_dir = Path(out_dir)
     files: dict[str, Path] = {}
     fig, ax = plt.subplots(figsize=(5, 5))
-    _run_frame(ax, vantage_map, result, result.steps, K, seen_fn)
+    _run_frame(ax, vantage_map, result, result.steps, K, seen_fn, sensors)
     files["png"] = _save(fig, out_dir / f"{name}.png")
     if gif:
         frames = []
         steps = np.linspace(0, result.steps, min(max_frames, result.steps + 1)).astype(int)
         fig, ax = plt.subplots(figsize=(4, 4))
         for s in steps:
-            _run_frame(ax, vantage_map, result, int(s), K, seen_fn)
+            _run_frame(ax, vantage_map, result, int(s), K, seen_fn, sensors)
             buf = io.BytesIO()
             fig.savefig(buf, format="png", dpi=70)
             buf.seek(0)

@@ -180,7 +180,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     summary["solve"] = solved.backends
     summary["realizable"] = bool(sol.realizable)
     summary["winning_states"] = sol.winning_states
-    render_map(problem.grid, out_dir / "map.png")
+    render_map(problem.grid, out_dir / "map.png", visibility=problem.visibility)
     render_winning_region(game, sol.winning, out_dir / "winning_region.png",
                           title=f"W of {problem.objective} p_{problem.k}: "
                                 f"{sol.winning_states:,} states")

@@ -142,7 +142,7 @@ def fine_run(problem, vantage: np.ndarray, seed: int = 0, fine_view: FineView | 
 def render_simulation(problem, res, out_dir: Path, name: str) -> dict:
     """The run's GIF and receding-gain plot under ``out_dir``."""
     from synth.model.gain import window_seen
-    from synth.render import render_run
+    from synth.render import SensorOverlay, render_run
 
     cells = res.cells
 
@@ -153,7 +153,8 @@ def render_simulation(problem, res, out_dir: Path, name: str) -> dict:
     if res.controller == "receding":  # one decision per step: draw the move it made
         res = dataclasses.replace(res, decisions=[
             (s, dataclasses.replace(d, path=d.path[:1])) for s, d in res.decisions])
-    return render_run(problem.grid, res, out_dir, problem.patrol_window, seen_fn, name=name)
+    return render_run(problem.grid, res, out_dir, problem.patrol_window, seen_fn, name=name,
+                      sensors=SensorOverlay.of(problem.grid.free, problem.visibility))
 
 
 def run(args: argparse.Namespace) -> int:

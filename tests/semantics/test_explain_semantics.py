@@ -36,6 +36,7 @@ belief partition {partition}
 collision {collision}
 {objective}
 {goal}
+{camera}
 """
 
 
@@ -52,7 +53,7 @@ def spec_text(grid: GridMap, p: dict) -> str:
     return SPEC.format(abstraction=p["abstraction"], va=p["va"], vt=p["vt"], ar=cells[0][0],
                        ac=cells[0][1], tr=t[0], tc=t[1], visibility=p["visibility"],
                        partition=p["partition"], objective=objective, goal=goal,
-                       collision=p.get("collision", "allowed"))
+                       collision=p.get("collision", "allowed"), camera=p.get("camera", ""))
 
 
 def write(grid: GridMap, p: dict, folder: Path) -> Path:
@@ -164,7 +165,8 @@ def test_least_k_is_least_and_every_flip_flips(seed, h, w, p) -> None:
             change = {"k": {"k": f.value}, "k_live": None,
                       "block": {"abstraction": f"block {f.value}"},
                       "partition": {"partition": f.value},
-                      "agent speed": {"va": f.value}, "target speed": {"vt": f.value}}[f.parameter]
+                      "agent speed": {"va": f.value}, "target speed": {"vt": f.value},
+                      "camera": {"camera": f"camera at {f.value}"}}[f.parameter]
             if change is None:
                 continue  # k_live is fixed at 1 by the template
             assert realizable(grid, {**p, **change}, folder), f
@@ -191,9 +193,10 @@ def test_tiny_ring_flips_by_a_finer_partition_and_the_spec_text_agrees(tmp_path)
     text = (SPECS / "tiny_ring.surv").read_text().replace('"maps/', f'"{SPECS}/maps/')
     lines = {"k": ("always belief <= 6", "always belief <= {}"),
              "partition": ("belief partition one", "belief partition {}"),
-             "agent speed": ("agent speed 1", "agent speed {}")}
+             "agent speed": ("agent speed 1", "agent speed {}"),
+             "camera": ("always belief", "camera at {}\nalways belief")}
     found = {f.parameter for f in ex.search.flips}
-    assert {"k", "partition"} <= found
+    assert {"k", "camera", "partition"} <= found
     for f in ex.search.flips:
         old, new = lines[f.parameter]
         path = tmp_path / f"{f.parameter.replace(' ', '_')}.surv"
