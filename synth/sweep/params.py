@@ -22,6 +22,9 @@ The readings fixed here (docs/sweeps.md, "What each key overrides"):
 * ``agent_start`` / ``target_start``: ``[row, col]``, ``"first free"`` / ``"last free"`` (the
   first or last free map cell in row-major order, so one spec runs on every map), and for the
   target also ``"anywhere"``;
+* ``cameras``: one camera set per value, a list of ``[row, col]`` map cells (``[]`` or
+  ``"none"``: no camera), replacing the spec's ``camera`` statements (docs/spec-language.md,
+  "Cameras and alarms"; each camera sees as far as the agent);
 * ``steps``, ``seed``, ``target``, ``gain`` are the spec's ``planner`` items; ``planner``
   (``receding`` | ``paper``), ``baseline`` (``none`` | ``still``) and ``backend`` are settings of
   the point's tasks, not of the spec.
@@ -37,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synth.compile.spec import Anywhere, Cell, CellSet, Spec, Value
+from synth.compile.spec import Anywhere, CameraStmt, Cell, CellSet, Spec, Value
 
 # the refined abstraction (``synth refine``): ``block = "refined"`` is accepted
 REFINED_AVAILABLE = True
@@ -133,6 +136,21 @@ def _target(v: object) -> object:
     return v
 
 
+def is_cell(v: object) -> bool:
+    """``[row, col]``: two integers >= 0."""
+    return (isinstance(v, list) and len(v) == 2
+            and all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in v))
+
+
+def _cameras(v: object) -> object:
+    if v == "none":
+        return []
+    if not isinstance(v, list) or not all(is_cell(c) for c in v):
+        raise ParameterError(f"expected a camera set: a list of [row, col] cells, [] or \"none\""
+                             f", got {v!r}")
+    return [list(c) for c in v]
+
+
 PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     Parameter("k", "the bound of the requirement (belief <= k)", _int_at_least(1), "spec"),
     Parameter("k_live", "the bound of always eventually belief <= k", _int_at_least(1),
@@ -149,6 +167,7 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     Parameter("visibility", "permissive or los", _choice("permissive", "los"), "spec"),
     Parameter("range", "the visibility range", _range, "spec"),
     Parameter("collision", "allowed or forbidden", _choice("allowed", "forbidden"), "spec"),
+    Parameter("cameras", "a camera set: [[row, col], ...]", _cameras, "spec"),
     Parameter("patrol_window", "the patrol window K", _int_at_least(1, 10_000), "spec"),
     Parameter("steps", "simulation steps", _int_at_least(1, 1_000_000), "planner"),
     Parameter("seed", "the simulation's seed", _int_at_least(0, 2**63 - 1), "planner"),
@@ -257,6 +276,9 @@ def apply(spec: Spec, params: Mapping[str, object], map_path: str | None = None,
         changes["visibility"] = Value((model, radius), None)  # type: ignore[arg-type]
     if "collision" in params:
         changes["collision"] = Value(str(params["collision"]), None)  # type: ignore[arg-type]
+    if "cameras" in params:
+        changes["cameras"] = [CameraStmt(Cell(int(r), int(c), None), None, None)  # type: ignore
+                              for r, c in params["cameras"]]  # type: ignore[union-attr]
     if "patrol_window" in params:
         changes["patrol_window"] = Value(int(params["patrol_window"]), None)  # type: ignore
     planner = dict(spec.planner)
@@ -279,4 +301,4 @@ def check_against(spec: Spec, params: Mapping[str, object]) -> None:
 
 
 __all__ = ["PARAMETERS", "REFINED_AVAILABLE", "Parameter", "ParameterError",
-           "apply", "check_against", "needs_map", "normalize", "refines"]
+           "apply", "check_against", "is_cell", "needs_map", "normalize", "refines"]

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from synth.errors import SynthError
-from synth.sweep.params import PARAMETERS, ParameterError, normalize
+from synth.sweep.params import PARAMETERS, ParameterError, is_cell, normalize
 
 TASKS = ("solve", "reach", "check", "simulate")
 # tasks of the CLI contract that a sweep will run once their commands exist (issue 16)
@@ -279,10 +279,14 @@ def _generate(sf: SweepFile, raw: object) -> list[GeneratedMap]:
 
 def _as_list(key: str, values: object) -> list:
     """A grid key's values: a list, or one value; for the starts ``[r, c]`` (two integers) is
-    one cell, a list of cells or words is a list."""
+    one cell, a list of cells or words is a list; for ``cameras`` a list of cells is one camera
+    set, a list of such lists (``[]`` among them) is a list of sets."""
     if key in ("agent_start", "target_start") and isinstance(values, list) \
             and len(values) == 2 and all(isinstance(x, int) for x in values):
         return [values]
+    if key == "cameras" and isinstance(values, list) and values and all(
+            is_cell(c) for c in values):
+        return [values]  # one camera set, not a list of sets
     return values if isinstance(values, list) else [values]
 
 

@@ -447,3 +447,28 @@ def test_check_and_simulate_tasks_say_what_the_commands_say(engine, tmp_path, ca
                 "target_lost_steps"):
         assert figs[7][f"sim_{key}"] == sim[key], key
     assert figs[7]["sim_gain"] == sim["gain"] == "exact"
+
+
+def test_camera_sets_are_a_grid_key(engine, tmp_path, capsys) -> None:
+    """``cameras``: one camera set per value; tiny_ring.surv (k = 6) is unrealizable with no
+    camera and realizable with one at (0, 4), as ``synth explain`` proposes; a list of cells
+    alone is one set, and a camera on an obstacle fails its point, not the sweep."""
+    from synth.sweep.points import expand
+    from synth.sweep.sweepfile import load_sweep
+
+    sweep = tmp_path / "cams.toml"
+    sweep.write_text(f'specs = ["{SPECS / "tiny_ring.surv"}"]\ntasks = ["solve"]\n'
+                     'backend = "explicit"\n[grid]\ncameras = [[], [[0, 4]], [[2, 2]]]\n')
+    out = tmp_path / "out"
+    address = engine.cluster.scheduler_address
+    assert main(["sweep", str(sweep), "--out", str(out), "--scheduler", address, "--json"]) == 0
+    capsys.readouterr()
+    recs = {json.dumps(r["params"]["cameras"]): r for r in records(out)}
+    assert recs["[]"]["figures"]["realizable"] is False
+    assert recs["[[0, 4]]"]["figures"]["realizable"] is True
+    assert recs["[[2, 2]]"]["status"] == "failed"
+    assert "obstacle" in recs["[[2, 2]]"]["error"]
+    one = tmp_path / "one.toml"
+    one.write_text(f'specs = ["{SPECS / "tiny_ring.surv"}"]\n[grid]\ncameras = [[0, 4], [4, 0]]\n')
+    (point,) = expand(load_sweep(one), [])
+    assert point.params["cameras"] == [[0, 4], [4, 0]]
