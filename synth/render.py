@@ -87,8 +87,12 @@ def render_map(grid: GridMap, path: str | Path, title: str | None = None,
                visibility=None) -> Path:
     """The map, with the static sensors of ``visibility`` (a VisibilityModel) when it has any."""
     fig, ax = plt.subplots(figsize=(5, 5))
-    _base(ax, grid.free, sensors=SensorOverlay.of(grid.free, visibility))
-    ax.set_title(title or f"{grid.name} ({grid.height}x{grid.width}, {grid.n_free} free)")
+    sensors = SensorOverlay.of(grid.free, visibility)
+    _base(ax, grid.free, sensors=sensors)
+    words = f"{grid.name} ({grid.height}x{grid.width}, {grid.n_free} free)"
+    if sensors is not None:
+        words += f"\n{len(sensors.cameras)} cameras, {len(sensors.alarms)} alarm cells"
+    ax.set_title(title or words)
     return _save(fig, path)
 
 

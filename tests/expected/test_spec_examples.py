@@ -16,6 +16,7 @@ VERDICTS = {
     "city_blocks.surv": True,
     "city_patrol.surv": False,
     "rooms_quadrants.surv": False,
+    "case_study_team.surv": True,
 }
 
 
@@ -68,3 +69,14 @@ def test_constructs_reach_the_game() -> None:
     from synth.plan.targets import ScriptedTarget
 
     assert len(ScriptedTarget(str(moves)).cells) > 10
+
+
+def test_the_team_case_study_needs_its_camera() -> None:
+    """case_study_team.surv is the case study on the shared real map with one camera: without
+    the camera line the same spec is unrealizable (the agent alone)."""
+    path = SPECS / "case_study_team.surv"
+    text = "\n".join(ln for ln in path.read_text().splitlines()
+                     if not ln.startswith("camera at"))
+    alone = build_problem(parse_spec(text, str(path)))
+    assert not alone.visibility.sensed and alone.spec.cameras == []
+    assert solve_problem(alone).realizable is False
