@@ -57,7 +57,8 @@ class ViewTable:
         self._packed = np.zeros((n if self.dense else 0, self._bytes), dtype=np.uint8)
         self._rows: dict[int, np.ndarray] = {}
         self._known = np.zeros(n, dtype=bool)
-        watched = np.packbits(watched_cells(self.free, self.model).ravel())
+        self.watched = watched_cells(self.free, self.model)  # the static sensors' cells
+        watched = np.packbits(self.watched.ravel())
         self._watched = np.zeros(self._bytes, dtype=np.uint8)  # C, seen at every step
         self._watched[: len(watched)] = watched
 

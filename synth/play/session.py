@@ -151,7 +151,7 @@ class PlaySession:
             "target_location": coords[ep.target].tolist(),
             "target_seen": bool(seen_target),
             "belief": coords[knowledge].tolist(),
-            "sees": pack(ep.views.visible(ep.agent)),
+            "sees": pack(ep.views.visible(ep.agent) | ep.views.watched),  # the team's view
             "winning": coords[winning].tolist(),
             "reach": coords[reach.cells].tolist(),
             "plan": cells[[ep.agent] + plan].tolist() if plan else [],
