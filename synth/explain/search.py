@@ -34,7 +34,9 @@ before), killed when the budget runs out:
   range), at most :data:`CAMERA_CANDIDATES` of them, each at least an eighth of the map's
   shorter side from the others so that the candidates watch different parts of the map (a
   camera only adds visibility, so it never turns a won state into a lost one; which cell helps
-  most is not known in advance, so the first that flips is reported, ``least: false``);
+  most is not known in advance, so the first that flips is reported, ``least: false``); when
+  every single camera was solved and none flips, ``cameras``: two more, the pairs of the best
+  :data:`CAMERA_PAIRS_FROM` candidates;
 * ``partition``: the grid partitions 2 x 2 .. 8 x 8 with more regions than the spec's (the arena
   is reused; only the belief game is rebuilt);
 
@@ -64,6 +66,7 @@ Log = Callable[[str], None]
 MIN_START = 0.25  # seconds of budget below which no further candidate is started
 CAMERA_CANDIDATES = 8  # cells tried for one more camera
 CAMERA_VIEWS = 4000  # fields of view measured (a stride over the free cells) to rank them
+CAMERA_PAIRS_FROM = 4  # two more cameras: the pairs of the best candidates
 
 
 @dataclass
@@ -100,6 +103,8 @@ class Flip:
         """The change in words: ``k 1 -> 3``, ``one more camera at (17, 81)``."""
         if self.parameter == "camera":
             return f"one more camera at {self.value}"
+        if self.parameter == "cameras":
+            return f"two more cameras at {self.value}"
         return f"{self.parameter} {self.spec_value} -> {self.value}"
 
     def words(self) -> str:
@@ -479,11 +484,22 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
         search.not_tried.append("camera: one more camera (budget spent)")
     else:
         where = Pos(1, 1)  # candidates are free map cells: no message will point at it
-        cams = [(f"({r}, {c})",
-                 {"cameras": [*spec.cameras, CameraStmt(Cell(r, c, where), None, where)]}, False)
-                for r, c in camera_candidates(problem)]
-        _in_order(problem, "camera", f"{len(spec.cameras)} cameras", cams, deadline, search,
-                  log)
+
+        def more(cells: tuple[tuple[int, int], ...]) -> dict:
+            return {"cameras": [*spec.cameras, *(CameraStmt(Cell(r, c, where), None, where)
+                                                 for r, c in cells)]}
+
+        cells = camera_candidates(problem)
+        have = f"{len(spec.cameras)} cameras"
+        _in_order(problem, "camera", have, [(f"({r}, {c})", more(((r, c),)), False)
+                                            for r, c in cells], deadline, search, log)
+        if not any(f.parameter == "camera" for f in search.flips) \
+                and deadline - time.perf_counter() > MIN_START:
+            best = cells[:CAMERA_PAIRS_FROM]
+            pairs = [(p, q) for i, p in enumerate(best) for q in best[i + 1:]]
+            _in_order(problem, "cameras", have,
+                      [(" + ".join(f"({r}, {c})" for r, c in pq), more(pq), False)
+                       for pq in pairs], deadline, search, log)
 
     # belief partition
     m = _regions_count(problem)

@@ -166,7 +166,10 @@ def test_least_k_is_least_and_every_flip_flips(seed, h, w, p) -> None:
                       "block": {"abstraction": f"block {f.value}"},
                       "partition": {"partition": f.value},
                       "agent speed": {"va": f.value}, "target speed": {"vt": f.value},
-                      "camera": {"camera": f"camera at {f.value}"}}[f.parameter]
+                      "camera": {"camera": f"camera at {f.value}"},
+                      "cameras": {"camera": "\n".join(f"camera at {c}"
+                                                       for c in str(f.value).split(" + "))},
+                      }[f.parameter]
             if change is None:
                 continue  # k_live is fixed at 1 by the template
             assert realizable(grid, {**p, **change}, folder), f
@@ -213,3 +216,19 @@ def test_no_counter_play_without_the_explicit_solver_and_it_says_why() -> None:
     out = ex.to_json()
     assert out["counterplay_drawn"] is False and out["least_k"] is None
     assert "No counter-play was drawn" in out["reason"] and out["pictures"] == []
+
+
+def test_two_cameras_when_no_single_camera_flips(tmp_path) -> None:
+    """A map where every single camera candidate was solved unrealizable and a pair of them
+    flips: the flip is "two more cameras", and the spec with both is realizable."""
+    grid = random_grid(15, 8, 9, 0.3)
+    p = {"abstraction": "none", "va": 2, "vt": 1, "visibility": "permissive range 3",
+         "partition": "one", "objective": "G", "k": 2, "goal": False, "target_cell": 105,
+         "collision": "allowed"}
+    ex = explain(load_problem(write(grid, p, tmp_path)), None, budget=30)
+    singles = [t for t in ex.search.trials if t.parameter == "camera"]
+    assert singles and all(t.realizable is False for t in singles)
+    (flip,) = [f for f in ex.search.flips if f.parameter == "cameras"]
+    assert flip.change().startswith("two more cameras at ") and not flip.least
+    lines = "\n".join(f"camera at {c}" for c in str(flip.value).split(" + "))
+    assert realizable(grid, {**p, "camera": lines}, tmp_path)
