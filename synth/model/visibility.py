@@ -346,6 +346,12 @@ def _rows(free: np.ndarray, model: VisibilityModel, cells: np.ndarray, lo: int, 
           ) -> np.ndarray:
     w = free.shape[1]
     out = np.zeros((hi - lo, len(cells)), dtype=bool)
+    if model.model == "permissive" and model.radius is None:  # one libtcod map for every row
+        kernel = FovKernel(free)
+        for i in range(lo, hi):
+            r, c = divmod(int(cells[i]), w)
+            out[i - lo] = kernel(r, c).ravel()[cells]
+        return out
     for i in range(lo, hi):
         out[i - lo] = visible_from(free, divmod(int(cells[i]), w), model).ravel()[cells]
     return out
