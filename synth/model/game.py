@@ -448,8 +448,9 @@ def hidden_unit_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int,
     some location t of gamma(b) with ``units[t] == u`` is hidden from l.
 
     Per region q the units holding a hidden location of q are one boolean (l, unit) matrix
-    H_q (one matrix product); a belief's units are the union of H_q over its regions, counted
-    by a popcount of packed bits.  ``vis`` may be rectangular (agents x locations)."""
+    H_q (an OR over each unit's columns of not-vis, in row chunks); a belief's units are the
+    union of H_q over its regions, counted by a popcount of packed bits.  ``vis`` may be
+    rectangular (agents x locations)."""
     n = vis.shape[0]
     out = np.zeros((n, len(beliefs)), dtype=np.int32)
     if not len(beliefs):
@@ -460,9 +461,13 @@ def hidden_unit_counts(vis: np.ndarray, regions: np.ndarray, n_regions: int,
     packed = []
     for q in range(n_regions):
         cols = np.flatnonzero(regions == q)
-        onehot = np.zeros((len(cols), n_units), dtype=np.float32)
-        onehot[np.arange(len(cols)), units[cols]] = 1
-        hit = ((~vis[:, cols]).astype(np.float32) @ onehot) > 0  # (agent, unit)
+        cols = cols[np.argsort(units[cols], kind="stable")]  # each unit's columns together
+        u = units[cols]
+        starts = np.flatnonzero(np.r_[True, u[1:] != u[:-1]])
+        hit = np.zeros((n, n_units), dtype=bool)  # (agent, unit)
+        for r0 in range(0, n, 2048):
+            hidden = ~vis[r0:r0 + 2048][:, cols]
+            hit[r0:r0 + 2048, u[starts]] = np.logical_or.reduceat(hidden, starts, axis=1)
         packed.append(np.packbits(hit, axis=1))
     popcount = np.array([bin(i).count("1") for i in range(256)], dtype=np.int32)
     for i, mask in enumerate(beliefs):
