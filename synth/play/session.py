@@ -86,7 +86,14 @@ class PlaySession:
             "objective": self.objective,
             "K": self.K,
             "planner": getattr(self.episode.controller, "name", "?"),
+            **self._sensors(),
         }
+
+    def _sensors(self) -> dict:
+        """The static sensors' cells (map cells), drawn on the page."""
+        sensors = self.episode.views.model.sensors
+        return {"cameras": [list(c.cell) for c in sensors.cameras] if sensors else [],
+                "alarms": [list(a) for a in sensors.alarms] if sensors else []}
 
     # one round --------------------------------------------------------------------------------
     def legal(self) -> dict[str, int]:

@@ -232,3 +232,30 @@ def test_ipv6_and_an_empty_host(session, tmp_path, capsys):
     assert main(["play", str(SPEC), "--host", ""]) == 2
     err = capsys.readouterr().err
     assert "--host: an empty address" in err and "building the game" not in err
+
+
+def test_the_page_gets_the_sensors_and_the_team_view(tmp_path):
+    """With a camera and an alarm the page's map lists them and its "sees" holds what they
+    watch besides the agent's own view."""
+    import argparse
+    import base64
+
+    from synth.model.visibility import watched_cells
+
+    text = SPEC.read_text().replace('"maps/', f'"{SPECS}/maps/').replace(
+        "always belief", "camera at (20, 20) range 6\nalarm at (31, 27)\nalways belief", 1)
+    spec = tmp_path / "cam.surv"
+    spec.write_text(text)
+    problem = load(argparse.Namespace(spec=str(spec), map=None))
+    sol = solve_problem(problem)
+    s = PlaySession(problem.game, sol, problem.grid,
+                    lambda: make_controller(problem, sol, planner="receding", gain="exact",
+                                            baseline=False)[0],
+                    K=problem.patrol_window, seed=0, visibility=problem.visibility, title="c")
+    info = s.map_info()
+    assert info["cameras"] == [[20, 20]] and info["alarms"] == [[31, 27]]
+    n = problem.grid.free.size
+    sees = np.unpackbits(np.frombuffer(base64.b64decode(s.state()["sees"]), np.uint8),
+                         count=n).astype(bool).reshape(problem.grid.shape)
+    watched = watched_cells(problem.grid.free, problem.visibility)
+    assert watched[31, 27] and watched.sum() > 1 and (sees >= watched).all()

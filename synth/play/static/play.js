@@ -64,6 +64,21 @@ function drawMap(s) {
   };
   fill(s.winning, "rgba(40, 160, 70, 0.30)");
   fill(s.belief, s.target_seen ? "rgba(230, 80, 30, 0.25)" : "rgba(230, 80, 30, 0.45)");
+  ctx.fillStyle = "#d62728";  // alarm cells, then cameras as triangles (map cells)
+  for (const [r, c] of map.alarms || []) ctx.fillRect(c * px, r * px, px, px);
+  for (const [r, c] of map.cameras || []) {
+    const x = (c + 0.5) * px, y = (r + 0.5) * px, h = Math.max(6, 3 * px);
+    ctx.beginPath();
+    ctx.moveTo(x, y - h);
+    ctx.lineTo(x - h, y + h);
+    ctx.lineTo(x + h, y + h);
+    ctx.closePath();
+    ctx.fillStyle = "#6a3d9a";
+    ctx.fill();
+    ctx.strokeStyle = "#000";
+    ctx.lineWidth = 1;
+    ctx.stroke();
+  }
   ctx.fillStyle = "#1f5fbf";
   const dot = Math.max(2, b / 4);
   for (const [r, c] of s.reach) ctx.fillRect(c * b + b / 2 - dot / 2, r * b + b / 2 - dot / 2, dot, dot);
