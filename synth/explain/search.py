@@ -21,7 +21,9 @@ before), killed when the budget runs out:
 
 * ``block``: the uniform block sizes below the spec's, largest first (speeds and k keep the
   spec's numbers, as in a sweep's ``block`` key);
-* ``agent speed`` upward, ``target speed`` downward: the agent's moves at speed v are among those
+* ``agent speed`` upward, up to the speed whose reach in cells is :func:`diameter_bound` (every
+  faster agent has the same moves, so the same game), ``target speed`` downward: the agent's
+  moves at speed v are among those
   at v + 1 (so W grows with the agent's speed: CPre is monotone in the agent's moves), and a
   slower target is expected to be easier to watch (fewer moves, smaller beliefs; not proven, its
   beliefs are other sets); the search gallops (v + 1, v + 2, v + 4, ...) then bisects, and calls
@@ -473,7 +475,7 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
     # speeds
     va = int(spec.agent_speed.value)  # type: ignore[arg-type]
     vt = int(spec.target_speed.value)  # type: ignore[arg-type]
-    cap = max(1, -(-problem.grid.n_free // (block or 1)))  # effective_speed's bound
+    cap = max(1, -(-diameter_bound(problem.grid.free) // (block or 1)))  # the same game above
     _monotone(problem, "agent speed", va, list(range(va + 1, cap + 1)),
               lambda v: {"agent_speed": Value(v, None)}, deadline, search, log)
     _monotone(problem, "target speed", vt, list(range(vt - 1, 0, -1)),
@@ -541,3 +543,29 @@ def camera_candidates(problem: Problem, count: int = CAMERA_CANDIDATES,
         if len(picked) == count:
             break
     return picked
+
+
+def diameter_bound(free: np.ndarray) -> int:
+    """An upper bound D on the longest shortest path (4-connected steps through free cells)
+    between two cells of one component: twice the largest distance from one cell of each
+    component (the triangle inequality).  A player of reach >= D reaches its whole component in
+    one step, so every speed of at least D cells gives the same moves (and the same game)."""
+    from scipy import ndimage
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    h, w = free.shape
+    index = -np.ones(free.shape, dtype=np.int64)
+    index[free] = np.arange(int(free.sum()))
+    pairs = [(index[:, :-1], index[:, 1:]), (index[:-1, :], index[1:, :])]
+    src = np.concatenate([a[(a >= 0) & (b >= 0)] for a, b in pairs])
+    dst = np.concatenate([b[(a >= 0) & (b >= 0)] for a, b in pairs])
+    n = int(free.sum())
+    if n == 0:
+        return 1
+    graph = coo_matrix((np.ones(len(src)), (src, dst)), shape=(n, n)).tocsr()
+    labels, _ = ndimage.label(free)  # 4-connected components
+    _, first = np.unique(labels.ravel(), return_index=True)  # a cell of each (label 0: walls)
+    firsts = [int(index.ravel()[i]) for i in first if labels.ravel()[i] > 0]
+    dist = dijkstra(graph, directed=False, indices=firsts, unweighted=True, min_only=True)
+    return max(1, 2 * int(dist.max()))

@@ -232,3 +232,22 @@ def test_two_cameras_when_no_single_camera_flips(tmp_path) -> None:
     assert flip.change().startswith("two more cameras at ") and not flip.least
     lines = "\n".join(f"camera at {c}" for c in str(flip.value).split(" + "))
     assert realizable(grid, {**p, "camera": lines}, tmp_path)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 9), st.integers(2, 9))
+def test_the_speed_ceiling_bounds_the_diameter(seed, h, w) -> None:
+    """diameter_bound is at least every shortest path between two cells of one component, so
+    the agent's moves at that speed equal those at any higher one (the search stops there)."""
+    from scipy.sparse.csgraph import shortest_path
+
+    from synth.explain.search import diameter_bound
+    from synth.model.moves import reach_within
+
+    grid = random_grid(seed, h, w, 0.35)
+    bound = diameter_bound(grid.free)
+    one = reach_within(grid.free, 1).astype(float)
+    dist = shortest_path(one, unweighted=True)
+    finite = dist[np.isfinite(dist)]
+    assert bound >= (finite.max() if len(finite) else 0)
+    assert (reach_within(grid.free, bound) != reach_within(grid.free, bound + 7)).nnz == 0
