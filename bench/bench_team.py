@@ -1,0 +1,109 @@
+"""Benchmark: the team goal on the shared real map, measured as the user's commands.
+
+    .venv/bin/python bench/bench_team.py                  # about 10 minutes
+    .venv/bin/python bench/bench_team.py --steps 2000     # a shorter patrol
+
+1. ``synth explain --budget 300 --json`` on the case study with the shared map (the agent
+   alone: unrealizable at block 4): the team change it proposes, and when the search found it
+   (the trials' seconds summed up to and including the first camera flip, the search's own
+   clock; the wall time of the command beside it);
+2. ``synth main --spec specs/case_study_team.surv --json`` (the spec with that camera): the
+   verdict, ``sound`` and the claims' statuses, the wall time;
+3. ``synth simulate specs/case_study_team.surv --steps N --target evasive --json``: guard
+   violations, the fine-map claim (steps tracked, violations), the decision median.
+
+A benchmark, not a test: it prints a table and asserts nothing.  The goals (issue: teams):
+the team found in <= 5 minutes; 0 guard violations in >= 10,000 steps against the evasive target.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SYNTH = [sys.executable, "-m", "synth"]
+CHICAGO = ROOT.parent / "shared" / "reference" / "maps" / "chicago4_45_2454_5673_128.png"
+TEAM = ROOT / "specs" / "case_study_team.surv"
+
+
+def run(args: list[str]) -> tuple[dict, float, int]:
+    """One command in a fresh process: its JSON line, wall seconds and exit code."""
+    t0 = time.perf_counter()
+    out = subprocess.run([*SYNTH, *args], capture_output=True, text=True, cwd=ROOT)
+    secs = time.perf_counter() - t0
+    line = out.stdout.strip().splitlines()[-1] if out.stdout.strip() else "{}"
+    return json.loads(line), secs, out.returncode
+
+
+def base_spec(work: Path) -> Path:
+    """The case study on the shared map, the agent alone (the team spec without its camera)."""
+    lines = [ln for ln in TEAM.read_text().splitlines() if not ln.startswith("camera at")]
+    text = "\n".join(lines).replace('"../../shared/', f'"{ROOT.parent}/shared/')
+    path = work / "case_study_shared_map.surv"
+    path.write_text(text + "\n")
+    return path
+
+
+def found_after(explain: dict) -> tuple[str, float | None]:
+    """The first team flip and the search seconds up to and including its trial."""
+    flips = [f for f in explain.get("flips", []) if f["parameter"] in ("camera", "cameras")]
+    if not flips:
+        return "none", None
+    first = flips[0]
+    total = 0.0
+    for t in explain.get("tried", []):
+        total += float(t["seconds"])
+        if t["parameter"] == first["parameter"] and t["value"] == first["value"]:
+            break
+    words = ("one more camera at " if first["parameter"] == "camera" else
+             "two more cameras at ") + str(first["value"])
+    return words, total
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--budget", type=float, default=300.0)
+    ap.add_argument("--steps", type=int, default=10_000)
+    args = ap.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-team-") as tmp:
+        work = Path(tmp)
+        ex, secs, rc = run(["explain", str(base_spec(work)), "--budget", str(args.budget),
+                            "--out", str(work / "explain"), "--json"])
+        words, after = found_after(ex)
+        verdict = {False: "unrealizable", True: "realizable"}.get(ex.get("realizable"), "?")
+        found = f", found {after:.0f} s into the search" if after is not None else ""
+        rows.append(("synth explain (agent alone)", f"{verdict}; team: {words}{found}",
+                     f"{secs:.1f}", rc, "team found <= 300 s"))
+        main_out, secs, rc = run(["main", "--spec", str(TEAM), "--out", str(work / "main"),
+                                  "--json"])
+        check = main_out.get("check") or {}
+        claims = check.get("claims") or []
+        statuses = sorted({c.get("status", "?") for c in claims})
+        rows.append(("synth main (the team spec)",
+                     f"realizable {main_out.get('realizable')}, sound {check.get('sound')}"
+                     + (f", claims {', '.join(statuses)}" if statuses else ""),
+                     f"{secs:.1f}", rc, "sound"))
+        sim, secs, rc = run(["simulate", str(TEAM), "--steps", str(args.steps), "--target",
+                             "evasive", "--no-pictures", "--out", str(work / "sim"), "--json"])
+        fine = sim.get("fine_map") or {}
+        rows.append((f"synth simulate --steps {args.steps} --target evasive",
+                     f"guard violations {sim.get('guard_violations')}, fine map held "
+                     f"{fine.get('held')} ({fine.get('steps_tracked')} steps, "
+                     f"{fine.get('violations')} violations), decision median "
+                     f"{1000 * float(sim.get('decision_seconds_median') or 0):.0f} ms",
+                     f"{secs:.1f}", rc, "0 violations in >= 10,000 steps"))
+    print("| command | result | wall s | exit | goal |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        print("| " + " | ".join(str(x) for x in r) + " |")
+
+
+if __name__ == "__main__":
+    main()
