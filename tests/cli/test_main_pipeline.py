@@ -104,3 +104,20 @@ def test_the_quick_check_samples_the_soundness_claim(job):
     assert claims["abstraction soundness: G p_1"]["status"] == "sampled"
     assert quick["check"]["sound"] is None
     assert "check (quick)" in (job / "quick" / "report.md").read_text()
+
+
+def test_a_camera_is_a_new_key_and_the_whole_job_runs_with_it(job):
+    """A spec with a camera: another key for every stage; the main job certifies it on the
+    concrete game with the same camera, tracks its runs on the fine map, and the map picture
+    is drawn with the sensors."""
+    text = (job / "s.surv").read_text()
+    try:
+        (job / "s.surv").write_text(text.replace("always belief <= 1",
+                                                 "camera at (12, 12)\nalways belief <= 1"))
+        out = main(job, "camera")
+        assert not any(served(out).values())
+        assert out["check"]["sound"] is True, out["check"]
+        assert out["simulation"]["run"]["fine_map"]["held"] is True
+        assert (job / "camera" / "map.png").read_bytes()[:4] == b"\x89PNG"
+    finally:
+        (job / "s.surv").write_text(text)
