@@ -223,8 +223,11 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
 def _game_figures(problem) -> dict:
     """The summary's description of the game the job runs on."""
     game = problem.game
+    sensors = problem.visibility.sensors
     return {"locations": game.n, "values": game.n_values, "states": game.n_states,
-            "block": problem.block, "abstraction": problem.abstraction}
+            "block": problem.block, "abstraction": problem.abstraction,
+            "cameras": [list(c.cell) for c in sensors.cameras] if sensors else [],
+            "alarm_cells": len(sensors.alarms) if sensors else 0}
 
 
 # the stages -------------------------------------------------------------------------------

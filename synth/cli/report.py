@@ -24,6 +24,18 @@ def check_cell(c: dict) -> str:
             "not a proof")
 
 
+def _sensors_words(s: dict) -> str:
+    """", cameras at (r, c), ...; N alarm cells" for a team with static sensors."""
+    cams, alarms = s.get("cameras") or [], s.get("alarm_cells") or 0
+    words = []
+    if cams:
+        where = ", ".join(f"({r}, {c})" for r, c in cams)
+        words.append(f"{len(cams)} camera{'s' if len(cams) > 1 else ''} at {where}")
+    if alarms:
+        words.append(f"{alarms} alarm cell{'s' if alarms > 1 else ''}")
+    return "".join(f", {w}" for w in words)
+
+
 def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
     """The report of a main-job summary (the dict written to ``summary.json``); ``sections``
     (the explanation and the refinement of an unrealizable spec) follow the stages' table."""
@@ -31,7 +43,7 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
              f"map {s['map']}, {s['locations']} locations, {s['states']:,} states, "
              f"objective {s['objective']} p_{s['k']}"
              + (f", {s['abstraction']}" if s.get("abstraction", "none") != "none"
-                else ""), ""]
+                else "") + _sensors_words(s), ""]
     o = s.get("original")
     if o is not None:
         lines += [f"**The spec as written is unrealizable** (`{o['spec']}`: {o['locations']:,} "

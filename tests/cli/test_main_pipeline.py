@@ -119,5 +119,7 @@ def test_a_camera_is_a_new_key_and_the_whole_job_runs_with_it(job):
         assert out["check"]["sound"] is True, out["check"]
         assert out["simulation"]["run"]["fine_map"]["held"] is True
         assert (job / "camera" / "map.png").read_bytes()[:4] == b"\x89PNG"
+        assert out["cameras"] == [[12, 12]] and out["alarm_cells"] == 0
+        assert "1 camera at (12, 12)" in (job / "camera" / "report.md").read_text()
     finally:
         (job / "s.surv").write_text(text)
