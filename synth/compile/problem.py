@@ -498,17 +498,19 @@ MAX_VIEW_SECONDS = 3600.0
 LONG_BUILD_SECONDS = 20.0  # an arena build estimated longer than this is announced
 
 
-def view_budget(spec: Spec, grid: GridMap, visibility, log: Callable[[str], None] | None
-                ) -> None:
+def view_budget(spec: Spec, grid: GridMap, visibility, log: Callable[[str], None] | None,
+                blocks: int | None = None) -> None:
     """Before an arena is built (not when it is cached): its fields of view, one per free map
-    cell, estimated by :func:`~synth.model.visibility.views_seconds`.  Over
+    cell, estimated by :func:`~synth.model.visibility.views_seconds` (with ``blocks``, the
+    number of blocks of an abstraction, by
+    :func:`~synth.model.visibility.block_views_seconds`: most of its views are windowed).  Over
     ``$SYNTH_MAX_VIEW_SECONDS`` (default :data:`MAX_VIEW_SECONDS`) the spec is refused at its
     abstraction (or map) line with the estimate, instead of a build that runs for hours; a long
     build is announced through ``log``."""
     import os
 
     from synth.model.pool import resolve_workers
-    from synth.model.visibility import views_seconds
+    from synth.model.visibility import block_views_seconds, views_seconds
 
     text = os.environ.get("SYNTH_MAX_VIEW_SECONDS", "")
     try:
@@ -519,13 +521,16 @@ def view_budget(spec: Spec, grid: GridMap, visibility, log: Callable[[str], None
         raise SynthError(f"SYNTH_MAX_VIEW_SECONDS must be a positive number of seconds, got "
                          f"{text!r}") from None
     workers = resolve_workers()
-    est = views_seconds(grid.free, visibility, grid.n_free) / workers
+    est = (views_seconds(grid.free, visibility, grid.n_free) if blocks is None else
+           block_views_seconds(grid.free, visibility, grid.n_free, blocks)) / workers
     if est > limit:
         pos = spec.block.pos if spec.block is not None else spec.map_path.pos
         raise spec.error(
             f"building this game's arena takes one field of view per free map cell: "
-            f"{grid.n_free:,} cells of the {grid.height} x {grid.width} map, each scanning the "
-            f"map, about {_duration(est)} on this machine"
+            f"{grid.n_free:,} cells of the {grid.height} x {grid.width} map, "
+            + ("each scanning the map" if blocks is None else
+               f"one per block ({blocks:,}) scanning the map and the others a window of it")
+            + f", about {_duration(est)} on this machine"
             + (f" with {workers} workers" if workers > 1 else "")
             + f", over the limit of {_duration(limit)} (SYNTH_MAX_VIEW_SECONDS raises it, "
             "SYNTH_WORKERS=N splits the work over N processes; a smaller map or a crop of it "
@@ -568,9 +573,9 @@ def build_problem(spec: Spec, log: Callable[[str], None] | None = None) -> Probl
     vt = effective_speed(int(spec.target_speed.value), grid.n_free, block)  # type: ignore
     t0 = time.perf_counter()
 
-    def weighed(build: Callable[[], Arena]) -> Callable[[], Arena]:
+    def weighed(build: Callable[[], Arena], blocks: int | None = None) -> Callable[[], Arena]:
         def run() -> Arena:
-            view_budget(spec, grid, visibility, log)
+            view_budget(spec, grid, visibility, log, blocks)
             return build()
         return run
 
@@ -578,7 +583,7 @@ def build_problem(spec: Spec, log: Callable[[str], None] | None = None) -> Probl
         labels = load_blocks(spec, grid)
         part = label_partition(grid, labels)
         arena = cached_arena(grid, weighed(lambda: partition_arena(grid, part, va, vt,
-                                                                   visibility)),
+                                                                   visibility), part.n),
                              "blocks", _digest(part.block_of_free), va, vt, visibility,
                              name=f"{grid.name}/blocks")
     elif block is None:
@@ -586,7 +591,8 @@ def build_problem(spec: Spec, log: Callable[[str], None] | None = None) -> Probl
                              "grid", va, vt, visibility, name=grid.name)
     else:
         arena = cached_arena(grid, weighed(lambda: block_arena(grid, block, va, vt,
-                                                               visibility)),
+                                                               visibility),
+                                           -(-grid.height // block) * -(-grid.width // block)),
                              "block", block, va, vt, visibility,
                              name=f"{grid.name}/{block}")
     seconds["arena"] = time.perf_counter() - t0

@@ -261,6 +261,27 @@ VIEW_SECONDS_PER_MAP_CELL = 5e-9
 LOS_SECONDS_PER_FREE_CELL = 3e-5
 
 
+#: a block's views after its first, computed on the window its intersection still holds
+#: (synth.model.abstraction._windowed_intersection), cost about this share of a whole-map view:
+#: 0.4 measured on generated cities at block 8 (512^2: 53 s; 1024^2: about 520 s for 16,384
+#: blocks and 339,643 views)
+WINDOWED_VIEW_SHARE = 0.4
+
+
+def block_views_seconds(free: np.ndarray, model: VisibilityModel | None, views: int,
+                        blocks: int) -> float:
+    """The estimated seconds of a block abstraction's visibility: ``views`` fields of view of
+    which one per block (``blocks``) scans the map and, for the permissive model of unlimited
+    range, the others are windowed (:data:`WINDOWED_VIEW_SHARE`); otherwise as
+    :func:`views_seconds`."""
+    model = model or VisibilityModel()
+    if model.model != "permissive" or model.radius is not None:
+        return views_seconds(free, model, views)
+    blocks = min(blocks, views)
+    return (views_seconds(free, model, blocks)
+            + WINDOWED_VIEW_SHARE * views_seconds(free, model, views - blocks))
+
+
 def views_seconds(free: np.ndarray, model: VisibilityModel | None, views: int) -> float:
     """The estimated seconds of ``views`` fields of view on ``free`` (the constants above):
     what an arena build costs before it starts, so that a map too large for it is refused with

@@ -48,3 +48,21 @@ def test_the_largest_map_is_refused_at_the_default_budget():
     assert views_seconds(free, None, int(free.sum())) > 100 * MAX_VIEW_SECONDS
     small = np.ones((128, 128), dtype=bool)
     assert views_seconds(small, None, int(small.sum())) < MAX_VIEW_SECONDS / 100
+
+
+def test_a_block_abstraction_is_weighed_with_its_windowed_views():
+    """Under a block abstraction one view per block scans the map and the others a window:
+    the estimate is lower than one whole-map view per cell, the same for a ranged model (no
+    windows), and still refuses the largest map at block 32."""
+    import numpy as np
+
+    from synth.compile.problem import MAX_VIEW_SECONDS
+    from synth.model.visibility import VisibilityModel, block_views_seconds, views_seconds
+
+    free = np.ones((512, 512), dtype=bool)
+    n = int(free.sum())
+    assert block_views_seconds(free, None, n, 4096) < 0.5 * views_seconds(free, None, n)
+    ranged = VisibilityModel(radius=10)
+    assert block_views_seconds(free, ranged, n, 4096) == views_seconds(free, ranged, n)
+    huge = np.ones((4096, 4096), dtype=bool)
+    assert block_views_seconds(huge, None, int(huge.sum()), 128 * 128) > 100 * MAX_VIEW_SECONDS
