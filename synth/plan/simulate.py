@@ -55,6 +55,7 @@ class SimulationResult:
             "receding_gain_mean": float(self.receding[1:].mean()) if self.steps else 0.0,
             "decisions": len(self.decisions),
             "decision_seconds_median": statistics.median(secs) if secs else 0.0,
+            "decision_seconds_p95": float(np.percentile(secs, 95)) if secs else 0.0,
             "decision_seconds_max": max(secs) if secs else 0.0,
             "target_lost_steps": int(sum(1 for v in self.values if v >= len(self.cells))),
             "fine_map": (self.fine.to_json() if self.fine is not None else

@@ -99,7 +99,9 @@ def test_simulate_patrol_and_baseline(arena_spec, tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["steps"] == 12 and out["guard_violations"] == 0
-    assert {"receding_gain_sum", "decision_seconds_median"} <= set(out)
+    assert {"receding_gain_sum", "decision_seconds_median", "decision_seconds_p95"} <= set(out)
+    med, p95 = out["decision_seconds_median"], out["decision_seconds_p95"]
+    assert med <= p95 <= out["decision_seconds_max"]
     assert (tmp_path / "run.gif").stat().st_size > 0
     r = synth("simulate", str(arena_spec), "--json", "--baseline", "still", "--no-pictures",
               "--target", "evasive", "--out", str(tmp_path))
