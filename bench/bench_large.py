@@ -6,9 +6,10 @@
 
 Per map (bench/large_maps.py: the shared map's mosaic and the generated families) and size:
 the case study's requirement scaled to the map (blocks of size / 32 cells, so the game grid is
-the case study's 32 x 32; the agent 4 blocks and the target 1 block per step; one belief region;
-G p_1), run as ``synth main --spec SPEC --json --check quick`` in a fresh process with its own
-cache (cold), its peak memory read by ``/usr/bin/time``.  Then ``synth simulate`` on the same
+the case study's 32 x 32; the agent 4 blocks and the target 1 block per step; one belief region
+and G p_1 unless ``--partition`` and ``--k`` say otherwise), run as ``synth main --spec SPEC
+--json --check quick`` in a fresh process with its own cache (cold), its peak memory read by
+``/usr/bin/time``.  Then ``synth simulate`` on the same
 spec with the exact gain and with the CNN (``--gain cnn``, the receding planner asking the
 U-Net where it searches), and the baseline, each with the evasive and the random target.
 
@@ -44,8 +45,8 @@ abstraction block {block}
 agent speed 4 start ({ar}, {ac})
 target speed 1 start ({tr}, {tc})
 visibility permissive
-belief partition one
-always belief <= 1
+belief partition {partition}
+always belief <= {k}
 collision allowed
 planner steps {steps} gain auto target random seed 0
 """
@@ -71,14 +72,15 @@ def timed(args: list[str], env: dict, timeout: float) -> tuple[dict, float, int,
     return data, secs, out.returncode, peak
 
 
-def spec_for(map_path: Path, grid, size: int, steps: int, work: Path) -> Path:
+def spec_for(map_path: Path, grid, size: int, steps: int, work: Path, k: int = 1,
+             partition: str = "one") -> Path:
     import numpy as np
 
     free = np.argwhere(grid.free)
     a, t = free[0], free[min(len(free) - 1, 50)]
     path = work / f"{map_path.stem}.surv"
     path.write_text(SPEC.format(map=map_path, block=max(1, size // 32), ar=a[0], ac=a[1],
-                                tr=t[0], tc=t[1], steps=steps))
+                                tr=t[0], tc=t[1], steps=steps, k=k, partition=partition))
     return path
 
 
@@ -90,6 +92,8 @@ def main() -> None:
     ap.add_argument("--check", choices=["quick", "full"], default="quick")
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--timeout", type=float, default=1800.0)
+    ap.add_argument("--k", type=int, default=1)
+    ap.add_argument("--partition", default="one", help='"one" or "grid R x C"')
     args = ap.parse_args()
     from synth.model.grid import save_ascii
 
@@ -102,7 +106,7 @@ def main() -> None:
                                                                                          size)
                 map_path = work / f"{grid.name}.txt"
                 save_ascii(grid, map_path)
-                spec = spec_for(map_path, grid, size, args.steps, work)
+                spec = spec_for(map_path, grid, size, args.steps, work, args.k, args.partition)
                 env = {**os.environ, "SYNTH_CACHE": str(work / f"cache-{grid.name}")}
                 s, secs, rc, peak = timed(["main", "--spec", str(spec), "--out",
                                            str(work / f"out-{grid.name}"), "--json",
