@@ -41,7 +41,7 @@ MAX_ROUNDS = 1000
 @dataclass
 class Explanation:
     """What :func:`explain` found; ``pictures`` are the files it wrote (``counterplay.png``,
-    ``counterplay.gif``)."""
+    ``counterplay.gif``, and ``team.png`` when a camera flips the verdict)."""
 
     problem: Problem
     realizable: bool
@@ -120,7 +120,9 @@ class Explanation:
         lines.append(self.words)
         lines.append("")
         for pic in self.pictures:
-            if pic.suffix == ".png":
+            if pic.name == "team.png":
+                lines += [f"![the team change that makes the spec realizable]({pic.name})", ""]
+            elif pic.suffix == ".png":
                 lines += [f"![the counter-play]({pic.name})", ""]
             else:
                 lines.append(f"Round by round: [{pic.name}]({pic.name})")
@@ -222,5 +224,30 @@ def explain(problem: Problem, out_dir: Path | None, log: Callable[[str], None] |
                 render_counterplay_gif(problem, cells, ex.play, out_dir / "counterplay.gif"),
             ]
     ex.search = search_flips(problem, ex.realizable, max(0.0, budget), log)
+    if out_dir is not None:
+        team = _team_picture(problem, ex.search, Path(out_dir))
+        if team is not None:
+            ex.pictures.append(team)
     ex.seconds = time.perf_counter() - t0
     return ex
+
+
+def _team_picture(problem: Problem, search: Search, out_dir: Path) -> Path | None:
+    """``team.png``: the map with the cameras of the first team flip added to the spec's (what
+    they watch light blue), when the search found one."""
+    import dataclasses
+
+    from synth.model.visibility import Camera, Sensors
+    from synth.render import render_map
+
+    flip = next((f for f in search.flips if f.parameter in ("camera", "cameras")), None)
+    if flip is None:
+        return None
+    cells = [tuple(int(x) for x in c.strip("() ").split(","))
+             for c in str(flip.value).split(" + ")]
+    vis = problem.visibility
+    old = vis.sensors or Sensors()
+    added = tuple(Camera(c, vis.radius) for c in cells)  # type: ignore[arg-type]
+    team = dataclasses.replace(vis, sensors=Sensors(old.cameras + added, old.alarms))
+    return render_map(problem.grid, out_dir / "team.png",
+                      title=f"{flip.change()} makes the spec realizable", visibility=team)

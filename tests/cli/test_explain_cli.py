@@ -34,10 +34,12 @@ def test_the_json_contract_pictures_and_report(tmp_path, capsys) -> None:
     assert res["realizable"] is False and res["least_k"] == 7
     assert res["escape"] and all(len(c) == 2 for c in res["escape"])
     assert "p_6 breaks" in res["reason"]
+    team = any(f["parameter"] in ("camera", "cameras") for f in res["flips"])
     assert [p.rsplit("/", 1)[1] for p in res["pictures"]] == ["counterplay.png",
-                                                              "counterplay.gif"]
+                                                              "counterplay.gif"] + (
+        ["team.png"] if team else [])  # a camera flip found within the budget is drawn
     png, gif = (dest / "counterplay.png"), (dest / "counterplay.gif")
-    assert [str(png), str(gif)] == res["pictures"]
+    assert [str(png), str(gif)] == res["pictures"][:2]
     with Image.open(png) as im:
         assert im.format == "PNG"
         im.verify()
@@ -111,3 +113,17 @@ def test_bad_input_is_one_line_exit_2_and_leaves_nothing(case, tmp_path, capsys)
     if case == "out is a file":
         assert "--out" in first and dest.read_text() == "x"
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_a_camera_flip_is_drawn_on_the_map(tmp_path, capsys) -> None:
+    """tiny_ring.surv flips with one camera; ``team.png`` shows it (what it watches)."""
+    dest = tmp_path / "o"
+    rc, out, err = run(capsys, str(SPECS / "tiny_ring.surv"), "--out", str(dest), "--json",
+                       "--budget", "10")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert any(f["parameter"] == "camera" for f in res["flips"]), res["flips"]
+    assert str(dest / "team.png") in res["pictures"]
+    with Image.open(dest / "team.png") as im:
+        assert im.format == "PNG"
+        im.verify()
