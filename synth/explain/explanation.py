@@ -237,8 +237,8 @@ def _team_picture(problem: Problem, search: Search, out_dir: Path) -> Path | Non
     they watch light blue), when the search found one."""
     import dataclasses
 
-    from synth.model.visibility import Camera, Sensors
-    from synth.render import render_map
+    from synth.explain.pictures import render_team
+    from synth.model.visibility import Camera, Sensors, watched_cells
 
     flip = next((f for f in search.flips if f.parameter in ("camera", "cameras")), None)
     if flip is None:
@@ -249,5 +249,6 @@ def _team_picture(problem: Problem, search: Search, out_dir: Path) -> Path | Non
     old = vis.sensors or Sensors()
     added = tuple(Camera(c, vis.radius) for c in cells)  # type: ignore[arg-type]
     team = dataclasses.replace(vis, sensors=Sensors(old.cameras + added, old.alarms))
-    return render_map(problem.grid, out_dir / "team.png",
-                      title=f"{flip.change()} makes the spec realizable", visibility=team)
+    return render_team(problem, MapCells(problem), watched_cells(problem.grid.free, team),
+                       [c.cell for c in team.sensors.cameras],  # type: ignore[union-attr]
+                       f"{flip.change()} makes the spec realizable", out_dir / "team.png")

@@ -36,6 +36,8 @@ TARGET = (240, 127, 26)
 ESCAPE = (139, 0, 0)
 TEXT = (20, 20, 20)
 BROKEN = (176, 0, 0)
+WATCHED = (204, 232, 247)  # what the static sensors see, as in synth.render
+CAMERA = (106, 61, 154)
 MAX_FRAMES = 120
 SIDE = 512  # pixels of the map's longer side (at least one per cell)
 BAND = 22  # pixels of the title band
@@ -202,4 +204,25 @@ def render_counterplay_gif(problem: Problem, cells: MapCells, play: CounterPlay,
     frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
                    duration=durations, loop=0)
     atomic_write_bytes(path, buf.getvalue())
+    return path
+
+
+def render_team(problem: Problem, cells: MapCells, watched: np.ndarray,
+                cameras: list[tuple[int, int]], title: str, path: Path) -> Path:
+    """``team.png``: the map with the cells the static sensors watch (``watched``, a grid of
+    the map) light blue and the cameras (map cells) as triangles, under ``title``."""
+    canvas = _Canvas(cells, legend=True)
+    img = np.empty(cells.shape + (3,), dtype=np.uint8)
+    img[:] = OBSTACLE
+    img[cells.free] = FREE
+    img[watched & cells.free] = WATCHED
+    out, draw = canvas.new(img)
+    for cell in cameras:
+        x, y = canvas.xy(cell)
+        h = max(6.0, min(14.0, 0.45 * canvas.s))
+        draw.polygon([(x, y - h), (x - h, y + h), (x + h, y + h)], fill=CAMERA,
+                     outline=(0, 0, 0))
+    canvas.title(draw, title)
+    canvas.legend(draw, [("camera", CAMERA), ("watched", WATCHED)])
+    atomic_write_bytes(path, _png(out))
     return path
