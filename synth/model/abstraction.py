@@ -327,60 +327,49 @@ def _visibility_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
     ``source`` and ``count`` (masks over the free cells, "for all" only): the views of a block
     A are those of its cells in ``source`` (all cells seen when there are none), and T is seen
     when its cells in ``count`` are (always when there are none)."""
-    if source is not None or count is not None:
-        return _masked_rows(grid, block_of_free, nb, visibility, lo, hi, source, count)
+    masked = source is not None or count is not None
     cells = grid.free_cells()
     order = np.argsort(block_of_free, kind="stable")
     starts = np.searchsorted(block_of_free[order], np.arange(nb))
     ordered_cells = cells[order]
     rr, cc = np.divmod(ordered_cells, grid.width)
+    in_source = np.ones(len(cells), dtype=bool) if source is None else source[order]
     vis = np.zeros((hi - lo, nb), dtype=bool)
-    free = grid.free
-    direct = visibility is None or (visibility.model == "permissive" and visibility.radius is None)
-    combine = np.logical_and if quantifier == "all" else np.logical_or  # "for all" / "some"
-
-    def seen(i: int) -> np.ndarray:
-        if direct:  # the hot path: tcod straight, masked to free cells below
-            return permissive_fov(free, rr[i], cc[i])
-        return visible_from(free, (int(rr[i]), int(cc[i])), visibility)
-
     for b in range(lo, hi):
         stop = starts[b + 1] if b + 1 < nb else len(cells)
-        if direct and quantifier == "all":
-            acc = _windowed_intersection(free, rr[starts[b]:stop], cc[starts[b]:stop])
-        else:
-            acc = seen(starts[b])
-            for i in range(starts[b] + 1, stop):
-                combine(acc, seen(i), out=acc)
-        vis[b - lo] = combine.reduceat(acc.ravel()[ordered_cells], starts)
-    return vis
-
-
-def _masked_rows(grid: GridMap, block_of_free: np.ndarray, nb: int,
-                 visibility: VisibilityModel | None, lo: int, hi: int,
-                 source: np.ndarray | None, count: np.ndarray | None) -> np.ndarray:
-    """The "for all" rows of :func:`_visibility_rows` with a source and a count mask."""
-    cells = grid.free_cells()
-    n = len(cells)
-    source = np.ones(n, dtype=bool) if source is None else source
-    count = np.ones(n, dtype=bool) if count is None else count
-    direct = visibility is None or (visibility.model == "permissive" and visibility.radius is None)
-    vis = np.zeros((hi - lo, nb), dtype=bool)
-    for b in range(lo, hi):
-        members = np.flatnonzero((block_of_free == b) & source)
-        if not len(members):
+        keep = np.flatnonzero(in_source[starts[b]:stop]) + starts[b]
+        if not len(keep):
             vis[b - lo] = True  # no view to intersect: the empty intersection is every cell
             continue
-        rr, cc = np.divmod(cells[members], grid.width)
-        if direct:
-            acc = _windowed_intersection(grid.free, rr, cc)
+        acc = _block_views(grid.free, rr[keep], cc[keep], visibility, quantifier)
+        if masked:
+            blind = ~acc.ravel()[cells] if count is None else ~acc.ravel()[cells] & count
+            vis[b - lo] = np.bincount(block_of_free[blind], minlength=nb) == 0
         else:
-            acc = visible_from(grid.free, (int(rr[0]), int(cc[0])), visibility)
-            for r, c in zip(rr[1:].tolist(), cc[1:].tolist(), strict=True):
-                acc &= visible_from(grid.free, (r, c), visibility)
-        blind = ~acc.ravel()[cells] & count
-        vis[b - lo] = np.bincount(block_of_free[blind], minlength=nb) == 0
+            combine = np.logical_and if quantifier == "all" else np.logical_or
+            vis[b - lo] = combine.reduceat(acc.ravel()[ordered_cells], starts)
     return vis
+
+
+def _block_views(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                 visibility: VisibilityModel | None, quantifier: str) -> np.ndarray:
+    """The intersection ("all") or union ("any") of the views of the cells (rows, cols): on
+    shrinking windows for the permissive model of unlimited range and "all", else view by
+    view (tcod straight for the permissive model, masked to free cells by the caller)."""
+    direct = visibility is None or (visibility.model == "permissive" and visibility.radius is None)
+    if direct and quantifier == "all":
+        return _windowed_intersection(free, rows, cols)
+    combine = np.logical_and if quantifier == "all" else np.logical_or  # "for all" / "some"
+
+    def seen(r: int, c: int) -> np.ndarray:
+        if direct:  # the hot path: tcod straight
+            return permissive_fov(free, r, c)
+        return visible_from(free, (r, c), visibility)
+
+    acc = seen(int(rows[0]), int(cols[0]))
+    for r, c in zip(rows[1:].tolist(), cols[1:].tolist(), strict=True):
+        combine(acc, seen(r, c), out=acc)
+    return acc
 
 
 def _windowed_intersection(free: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
