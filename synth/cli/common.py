@@ -270,7 +270,7 @@ def load(args: argparse.Namespace):
     if getattr(args, "map", None):
         path = Path(args.map).resolve()
         spec = dataclasses.replace(spec, map_path=Value(str(path), None))  # type: ignore
-    return build_problem(spec, log=say)
+    return build_problem(spec, log=say, command=getattr(args, "command", None))
 
 
 def check_solver_binary(backend: str | None, slugs_path: str | None) -> None:

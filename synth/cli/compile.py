@@ -25,12 +25,14 @@ def _mb(n: int) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from synth.compile import compile_problem, load_problem
+    from synth.compile import compile_problem
+    from synth.compile.problem import build_problem
+    from synth.compile.spec import load_spec
 
     t0 = time.perf_counter()
     out_dir = Path(args.out) if args.out else default_out(args.spec)
     with output_folder(out_dir, "-o" if args.out else "the output folder") as out:
-        problem = load_problem(args.spec)
+        problem = build_problem(load_spec(args.spec), command="compile")
         compiled = compile_problem(problem)
         paths = {k: out.final(p) for k, p in compiled.write(out.path).items()}
     total = time.perf_counter() - t0

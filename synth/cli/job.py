@@ -110,7 +110,7 @@ class Runs:
 
 def run(args: argparse.Namespace) -> int:
     t_start = time.perf_counter()
-    ns = argparse.Namespace(spec=args.spec, map=args.map)
+    ns = argparse.Namespace(spec=args.spec, map=args.map, command="main")
     say(f"[1/6] building the game of {args.spec}" + (f" on {args.map}" if args.map else ""))
     problem = load(ns)
     name = problem.name if not args.map else f"{problem.name}_{Path(args.map).stem}"

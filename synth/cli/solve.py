@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     backend = args.backend or ("native" if args.slugs else default_backend())
     check_solver_binary(backend, args.slugs)
     with output_folder(args.out, "-o") if args.out else nullcontext() as out:
-        problem = build_problem(spec)
+        problem = build_problem(spec, command="solve")
         build_seconds = time.perf_counter() - t0
         try:
             out_dir = out.path if out is not None else None

@@ -58,6 +58,7 @@ class Encoding:
     agent_code: np.ndarray
     value_code: np.ndarray
     order: str = "target-first"
+    team: tuple[tuple[IntVar, IntVar], ...] = ()  # a team's (ar_i, ac_i), the first = (ar, ac)
 
     @classmethod
     def of(cls, problem: Problem, order: str = "target-first") -> Encoding:
@@ -76,35 +77,54 @@ class Encoding:
         i = np.arange(nb, dtype=np.int64)
         value_code[n:, 0] = R + (i >> cb)
         value_code[n:, 1] = i & ((1 << cb) - 1)
-        for arr in (coords, value_code):
+        team: tuple[tuple[IntVar, IntVar], ...] = ()
+        agent_code = coords
+        if problem.team is not None:  # one pair per agent, the joint position's cells
+            names = problem.team.names
+            team = tuple((IntVar(f"ar{i + 1}", 0, R - 1, "output", f"agent {names[i]} row"),
+                          IntVar(f"ac{i + 1}", 0, C - 1, "output", f"agent {names[i]} column"))
+                         for i in range(len(names)))
+            agent_code = coords[problem.team.positions].reshape(-1, 2 * len(names))
+        for arr in (agent_code, value_code):
             arr.setflags(write=False)
+        ar, ac = team[0] if team else (IntVar("ar", 0, R - 1, "output", "agent row"),
+                                       IntVar("ac", 0, C - 1, "output", "agent column"))
         return cls(
             tr=IntVar("tr", 0, R - 1 + belief_rows, "input", "target row (>= rows: a belief)"),
             tc=IntVar("tc", 0, tc_hi, "input", "target column"),
-            ar=IntVar("ar", 0, R - 1, "output", "agent row"),
-            ac=IntVar("ac", 0, C - 1, "output", "agent column"),
-            n=n, n_values=nv, rows=R, agent_code=coords, value_code=value_code, order=order,
+            ar=ar, ac=ac,
+            n=n, n_values=nv, rows=R, agent_code=agent_code, value_code=value_code,
+            order=order, team=team,
         )
 
     @property
+    def pairs(self) -> tuple[tuple[IntVar, IntVar], ...]:
+        """The agents' (row, column) pairs: one, or one per member of a team."""
+        return self.team or ((self.ar, self.ac),)
+
+    @property
     def variables(self) -> list[IntVar]:
-        return [self.tr, self.tc, self.ar, self.ac]
+        return [self.tr, self.tc] + [v for pair in self.pairs for v in pair]
 
     @property
     def target(self) -> tuple[IntVar, IntVar]:
         return self.tr, self.tc
 
     @property
-    def agent(self) -> tuple[IntVar, IntVar]:
-        return self.ar, self.ac
+    def agent(self) -> tuple[IntVar, ...]:
+        """The agent's variables: (ar, ac), or every team member's pair in turn; the columns
+        of ``agent_code``."""
+        return tuple(v for pair in self.pairs for v in pair)
 
     def declaration(self) -> list[tuple[IntVar, int]]:
-        """Every bit as (variable, bit index), in declaration order (most significant first)."""
+        """Every bit as (variable, bit index), in declaration order (most significant first);
+        a team's further agents follow the first one's bits in both orders."""
         msb = [[(v, j) for j in reversed(range(v.nbits))] for v in self.variables]
-        tr, tc, ar, ac = msb
+        tr, tc, ar, ac = msb[:4]
+        rest = [b for bits in msb[4:] for b in bits]
         if self.order == "target-first":
-            return tr + tc + ar + ac
-        return _interleave(tr, ar) + _interleave(tc, ac)
+            return tr + tc + ar + ac + rest
+        return _interleave(tr, ar) + _interleave(tc, ac) + rest
 
     @property
     def inputs(self) -> list[str]:
@@ -190,9 +210,17 @@ def manifest(problem: Problem, enc: Encoding) -> dict:
         "variable_order": enc.order,
         "declaration_order": [v.bit(j) for v, j in enc.declaration()],
         "manager_order": enc.manager_order(),
-        "agent": {"variables": ["ar", "ac"],
-                  "meaning": "(ar, ac) = the game cell of the agent's location",
-                  "locations": locations},
+        "agent": ({"variables": ["ar", "ac"],
+                   "meaning": "(ar, ac) = the game cell of the agent's location",
+                   "locations": locations} if problem.team is None else
+                  {"variables": [v.name for v in enc.agent],
+                   "meaning": "a team: (ar_i, ac_i) = the game cell of agent i's location; a "
+                              "joint position is every agent's location (docs/teams.md)",
+                   "team": [{"name": nm, "variables": [r.name, c.name]}
+                            for nm, (r, c) in zip(problem.team.names, enc.pairs, strict=True)],
+                   "collision": problem.team.collision,
+                   "joint_positions": problem.team.n_positions,
+                   "locations": locations}),
         "target": {
             "variables": ["tr", "tc"],
             "meaning": "value v < n: target seen at location v, code = its game cell; v >= n: "

@@ -46,6 +46,7 @@ from synth.model.arena import Arena, grid_arena
 from synth.model.cache import cached_arena
 from synth.model.game import MAX_REGIONS, BeliefGame, block_regions, build_game
 from synth.model.grid import GridMap, load_map
+from synth.model.team import Team
 from synth.model.visibility import Camera, Sensors, VisibilityModel
 
 
@@ -81,6 +82,7 @@ class Problem:
     agent_start_cell: tuple[int, int]
     target_start_mask: np.ndarray  # over the map's cells (free cells of the start set)
     seconds: dict[str, float] = field(default_factory=dict)
+    team: Team | None = None  # several agents: the joint game's positions (docs/teams.md)
 
     @property
     def name(self) -> str:
@@ -124,6 +126,12 @@ class Problem:
         for g in self.goals:
             out.append((f"agent in {g.text}", np.repeat(g.mask[:, None], nv, axis=1)))
         return out
+
+    def describe_agent(self, position: int) -> str:
+        """The agent's position in words: ``location i = ...``, or each team member's."""
+        if self.team is None:
+            return f"location {position} = {self.describe_location(position)}"
+        return self.team.describe(position, self.describe_location)
 
     def describe_location(self, loc: int) -> str:
         """``(r, c)`` for a cell; ``block (R, C) = rows r0..r1, cols c0..c1`` for a block."""
@@ -441,11 +449,27 @@ def spec_block(spec: Spec) -> int | None:
     return 1 if isinstance(v, BlocksFile) else int(v)  # type: ignore[arg-type]
 
 
-def spec_visibility(spec: Spec, grid: GridMap | None = None) -> VisibilityModel:
-    """The spec's line of sight, with its static sensors checked on ``grid`` when given."""
+def spec_visibility(spec: Spec, grid: GridMap | None = None, agent: int = 0
+                    ) -> VisibilityModel:
+    """The line of sight of the spec's agent number ``agent`` (its own ``range`` over the
+    spec's ``visibility ... range``), with the static sensors checked on ``grid`` when given."""
     vis_model, radius = spec.visibility.value if spec.visibility else ("permissive", None)
+    if spec.agents and spec.agents[agent].radius is not None:
+        radius = float(spec.agents[agent].radius.value)  # type: ignore[union-attr, arg-type]
     sensors = None if grid is None else spec_sensors(spec, grid)
     return VisibilityModel(vis_model, radius, sensors)  # type: ignore[arg-type]
+
+
+#: the commands that solve a team's joint game (docs/teams.md); the others refuse a team
+TEAM_COMMANDS = ("compile", "solve")
+
+
+def refuse_team(spec: Spec, command: str) -> None:
+    """A clear error (at the second agent) where ``command`` does not handle teams yet."""
+    if spec.team:
+        solvers = " and ".join(f"`synth {c}`" for c in TEAM_COMMANDS)
+        raise spec.error(f"`synth {command}` does not handle a team of agents yet: {solvers} "
+                         "solve the team's joint game (docs/teams.md)", spec.agents[1].pos)
 
 
 def spec_sensors(spec: Spec, grid: GridMap) -> Sensors | None:
@@ -552,15 +576,21 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 86_400:.0f} days"
 
 
-def build_problem(spec: Spec, log: Callable[[str], None] | None = None) -> Problem:
+def build_problem(spec: Spec, log: Callable[[str], None] | None = None,
+                  command: str | None = None) -> Problem:
     """Load the map, build the arena and the belief game, resolve starts and goals; an arena
-    not in the cache is first weighed by :func:`view_budget` (``log``: its announcement)."""
+    not in the cache is first weighed by :func:`view_budget` (``log``: its announcement).
+
+    A team (several agents) is built for the commands of :data:`TEAM_COMMANDS` only (``command``
+    names the caller; the others get :func:`refuse_team`'s error): one arena per agent, its own
+    speed and range, and the team's joint positions (:mod:`synth.model.team`)."""
+    if spec.team and command not in TEAM_COMMANDS:
+        refuse_team(spec, command or "this command")
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()
     grid = _load_grid(spec)
     seconds["map"] = time.perf_counter() - t0
 
-    visibility = spec_visibility(spec, grid)
     block = spec_block(spec)
     blocks_file = spec.block is not None and isinstance(spec.block.value, BlocksFile)
     if block is not None and not blocks_file:
@@ -569,9 +599,31 @@ def build_problem(spec: Spec, log: Callable[[str], None] | None = None) -> Probl
             raise spec.error(f"block size {block} leaves a single block on the "
                              f"{grid.height} x {grid.width} map; at least 2 locations are "
                              "needed", spec.block.pos)  # type: ignore[union-attr]
-    va = effective_speed(int(spec.agent_speed.value), grid.n_free, block)  # type: ignore
     vt = effective_speed(int(spec.target_speed.value), grid.n_free, block)  # type: ignore
     t0 = time.perf_counter()
+    # one agent: the spec's agent_speed (which a design change may replace); a team: each's
+    given = [a.speed for a in spec.agents] if spec.team else [spec.agent_speed]
+    speeds = [effective_speed(int(v.value), grid.n_free, block)  # type: ignore[arg-type]
+              for v in given]
+    models = [spec_visibility(spec, grid, i) for i in range(len(speeds))]
+    arenas = [_arena(spec, grid, va, vt, model, log) for va, model in zip(speeds, models,
+                                                                          strict=True)]
+    seconds["arena"] = time.perf_counter() - t0
+    team = None
+    if spec.team:
+        from synth.model.team import build_team
+
+        collision = str(spec.collision.value) if spec.collision else "allowed"
+        team = build_team([a.name for a in spec.agents], arenas, collision)
+    return assemble_problem(spec, grid, arenas[0], models[0], seconds, team=team)
+
+
+def _arena(spec: Spec, grid: GridMap, va: int, vt: int, visibility: VisibilityModel,
+           log: Callable[[str], None] | None) -> Arena:
+    """The arena of the spec's abstraction for one agent's speed and line of sight (from the
+    cache, or built after :func:`view_budget`)."""
+    block = spec_block(spec)
+    blocks_file = spec.block is not None and isinstance(spec.block.value, BlocksFile)
 
     def weighed(build: Callable[[], Arena], blocks: int | None = None) -> Callable[[], Arena]:
         def run() -> Arena:
@@ -595,21 +647,23 @@ def build_problem(spec: Spec, log: Callable[[str], None] | None = None) -> Probl
                                            -(-grid.height // block) * -(-grid.width // block)),
                              "block", block, va, vt, visibility,
                              name=f"{grid.name}/{block}")
-    seconds["arena"] = time.perf_counter() - t0
-    return assemble_problem(spec, grid, arena, visibility, seconds)
+    return arena
 
 
 def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: VisibilityModel,
                      seconds: dict[str, float] | None = None,
                      regions: np.ndarray | None = None, side: str = "must",
-                     units: np.ndarray | None = None) -> Problem:
+                     units: np.ndarray | None = None, team: Team | None = None) -> Problem:
     """The problem of ``spec`` on a given ``arena`` of ``grid`` (starts, goals, the belief
     game); ``regions`` (a region per location) replaces the spec's belief partition, ``units``
     (a unit per location) the spec's ``belief unit``.
 
     ``side`` is the reading of the goals: ``"must"`` (the default, the agent's side of the
     verdict: a goal holds on the blocks inside S) or ``"may"`` (the optimistic abstraction of
-    docs/semantics.md, "Both sides of the verdict": on the blocks meeting S)."""
+    docs/semantics.md, "Both sides of the verdict": on the blocks meeting S).
+
+    With ``team`` the agent is the team (docs/teams.md): its start is the joint position of the
+    agents' starts, and a goal ``always eventually agent in S`` holds where some agent is in S."""
     if side not in ("must", "may"):
         raise ValueError(f"side must be 'must' or 'may', got {side!r}")
     seconds = dict(seconds or {})
@@ -629,10 +683,15 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
     if not target_cells.any():
         raise spec.error("the target's start set has no free cell", spec.target_start.pos)
     target_locs = np.flatnonzero(res.meeting(target_cells))
+    collision = str(spec.collision.value) if spec.collision else "allowed"
+    if team is not None:
+        agent_start = _team_start(spec, res, team, collision)
     goals = []
     for g in spec.goals:
         cells = res.cell_mask(g.cells)
         mask = res.inside(cells) if side == "must" else res.meeting(cells)
+        if team is not None:
+            mask = mask[team.positions].any(axis=1)
         if not mask.any():
             what = ("free cell" if block is None else "whole block"
                     if arena.fine_shape == arena.shape else f"whole block of size {block}")
@@ -645,12 +704,11 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
         regions = _regions(spec, grid, arena, res)
     if units is None:
         units = location_units(spec, grid, arena, res)
-    collision = str(spec.collision.value) if spec.collision else "allowed"
 
     t0 = time.perf_counter()
     game = build_game(arena, k=spec.k, agent_start=agent_start,
                       target_start=target_locs if len(target_locs) > 1 else int(target_locs[0]),
-                      regions=regions, collision=collision, units=units)
+                      regions=regions, collision=collision, units=units, team=team)
     seconds["game"] = time.perf_counter() - t0
     sc = start_cell
     if sc.block:
@@ -663,8 +721,25 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
         objective=spec.objective, k=spec.k, k_live=spec.k_live, goals=goals,
         patrol_window=spec.patrol_k, planner=spec.planner_defaults,
         agent_start_cell=(int(sc_cell[0]), int(sc_cell[1])),
-        target_start_mask=target_cells.reshape(grid.shape), seconds=seconds,
+        target_start_mask=target_cells.reshape(grid.shape), seconds=seconds, team=team,
     )
+
+
+def _team_start(spec: Spec, res: _Resolver, team: Team, collision: str) -> int:
+    """The joint position of the agents' start cells; under ``collision forbidden`` two agents
+    on one location is an error at the later agent's start."""
+    locs = []
+    for a in spec.agents:
+        cell = a.start.single_cell()
+        assert cell is not None  # checked by the parser
+        loc = res.start_location(cell)
+        if collision == "forbidden" and loc in locs:
+            other = spec.agents[locs.index(loc)].name
+            where = "cell" if spec.block is None else "block"
+            raise spec.error(f"agent {a.name} starts on the {where} of agent {other} and "
+                             "collisions are forbidden (`collision forbidden`)", a.start.pos)
+        locs.append(loc)
+    return team.index(locs)
 
 
 def load_problem(path: str | Path) -> Problem:

@@ -74,8 +74,9 @@ class Relations:
         self._dd_cache: dict[int, cudd.Function] = {}
         self.T = [(enc.tr, False), (enc.tc, False)]
         self.Tp = [(enc.tr, True), (enc.tc, True)]
-        self.A = [(enc.ar, False), (enc.ac, False)]
-        self.Ap = [(enc.ar, True), (enc.ac, True)]
+        self.A = [(v, False) for v in enc.agent]
+        self.Ap = [(v, True) for v in enc.agent]
+        self.team = problem.team
 
     # sets of points -> BDDs ------------------------------------------------------------------
     def points(self, support: list[Var], codes: list[np.ndarray]) -> cudd.Function:
@@ -90,16 +91,24 @@ class Relations:
         return self.table.to_dd(self.bdd, root, self._dd_cache)
 
     def cells(self, pair: list[Var], codes: np.ndarray) -> cudd.Function:
-        """A set of (row, col) codes of one integer pair."""
-        codes = np.asarray(codes, dtype=np.int64).reshape(-1, 2)
-        return self.points(pair, [codes[:, 0], codes[:, 1]])
+        """A set of (row, col) codes of one integer pair (or of a team's pairs: a row of
+        codes per joint position)."""
+        codes = np.asarray(codes, dtype=np.int64).reshape(-1, len(pair))
+        return self.points(pair, [codes[:, g] for g in range(len(pair))])
 
     def pairs(self, left: list[Var], right: list[Var], lcodes: np.ndarray, rcodes: np.ndarray
               ) -> cudd.Function:
-        """A relation given by aligned (row, col) codes of two integer pairs."""
-        lc = np.asarray(lcodes, dtype=np.int64).reshape(-1, 2)
-        rc = np.asarray(rcodes, dtype=np.int64).reshape(-1, 2)
-        return self.points(left + right, [lc[:, 0], lc[:, 1], rc[:, 0], rc[:, 1]])
+        """A relation given by aligned (row, col) codes of two integer pairs (or of a team's
+        pairs and one pair)."""
+        lc = np.asarray(lcodes, dtype=np.int64).reshape(-1, len(left))
+        rc = np.asarray(rcodes, dtype=np.int64).reshape(-1, len(right))
+        return self.points(left + right, [lc[:, g] for g in range(len(left))]
+                           + [rc[:, g] for g in range(len(right))])
+
+    def member(self, i: int, primed: bool = False) -> list[Var]:
+        """Agent i's (row, col) pair of a team (the agent's pair without one)."""
+        r, c = self.enc.pairs[i]
+        return [(r, primed), (c, primed)]
 
     # the factors ------------------------------------------------------------------------------
     def values(self, primed: bool, which: np.ndarray | None = None) -> cudd.Function:
@@ -165,24 +174,35 @@ class Relations:
         When every t' bit lies above every a bit (the target-first order) the relation is built
         one chunk of targets at a time: each target's column (the locations that see it) is
         reduced over the a bits, then the columns are joined over the t' bits; memory stays at
-        one chunk's pairs."""
+        one chunk's pairs.
+
+        A team's is OR_i VIS_i(a_i, t'), each member's over its own pair (docs/teams.md); the
+        joint positions' (nP x n) table is never built."""
+        if self.team is not None:
+            f = self.bdd.false
+            for i, arena in enumerate(self.team.arenas):
+                f |= self._visibility_of(arena, self.member(i), arena.coords)
+            return f
+        return self._visibility_of(self.game.arena, self.A, self.enc.agent_code)
+
+    def _visibility_of(self, arena, A: list[Var], agent_code: np.ndarray) -> cudd.Function:
+        """VIS of one arena's ``vis`` over the agent pair ``A`` (codes ``agent_code``)."""
         enc, table = self.enc, self.table
-        arena = self.game.arena
         # who_sees[c, a] = vis(a, c): vis itself when symmetric, its transpose with sensors
         who_sees = np.ascontiguousarray(arena.vis.T) if arena.sensed else np.asarray(arena.vis)
         n = len(who_sees)
         t_names = [v.bit(j, True) for v, _ in self.Tp for j in range(v.nbits)]
-        a_names = [v.bit(j) for v, _ in self.A for j in range(v.nbits)]
+        a_names = [v.bit(j) for v, _ in A for j in range(v.nbits)]
         t_levels = [table.level[x] for x in t_names]
         a_levels = [table.level[x] for x in a_names]
         if max(t_levels) > min(a_levels):  # interleaved: one reduction over all pairs
             src, dst = [], []
             for c0 in range(0, n, 1024):
                 ci, ai = np.nonzero(who_sees[c0:c0 + 1024])
-                src.append(enc.agent_code[ai])
+                src.append(agent_code[ai])
                 dst.append(enc.value_code[c0 + ci])
-            return self.pairs(self.A, self.Tp, np.concatenate(src), np.concatenate(dst))
-        a_key = self._key(self.A, [enc.agent_code[:, 0], enc.agent_code[:, 1]])
+            return self.pairs(A, self.Tp, np.concatenate(src), np.concatenate(dst))
+        a_key = self._key(A, [agent_code[:, 0], agent_code[:, 1]])
         a_order = np.argsort(a_key)
         a_sorted = a_key[a_order]
         columns = np.zeros(n, dtype=np.int64)  # FALSE where no location sees the target
@@ -224,7 +244,7 @@ class Relations:
                     f |= self.values(primed, vals) & self.locations(primed,
                                                                     np.flatnonzero(mask))
             return f
-        a_key = self._key(A, [enc.agent_code[:, 0], enc.agent_code[:, 1]])
+        a_key = self._key(A, [enc.agent_code[:, g] for g in range(len(A))])
         roots = np.zeros(len(location_sets), dtype=np.int64)
         for g, mask in enumerate(location_sets):
             keys = np.sort(a_key[np.flatnonzero(mask)])
@@ -270,20 +290,33 @@ class Relations:
         return ~guard | beta
 
     def agent_moves(self) -> cudd.Function:
-        """AM(a, a') = a a location -> a' in succ_a(a)."""
+        """AM(a, a') = a a location -> a' in succ_a(a).
+
+        A team's: a a joint position -> a' a joint position and AND_i AM_i(a_i, a_i'), the
+        members' relations over their own pairs (the joint relation is never enumerated)."""
+        if self.team is not None:
+            f = self.locations(True)
+            for i, arena in enumerate(self.team.arenas):
+                coords = arena.coords
+                src, dst = self._csr_pairs(arena.agent_moves, coords, coords)
+                f &= self.pairs(self.member(i), self.member(i, True), src, dst)
+            return ~self.locations(False) | f
         src, dst = self._csr_pairs(self.game.arena.agent_moves, self.enc.agent_code,
                                    self.enc.agent_code)
         return ~self.locations(False) | self.pairs(self.A, self.Ap, src, dst)
 
     def same_cell(self, primed: bool) -> cudd.Function:
-        """ar = tr and ac = tc, on every encoding."""
+        """ar = tr and ac = tc, on every encoding (a team's: some agent's pair equals t)."""
         enc = self.enc
-        A, T = (self.Ap, self.Tp) if primed else (self.A, self.T)
-        rows = np.arange(min(enc.ar.size, enc.tr.size))
-        cols = np.arange(min(enc.ac.size, enc.tc.size))
-        rr, cc = np.meshgrid(rows, cols, indexing="ij")
-        codes = np.stack([rr.ravel(), cc.ravel()], axis=1)
-        return self.pairs(A, T, codes, codes)
+        T = self.Tp if primed else self.T
+        f = self.bdd.false
+        for i, (ar, ac) in enumerate(enc.pairs):
+            rows = np.arange(min(ar.size, enc.tr.size))
+            cols = np.arange(min(ac.size, enc.tc.size))
+            rr, cc = np.meshgrid(rows, cols, indexing="ij")
+            codes = np.stack([rr.ravel(), cc.ravel()], axis=1)
+            f |= self.pairs(self.member(i, primed), T, codes, codes)
+        return f
 
     def surveillance(self, k: int, primed: bool) -> cudd.Function:
         """p_k(a, t) (primed: p_k(a', t')), the IR's ``p`` on locations and values: a belief
@@ -300,8 +333,9 @@ class Relations:
             f = self.belief_rows(primed) | ~self.same_cell(primed)
             singleton = game.singleton_location()
             for i in range(len(game.beliefs)):
-                if singleton[n + i] >= 0:
-                    ok[singleton[n + i], i] = False
+                loc = int(singleton[n + i])
+                if loc >= 0:
+                    ok[loc if self.team is None else self.team.containing(loc), i] = False
         if len(game.beliefs):
             li, bi = np.nonzero(ok)
             good = self.pairs(A, T, enc.agent_code[li], enc.value_code[n + bi])
@@ -355,8 +389,7 @@ def factors(problem: Problem, rel: Relations,
     table an (n, n_values) label (:meth:`Relations.label`)."""
     game = problem.game
     vis = rel.visibility()
-    sys_init = [(f"the agent starts at location {game.init_agent} = "
-                 f"{problem.describe_location(game.init_agent)}",
+    sys_init = [(f"the agent starts at {problem.describe_agent(game.init_agent)}",
                  rel.locations(False, np.array([game.init_agent])))]
     if labels is not None:
         return _labelled(problem, rel, vis, sys_init, labels)
@@ -454,7 +487,7 @@ def check_environment(problem: Problem, rel: Relations, env_trans: list[cudd.Fun
 
 #: the modules whose code builds the relations: any change to their source is a new key
 RELATION_MODULES = ("synth.compile.relations", "synth.compile.nodes", "synth.compile.encoding",
-                    "synth.slugs.intvar")
+                    "synth.slugs.intvar", "synth.model.team")
 RELATIONS_VERSION = 2
 
 
@@ -477,10 +510,13 @@ def relations_key(problem) -> str:
                           for m in RELATION_MODULES])
     h.update(f"relations{RELATIONS_VERSION}|{code}|dd{metadata.version('dd')}|"
              f"{tuple(arena.shape)}|{game.collision}|{game.init_agent}|".encode())
-    for m in (arena.agent_moves.tocsr(), arena.target_moves.tocsr()):
-        h.update(np.asarray(m.indptr, dtype=np.int64).tobytes())
-        h.update(np.asarray(m.indices, dtype=np.int64).tobytes())
-    h.update(np.packbits(np.asarray(arena.vis, dtype=bool)).tobytes())
+    members = [arena] if problem.team is None else list(problem.team.arenas)
+    h.update(f"agents{len(members)}|".encode())
+    for a in members:  # a team: every member's moves and visibility
+        for m in (a.agent_moves.tocsr(), a.target_moves.tocsr()):
+            h.update(np.asarray(m.indptr, dtype=np.int64).tobytes())
+            h.update(np.asarray(m.indices, dtype=np.int64).tobytes())
+        h.update(np.packbits(np.asarray(a.vis, dtype=bool)).tobytes())
     for arr in (arena.coords, game.regions, game.beliefs, game.init_values):
         h.update(np.ascontiguousarray(arr).tobytes())
     return h.hexdigest()[:32]

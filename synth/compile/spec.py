@@ -154,6 +154,19 @@ class Value:
 
 
 @dataclass(frozen=True)
+class AgentSpec:
+    """One agent: ``agent [NAME] speed S start (r, c) [range R]`` (its items may be spread over
+    several statements of the same name).  ``name`` is None for the single unnamed agent;
+    ``radius`` None: the spec's ``visibility ... range``."""
+
+    name: str | None
+    speed: Value
+    start: CellSet
+    radius: Value | None
+    pos: Pos
+
+
+@dataclass(frozen=True)
 class CameraStmt:
     """``camera at (r, c) [range R]``: a static camera on map cell (r, c)."""
 
@@ -193,6 +206,12 @@ class Spec:
     regions: dict[str, CellSet] = field(default_factory=dict)
     cameras: list[CameraStmt] = field(default_factory=list)
     alarms: list[CellSet] = field(default_factory=list)
+    agents: list[AgentSpec] = field(default_factory=list)
+
+    @property
+    def team(self) -> bool:
+        """More than one agent (docs/spec-language.md, "Teams")."""
+        return len(self.agents) > 1
 
     @property
     def file(self) -> str | None:
@@ -526,6 +545,7 @@ class _Collector:
         self.later: dict[str, Pos] = {}  # every region definition, for "used before" messages
         self.cameras: list[CameraStmt] = []
         self.alarms: list[CellSet] = []
+        self.agents: dict[str | None, dict[str, object]] = {}  # by name, in order
 
     def once(self, key: str, what: str, value: object, pos: Pos) -> None:
         if key in self.fields:
@@ -570,23 +590,53 @@ class _Collector:
     def abstraction_none(self, ch: list, pos: Pos) -> None:
         self.once("block", "abstraction", None, pos)
 
-    def _player(self, who: str, ch: list) -> None:
+    def _player(self, who: str, ch: list, key: str | None = None) -> None:
+        key = key or who
         for item in ch:
             ipos = _pos(item)
             if item.data == "speed":
                 v = Value(int(item.children[0]), _pos(item.children[0]))
                 self.at_least(v, 1, f"{who} speed", "speed")
-                self.once(f"{who}_speed", f"{who} speed", v, ipos)
+                self.once(f"{key}_speed", f"{who} speed", v, ipos)
             else:
                 cs = item.children[0]
                 self.check_refs(cs)
-                if who == "agent" and cs.single_cell() is None:
-                    raise self.src.error("the agent starts on one cell: use `start (row, col)`",
-                                         cs.pos)
-                self.once(f"{who}_start", f"{who} start", cs, ipos)
+                if who.startswith("agent") and cs.single_cell() is None:
+                    raise self.src.error(f"the {who} starts on one cell: use "
+                                         "`start (row, col)`", cs.pos)
+                self.once(f"{key}_start", f"{who} start", cs, ipos)
 
     def agent_stmt(self, ch: list, pos: Pos) -> None:
-        self._player("agent", ch)
+        name = None
+        if ch and isinstance(ch[0], Tree) and ch[0].data == "agent_name":
+            name = str(ch[0].children[0])
+            ch = ch[1:]
+        named = [nm for nm in self.agents if nm is not None]
+        if name is None and named:
+            first = self.agents[named[0]]["pos"]
+            raise self.src.error(f"this spec names its agents ('{named[0]}' on line "
+                                 f"{first.line}): give this agent a name too, "  # type: ignore
+                                 "`agent NAME speed ...`", pos)
+        if name is not None and None in self.agents:
+            first = self.agents[None]["pos"]
+            raise self.src.error(f"an unnamed agent is given on line {first.line}; a team "  # type: ignore
+                                 "names every agent (`agent a1 speed ...` on each)", pos)
+        entry = self.agents.setdefault(name, {"pos": pos})
+        label = "agent" if name is None else f"agent {name}"
+        key = "agent" if name is None else f"agent {name}"
+        rng = [item for item in ch if item.data == "agent_range"]
+        self._player(label, [item for item in ch if item.data != "agent_range"], key)
+        for item in rng:
+            tok = item.children[0]
+            radius = float(tok)
+            hi = LIMITS["visibility range"]
+            if not 0 <= radius <= hi:
+                raise self.src.error(f"{label} range must be between 0 and {hi:,}, got "
+                                     f"{_short(tok)}", _pos(tok))
+            self.once(f"{key}_range", f"{label} range", Value(radius, _pos(tok)), _pos(item))
+        for part in ("speed", "start", "range"):
+            if f"{key}_{part}" in self.fields:
+                entry[part] = self.fields[f"{key}_{part}"]
 
     def target_stmt(self, ch: list, pos: Pos) -> None:
         self._player("target", ch)
@@ -751,6 +801,9 @@ def _build(src: SourceText, tree: Tree) -> Spec:
     _check_region_cycles(src, col.regions)
     f = col.fields
     end = Pos(1, 1)
+    agents = _agents(src, col)
+    if agents and agents[0].name is not None:  # a named team: the first agent's items
+        f["agent_speed"], f["agent_start"] = agents[0].speed, agents[0].start
     if not tree.children:
         raise src.error("the spec is empty: it needs a map, the agent, the target and a "
                         "requirement (docs/spec-language.md)", end)
@@ -785,4 +838,23 @@ def _build(src: SourceText, tree: Tree) -> Spec:
         regions=col.regions,
         cameras=col.cameras,
         alarms=col.alarms,
+        agents=agents,
     )
+
+
+def _agents(src: SourceText, col: _Collector) -> list[AgentSpec]:
+    """The spec's agents in order of first mention; a named agent needs its speed and start
+    (the unnamed agent's are checked with the other required statements)."""
+    out = []
+    for name, entry in col.agents.items():
+        if name is None:
+            if "speed" not in entry or "start" not in entry:
+                return []  # reported as a missing statement
+        else:
+            for part, example in (("speed", "speed 1"), ("start", "start (0, 0)")):
+                if part not in entry:
+                    raise src.error(f"agent {name} has no {part}: `agent {name} {example}`",
+                                    entry["pos"])  # type: ignore[arg-type]
+        out.append(AgentSpec(name, entry["speed"], entry["start"],  # type: ignore[arg-type]
+                             entry.get("range"), entry["pos"]))  # type: ignore[arg-type]
+    return out

@@ -144,11 +144,14 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
     rng_t = ((enc.tr.lo, enc.tr.hi), (enc.tc.lo, enc.tc.hi))
     rng_a = ((enc.ar.lo, enc.ar.hi), (enc.ac.lo, enc.ac.hi))
     T, Tp, A, Ap = ("tr", "tc"), ("tr'", "tc'"), ("ar", "ac"), ("ar'", "ac'")
+    # a team: the relations of the joint position are written as BDDs (docs/teams.md)
+    team = problem.team is not None
     out = header_comments(problem, enc, "structuredslugs")
     out.append("#")
-    out.append("# Locations (the agent's (ar, ac); a seen target's (tr, tc)):")
+    who = "each agent's (ar_i, ac_i)" if team else "the agent's (ar, ac)"
+    out.append(f"# Locations ({who}; a seen target's (tr, tc)):")
     for loc in range(min(n, COMMENT_LIMIT)):
-        r, c = enc.agent_code[loc]
+        r, c = problem.arena.coords[loc]
         out.append(f"#   ({r}, {c}): {problem.describe_location(loc)}")
     if n > COMMENT_LIMIT:
         out.append(f"#   ... {n - COMMENT_LIMIT} more (see the encoding manifest)")
@@ -161,8 +164,11 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
                        f" ({int(game.gamma(v).sum())} locations)")
     out += ["", "[INPUT]", f"# tr, tc: {enc.tr.role}, {enc.tc.role} (the environment's)",
             enc.tr.declaration(), enc.tc.declaration(), "",
-            "[OUTPUT]", f"# ar, ac: {enc.ar.role}, {enc.ac.role} (the system's)",
-            enc.ar.declaration(), enc.ac.declaration(), ""]
+            "[OUTPUT]"]
+    for ar, ac in enc.pairs:
+        out += [f"# {ar.name}, {ac.name}: {ar.role}, {ac.role} (the system's)",
+                ar.declaration(), ac.declaration()]
+    out.append("")
 
     def block(comment: str, build, f) -> list[str]:
         """Readable lines from ``build(writer)``, or the BDD ``f`` in prefix notation when
@@ -193,6 +199,8 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
         return lines
 
     def obs_lines(w: Writer) -> list[str] | None:
+        if team:
+            return None
         vis = game.arena.vis
         lines = []
         for loc in range(n):
@@ -203,6 +211,8 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
         return lines
 
     def bel_lines(w: Writer) -> list[str] | None:
+        if team:
+            return None if nv > n else []
         if nv == n or game.n_states > 4 * READABLE_BUDGET:
             return None if nv > n else []
         lines = []
@@ -218,6 +228,8 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
         return lines
 
     def am_lines(w: Writer) -> list[str] | None:
+        if team:
+            return None
         am = game.arena.agent_moves.tocsr()
         lines = []
         for loc in range(n):
@@ -229,6 +241,8 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
         return lines
 
     def safety_lines(w: Writer, k: int, primed: bool) -> list[str] | None:
+        if team:
+            return None
         a, t = (Ap, Tp) if primed else (A, T)
         p = "'" if primed else ""
         lines = []
@@ -249,7 +263,10 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
     out += ["[ENV_INIT]", f"# {fac.env_init[0][0]}"]
     w0 = Writer(enc)
     out += [w0.cells(T, enc.value_code[np.asarray(game.init_values)], rng_t), ""]
-    out += ["[SYS_INIT]", f"# {fac.sys_init[0][0]}", w0.cell(A, enc.agent_code[game.init_agent])]
+    start = enc.agent_code[game.init_agent].reshape(-1, 2)
+    out += ["[SYS_INIT]", f"# {fac.sys_init[0][0]}",
+            _all([w0.cell((ar.name, ac.name), code)
+                  for (ar, ac), code in zip(enc.pairs, start, strict=True)])]
     safe_objective = problem.objective in ("G", "G+GF")
     if safe_objective:
         out += block(f"p_{problem.k} holds initially",
@@ -276,11 +293,12 @@ def lower_structured(problem: Problem, enc: Encoding | None = None,
         if problem.objective in ("GF", "G+GF"):
             label, f = fac.sys_liveness[0]
             kl = int(problem.k_live)
-            out += block(label, lambda w: [_all([f"({x})" for x in safety_lines(w, kl, False)])],
-                         f)
+            out += block(label, lambda w: None if team else
+                         [_all([f"({x})" for x in safety_lines(w, kl, False)])], f)
             i = 1
         for (label, f), g in zip(fac.sys_liveness[i:], problem.goals, strict=True):
-            out += block(label, lambda w, g=g: [w.cells(A, enc.agent_code[g.mask], rng_a)], f)
+            out += block(label, lambda w, g=g: None if team else
+                         [w.cells(A, enc.agent_code[g.mask], rng_a)], f)
         out.append("")
     text = "\n".join(out) + "\n"
     return StructuredLowering(text, len(out), time.perf_counter() - t0)

@@ -55,6 +55,7 @@ import scipy.sparse as sp
 
 from synth.errors import GameError
 from synth.model.arena import Arena
+from synth.model.team import Team
 
 MAX_REGIONS = 64
 COLLISION_RULES = ("allowed", "forbidden")
@@ -74,6 +75,7 @@ class BeliefGame:
     target_start: np.ndarray = field(repr=False)
     chunk: int = 256
     units: np.ndarray | None = field(default=None, repr=False)
+    team: Team | None = field(default=None, repr=False)
 
     # sizes -------------------------------------------------------------------------------------
     @property
@@ -85,8 +87,23 @@ class BeliefGame:
         return self.arena.n + len(self.beliefs)
 
     @property
+    def n_agent(self) -> int:
+        """The agent's positions: the locations, or a team's joint positions."""
+        return self.n if self.team is None else self.team.n_positions
+
+    @property
+    def agent_vis(self) -> np.ndarray:
+        """vis(l_a, t) as an (n_agent, n) boolean matrix (a team's: vis_team)."""
+        return self.arena.vis if self.team is None else self.team.vis
+
+    @property
+    def agent_moves(self) -> sp.csr_matrix:
+        """succ_a over the agent's positions (a team's: succ_team)."""
+        return self.arena.agent_moves if self.team is None else self.team.moves
+
+    @property
     def n_states(self) -> int:
-        return self.n * self.n_values
+        return self.n_agent * self.n_values
 
     def state(self, agent: int, value: int) -> int:
         return agent * self.n_values + value
@@ -125,7 +142,7 @@ class BeliefGame:
             s = self.state(agent, value)
             return self.env_succ[self.env_ptr[s] : self.env_ptr[s + 1]]
         T = self.target_successors(value)
-        vis = self.arena.vis[agent]
+        vis = self.agent_vis[agent]
         seen = np.flatnonzero(T & vis)
         hidden = T & ~vis
         if not hidden.any():
@@ -139,8 +156,9 @@ class BeliefGame:
         successor is seen; the last element of :meth:`env_successors` where it is a belief,
         for all l at once."""
         T = np.flatnonzero(self.target_successors(value))
-        agents = np.arange(self.n) if agents is None else np.asarray(agents, dtype=np.int64)
-        hidden = ~self.arena.vis[np.ix_(agents, T)]
+        agents = (np.arange(self.n_agent) if agents is None
+                  else np.asarray(agents, dtype=np.int64))
+        hidden = ~self.agent_vis[np.ix_(agents, T)]
         bits = _region_bits(self.regions[T])
         masks = np.zeros(len(agents), dtype=np.uint64)
         for q_bit in np.unique(bits).tolist():
@@ -193,7 +211,7 @@ class BeliefGame:
     # arrays that grow with the states, built on first use -----------------------------------
     @cached_property
     def _environment(self) -> tuple[np.ndarray, np.ndarray]:
-        vis = self.arena.vis
+        vis = self.agent_vis
         tm = self.arena.target_moves.tocsr()
         tm.sort_indices()
         steps = _TargetSteps.of(tm, _region_bits(self.regions))
@@ -217,31 +235,32 @@ class BeliefGame:
 
     @cached_property
     def hidden(self) -> np.ndarray:
-        out = np.empty((self.n, self.n_values), dtype=np.int32)
-        out[:, : self.n] = ~self.arena.vis
+        out = np.empty((self.n_agent, self.n_values), dtype=np.int32)
+        out[:, : self.n] = ~self.agent_vis
         out[:, self.n :] = self.belief_hidden
         out.setflags(write=False)
         return out
 
     def agent_successors(self, agent: int) -> np.ndarray:
-        m = self.arena.agent_moves
+        m = self.agent_moves
         return m.indices[m.indptr[agent] : m.indptr[agent + 1]]
 
     def p(self, k: int | None = None) -> np.ndarray:
         """The surveillance predicate p_k as an (n, n_values) boolean matrix (default: own k).
 
         p_k(l_a, v) iff |gamma(v) minus V(l_a)| <= k, and not a collision under the
-        ``forbidden`` rule.
+        ``forbidden`` rule (a team's: the target known on no agent's location).
         """
         k = self.k if k is None else k
-        out = np.empty((self.n, self.n_values), dtype=bool)
+        out = np.empty((self.n_agent, self.n_values), dtype=bool)
         # a seen target hides at most its own cell: |{c} minus V(l)| = 1 - vis(l, c)
-        out[:, : self.n] = True if k >= 1 else self.arena.vis
+        out[:, : self.n] = True if k >= 1 else self.agent_vis
         out[:, self.n :] = self.belief_hidden <= k
         if self.collision == "forbidden":
-            v = np.arange(self.n_values)
             where = self.singleton_location()
-            out[where[where >= 0], v[where >= 0]] = False
+            for v in np.flatnonzero(where >= 0).tolist():
+                loc = int(where[v])
+                out[loc if self.team is None else self.team.containing(loc), v] = False
         return out
 
     def singleton_location(self) -> np.ndarray:
@@ -313,7 +332,7 @@ def hidden_successor_masks(vis: np.ndarray, steps: _TargetSteps, a0: int, a1: in
     (a1 - a0, n) uint64 matrix: the belief after a target seen at c moves out of sight (0:
     none hidden)."""
     hidden = ~vis[a0:a1][:, steps.cell] & steps.valid[None]  # (ch, n, dmax)
-    acc = np.zeros((a1 - a0, vis.shape[0]), dtype=np.uint64)
+    acc = np.zeros((a1 - a0, vis.shape[1]), dtype=np.uint64)
     for j in range(steps.cell.shape[1]):
         acc |= np.where(hidden[:, :, j], steps.bits[None, :, j], np.uint64(0))
     return acc
@@ -321,12 +340,13 @@ def hidden_successor_masks(vis: np.ndarray, steps: _TargetSteps, a0: int, a1: in
 
 def seen_belief_masks(vis: np.ndarray, steps: _TargetSteps, chunk: int) -> set[int]:
     """Every nonzero alpha(succ_t(c) minus V(l)) over all (l, c): the beliefs that arise from a
-    seen target (one chunk of agents at a time, keeping only the distinct masks)."""
+    seen target (one chunk of agents at a time, keeping only the distinct masks).  ``vis``
+    may be rectangular (agent positions x locations)."""
     n = vis.shape[0]
     if len(np.unique(steps.bits[steps.valid])) == 1:
         # one region: the only mask is that region's, arising iff some l has some target
         # successor (of any cell) out of sight
-        image = np.zeros(n, dtype=bool)
+        image = np.zeros(vis.shape[1], dtype=bool)
         image[steps.cell[steps.valid]] = True
         hidden = any(not vis[a0:a0 + chunk][:, image].all() for a0 in range(0, n, chunk))
         return {int(steps.bits[steps.valid][0])} if hidden else set()
@@ -383,8 +403,9 @@ def environment_successors(vis: np.ndarray, steps: _TargetSteps, closure: Belief
     "seen at c'", then the belief alpha(succ_t(gamma(v)) minus V(l)) if it is nonempty.
 
     Built one chunk of agents at a time: keys (state * nv + successor) of a chunk sort locally
-    and chunks follow each other in state order, so memory stays at one chunk's worth."""
-    n = vis.shape[0]
+    and chunks follow each other in state order, so memory stays at one chunk's worth.
+    ``vis`` may be rectangular (agent positions x locations)."""
+    n_agent, n = vis.shape
     beliefs = closure.beliefs
     nbel = len(beliefs)
     nv = n + nbel
@@ -393,9 +414,9 @@ def environment_successors(vis: np.ndarray, steps: _TargetSteps, closure: Belief
         return n + np.searchsorted(beliefs, masks)
 
     succ_parts: list[np.ndarray] = []
-    counts = np.zeros(n * nv, dtype=np.int64)
-    for a0 in range(0, n, chunk):
-        a1 = min(n, a0 + chunk)
+    counts = np.zeros(n_agent * nv, dtype=np.int64)
+    for a0 in range(0, n_agent, chunk):
+        a1 = min(n_agent, a0 + chunk)
         ags = np.arange(a0, a1)
         parts = []
         seen = vis[a0:a1][:, steps.cell] & steps.valid[None]  # (ch, n, dmax): visible successors
@@ -417,7 +438,7 @@ def environment_successors(vis: np.ndarray, steps: _TargetSteps, closure: Belief
         states, succ = np.divmod(keys, nv)
         counts[a0 * nv : a1 * nv] = np.bincount(states - a0 * nv, minlength=(a1 - a0) * nv)
         succ_parts.append(succ.astype(np.int32))
-    env_ptr = np.zeros(n * nv + 1, dtype=np.int64)
+    env_ptr = np.zeros(n_agent * nv + 1, dtype=np.int64)
     np.cumsum(counts, out=env_ptr[1:])
     return env_ptr, np.concatenate(succ_parts)
 
@@ -495,7 +516,7 @@ def initial_values(vis: np.ndarray, agent_start: int, tstart: np.ndarray, bits: 
     ones together as one belief."""
     if len(tstart) == 1:
         return tstart.copy()
-    n = vis.shape[0]
+    n = vis.shape[1]
     init = list(tstart[vis[agent_start, tstart]])
     mask = initial_belief(vis, agent_start, tstart, bits)
     if mask:
@@ -513,21 +534,27 @@ def build_game(
     collision: str = "allowed",
     chunk: int = 256,
     units: np.ndarray | None = None,
+    team: Team | None = None,
 ) -> BeliefGame:
     """Build the belief game IR of ``arena`` (see the module docstring for the semantics).
 
     ``regions[l]`` is the region of location l (default: one region); ``target_start`` a location
     or a set of locations ("anywhere in it"); ``units[l]`` the unit k counts location l in
-    (default: every location its own unit).
+    (default: every location its own unit).  With ``team`` (:mod:`synth.model.team`) the agent
+    is the team: ``agent_start`` is a joint position and vis, succ_a are the team's.
     """
     n = arena.n
+    n_agent = n if team is None else team.n_positions
     if k < 1:
         raise GameError(f"k must be >= 1, got {k}")
     if collision not in COLLISION_RULES:
         known = ", ".join(COLLISION_RULES)
         raise GameError(f"unknown collision rule {collision!r} (known: {known})")
-    if not 0 <= agent_start < n:
+    if not 0 <= agent_start < n_agent:
         raise GameError(f"agent start {agent_start} is not a location")
+    if team is not None and team.collision != collision:
+        raise GameError(f"the team's collision rule {team.collision!r} is not the game's "
+                        f"{collision!r}")
     tstart = np.unique(np.atleast_1d(np.asarray(target_start, dtype=np.int64)))
     if len(tstart) == 0 or tstart.min() < 0 or tstart.max() >= n:
         raise GameError("target start must be a non-empty set of locations")
@@ -539,7 +566,7 @@ def build_game(
     if m > MAX_REGIONS:
         raise GameError(f"at most {MAX_REGIONS} belief regions are supported, got {m}")
     bits = _region_bits(regions)
-    vis = arena.vis
+    vis = arena.vis if team is None else team.vis
     tm = arena.target_moves.tocsr()
     tm.sort_indices()
 
@@ -566,7 +593,7 @@ def build_game(
     return BeliefGame(
         arena=arena, regions=regions, n_regions=m, k=k, collision=collision, beliefs=beliefs,
         belief_hidden=belief_hidden, init_agent=int(agent_start), init_values=init_values,
-        target_start=tstart, chunk=chunk, units=units,
+        target_start=tstart, chunk=chunk, units=units, team=team,
     )
 
 

@@ -142,7 +142,7 @@ def _slugs_winning(problem: Problem, backend: str, slugs_path: str | None,
     if problem.objective in ("G", "G+GF"):
         safe = rel.surveillance(problem.k, False)
     f = res.winning & safe
-    codes = Codes((enc.ar, enc.ac), (enc.tr, enc.tc), enc.agent_code, enc.value_code)
+    codes = Codes(enc.agent, (enc.tr, enc.tc), enc.agent_code, enc.value_code)
     region = SymbolicRegion(bdd, f, codes, valid)
     nvars = sum(v.nbits for v in enc.variables)
     slugs_on_states = res.winning & valid

@@ -54,13 +54,13 @@ class ControllablePre:
     def __init__(self, game: BeliefGame) -> None:
         self.game = game
         self.nv = game.n_values
-        am = game.arena.agent_moves.tocsr()
+        am = game.agent_moves.tocsr()
         dtype = np.uint8 if np.diff(am.indptr).max() < 255 else np.int32
         self.agent = sp.csr_matrix(
             (np.ones(am.nnz, dtype=dtype), am.indices, am.indptr), shape=am.shape
         )
         idx = np.int32 if game.n_states < 2**31 else np.int64
-        owner = np.repeat(np.arange(game.n, dtype=idx),
+        owner = np.repeat(np.arange(game.n_agent, dtype=idx),
                           np.diff(game.env_ptr[:: self.nv]))  # edges per agent
         self.flat = owner * idx(self.nv) + game.env_succ.astype(idx)
         self.starts = game.env_ptr[:-1]
@@ -294,7 +294,7 @@ def solve_gr1(game: BeliefGame, goals: list[np.ndarray], safe: np.ndarray | None
               objective: str = "GR1") -> Solution:
     """W = nu Z. AND_j mu Y. S & ((g_j & CPre(Z)) | CPre(Y)); S defaults to "true"."""
     t0 = time.perf_counter()
-    S = np.ones((game.n, game.n_values), dtype=bool) if safe is None else safe
+    S = np.ones((game.n_agent, game.n_values), dtype=bool) if safe is None else safe
     if not goals:
         goals = [np.ones_like(S)]
     cpre = ControllablePre(game)
@@ -333,7 +333,8 @@ def solve(game: BeliefGame, objective: str = "G", k_live: int | None = None,
     ``objective``: ``"G"`` (G p_k), ``"GF"`` (GF p_k), or ``"G+GF"`` (G p_k and GF p_k_live).
     ``agent_goals``: further GR(1) goals as boolean location masks ("GF agent in REGION").
     """
-    goal_masks = [np.broadcast_to(m[:, None], (game.n, game.n_values)) for m in agent_goals or []]
+    goal_masks = [np.broadcast_to(m[:, None], (game.n_agent, game.n_values))
+                  for m in agent_goals or []]
     if objective == "G" and not goal_masks:
         return solve_safety(game)
     if objective == "G":

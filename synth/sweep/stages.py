@@ -57,7 +57,7 @@ def build(task: PointTask) -> tuple[object, dict]:
         spec = apply(spec, params, task.map, free)
     except ParameterError as exc:
         raise SynthError(str(exc), file=task.spec) from None
-    problem = build_problem(spec)
+    problem = build_problem(spec, command="sweep")
     if not refines(params):
         return problem, {}
     from synth.refine.cegar import refine  # block = "refined": synth refine's loop, in memory

@@ -49,8 +49,9 @@ class Expected:
 
 
 def expected(problem: Problem) -> Expected:
+    """The IR's sections as tables (a team's rows and columns of agents: joint positions)."""
     game = problem.game
-    n, nv = game.n, game.n_values
+    n, nv = game.n_agent, game.n_values
     env = np.zeros((n, nv, nv), dtype=bool)
     for a in range(n):
         for v in range(nv):
@@ -73,8 +74,8 @@ def expected(problem: Problem) -> Expected:
 def cpre(game, Z: np.ndarray) -> np.ndarray:
     """CPre(Z)(a, v): for every successor value v' of (a, v) some agent move a -> a' has
     (a', v') in Z (written out here, independently of the explicit solver)."""
-    n, nv = game.n, game.n_values
-    am = game.arena.agent_moves.tocsr().astype(np.int32)
+    n, nv = game.n_agent, game.n_values
+    am = game.agent_moves.tocsr().astype(np.int32)
     reach = (am @ Z.astype(np.int32)) > 0                       # [a, v']
     counts = np.diff(game.env_ptr)
     owner_agent = np.repeat(np.arange(n * nv) // nv, counts)
@@ -85,19 +86,19 @@ def cpre(game, Z: np.ndarray) -> np.ndarray:
 
 
 def _all_codes(pair) -> np.ndarray:
-    """Every encoding of an integer pair (in range or not), as (m, 2) codes."""
-    r = np.arange(pair[0].lo, pair[0].lo + pair[0].size)
-    c = np.arange(pair[1].lo, pair[1].lo + pair[1].size)
-    rr, cc = np.meshgrid(r, c, indexing="ij")
-    return np.stack([rr.ravel(), cc.ravel()], axis=1)
+    """Every encoding of integer variables (a pair, or a team's pairs; in range or not), as
+    (m, len(pair)) codes."""
+    axes = [np.arange(v.lo, v.lo + v.size) for v in pair]
+    grids = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grids], axis=1)
 
 
 def _others(codes: np.ndarray, pair) -> np.ndarray:
-    """The encodings of the pair that are not in ``codes``."""
+    """The encodings of the variables that are not in ``codes``."""
     every = _all_codes(pair)
     mine = {tuple(x) for x in np.asarray(codes).tolist()}
     return np.array([x for x in every.tolist() if tuple(x) not in mine],
-                    dtype=np.int64).reshape(-1, 2)
+                    dtype=np.int64).reshape(-1, len(pair))
 
 
 def check_slugsin(problem: Problem, text: str, exp: Expected | None = None,
@@ -115,8 +116,8 @@ def check_slugsin(problem: Problem, text: str, exp: Expected | None = None,
         return errors
     g = gr1_dd.build_game(spec)
     bdd = g.bdd
-    n, nv = enc.n, enc.n_values
-    A, T = (enc.ar, enc.ac), (enc.tr, enc.tc)
+    n, nv = len(enc.agent_code), enc.n_values
+    A, T = enc.agent, (enc.tr, enc.tc)
 
     def tab(f, axes) -> np.ndarray:
         """f at every combination of the axes' codes: axes are (pair, primed, codes)."""
@@ -126,7 +127,7 @@ def check_slugsin(problem: Problem, text: str, exp: Expected | None = None,
         grids = np.meshgrid(*[np.arange(k) for k in sizes], indexing="ij")
         values = []
         for (_, _, codes), idx in zip(axes, grids, strict=True):
-            values += [codes[idx.ravel(), 0], codes[idx.ravel(), 1]]
+            values += [codes[idx.ravel(), g] for g in range(codes.shape[1])]
         return ev(values).reshape(sizes)
 
     def cmp(name: str, got: np.ndarray, want: np.ndarray) -> None:

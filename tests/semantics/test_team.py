@@ -1,0 +1,228 @@
+"""Teams of agents: the joint game (docs/teams.md) against its definition and across solvers.
+
+* a team of one is the single-agent game, array for array;
+* the IR's team game equals an exact team game written from the definitions (tests/oracles/team);
+* both lowerings (direct .slugsin, structured) describe the IR's team game state by state, and
+  the native solver's W equals the explicit W (W_native = CPre(W_explicit));
+* a second agent never loses a state the first agent wins alone (collisions allowed);
+* a team spec is refused, with its position, by the commands that do not handle teams.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from oracles.lowering import check_slugsin, cpre
+from oracles.team import ir_belief, team_safety
+from support import random_grid
+
+import synth.solve.backends as backends
+from synth.cli import main
+from synth.compile import compile_problem, parse_spec
+from synth.compile.encoding import Encoding, manifest
+from synth.compile.problem import build_problem
+from synth.model.arena import grid_arena
+from synth.model.game import build_game
+from synth.model.grid import save_ascii
+from synth.model.team import build_team
+from synth.model.visibility import VisibilityModel
+from synth.slugs.decode import Codes, decode_winning
+from synth.slugs.structured import translate_structured
+from synth.solve.explicit import solve, solve_problem
+from synth.solve.slugs_backend import NATIVE_BINARY, solve_slugsin
+
+needs_native = pytest.mark.skipif(not NATIVE_BINARY.exists(), reason="native solver not built")
+collisions = st.sampled_from(["allowed", "forbidden"])
+
+
+def _arena(grid, speed: int, radius: float | None):
+    return grid_arena(grid, speed, 1, VisibilityModel("los", radius))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 5), st.integers(2, 5), st.integers(1, 2),
+       st.integers(1, 3), collisions)
+def test_a_team_of_one_is_the_single_agent_game(seed, h, w, speed, k, collision):
+    grid = random_grid(seed, h, w)
+    arena = _arena(grid, speed, 2.5)
+    regions = np.arange(arena.n) % 3
+    tstart = np.arange(arena.n)
+    single = build_game(arena, k=k, agent_start=0, target_start=tstart, regions=regions,
+                        collision=collision)
+    team = build_game(arena, k=k, agent_start=0, target_start=tstart, regions=regions,
+                      collision=collision, team=build_team(["a"], [arena], collision))
+    assert team.n_states == single.n_states
+    assert np.array_equal(team.beliefs, single.beliefs)
+    assert np.array_equal(team.env_ptr, single.env_ptr)
+    assert np.array_equal(team.env_succ, single.env_succ)
+    assert np.array_equal(team.safe, single.safe)
+    assert np.array_equal(solve(team).winning, solve(single).winning)
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 3), st.integers(2, 4), st.integers(1, 2),
+       st.integers(1, 2), collisions)
+def test_the_team_game_is_the_exact_team_game(seed, h, w, speed2, k, collision):
+    """W of the IR's team game (every location its own region: exact beliefs) equals W of the
+    team game written from the definitions, state by state."""
+    grid = random_grid(seed, h, w, 0.3)
+    arenas = [_arena(grid, 1, 1.5), _arena(grid, speed2, None)]
+    if collision == "forbidden" and arenas[0].n < 2:
+        return
+    team = build_team(["a1", "a2"], arenas, collision)
+    game = build_game(arenas[0], k=k, agent_start=0, target_start=np.arange(arenas[0].n),
+                      regions=np.arange(arenas[0].n), collision=collision, team=team)
+    W = solve(game).winning
+    exact, positions = team_safety(arenas, k, collision)
+    assert [tuple(p) for p in team.positions.tolist()] == positions
+    for p in range(game.n_agent):
+        for v in range(game.n_values):
+            assert W[p, v] == ((positions[p], ir_belief(game, v)) in exact), (p, v)
+
+
+def _team_spec(grid, rng, objective: str, collision: str, partition: str = "one") -> str:
+    free = np.argwhere(grid.free)
+    a, b, t = (free[rng.integers(len(free))] for _ in range(3))
+    if collision == "forbidden":
+        while len(free) > 1 and (a == b).all():
+            b = free[rng.integers(len(free))]
+    goal = free[rng.integers(len(free))]
+    goal_line = (f"always eventually agent in ({goal[0]}, {goal[1]})\n"
+                 if rng.random() < 0.4 else "")
+    return (f'map "m.txt"\nabstraction none\nvisibility los\n'
+            f"agent a1 speed 1 start ({a[0]}, {a[1]}) range 1.5\n"
+            f"agent a2 speed {int(rng.integers(1, 3))} start ({b[0]}, {b[1]})\n"
+            f"target speed 1 start ({t[0]}, {t[1]})\nbelief partition {partition}\n"
+            f"collision {collision}\n{objective}\n{goal_line}")
+
+
+def _problem(grid, text: str, tmp: Path):
+    save_ascii(grid, tmp / "m.txt")
+    return build_problem(parse_spec(text, str(tmp / "s.surv")), command="compile")
+
+
+objectives = st.sampled_from(["always belief <= 1", "always eventually belief <= 1",
+                              "always belief <= 2\nalways eventually belief <= 1"])
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 3), st.integers(2, 3), objectives, collisions)
+def test_both_lowerings_of_a_team_describe_its_game(seed, h, w, objective, collision):
+    """Every section of the direct .slugsin and of the structured file, at every code of the
+    team's variables and the target's, is the IR's (tests/oracles/lowering.py), and the GR(1)
+    fixpoint in dd on each gives W = CPre(W_explicit)."""
+    grid = random_grid(seed, h, w, 0.2)
+    if grid.n_free < 2:
+        return
+    rng = np.random.default_rng(seed)
+    with tempfile.TemporaryDirectory() as d:
+        problem = _problem(grid, _team_spec(grid, rng, objective, collision), Path(d))
+        compiled = compile_problem(problem, structured=True)
+        assert check_slugsin(problem, compiled.slugsin) == []
+        assert check_slugsin(problem, translate_structured(compiled.structured)) == []
+
+
+@needs_native
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.integers(3, 5), st.integers(3, 5), objectives, collisions,
+       st.sampled_from(["one", "grid 2 x 2"]))
+def test_the_native_solver_gives_the_explicit_w_of_a_team(seed, h, w, objective, collision,
+                                                          partition):
+    grid = random_grid(seed, h, w)
+    if grid.n_free < 2:
+        return
+    rng = np.random.default_rng(seed)
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        problem = _problem(grid, _team_spec(grid, rng, objective, collision, partition), tmp)
+        assert problem.team is not None and problem.game.n_agent == problem.team.n_positions
+        sol = solve_problem(problem)
+        compiled = compile_problem(problem, structured=True)
+        enc = Encoding.of(problem)
+        codes = Codes(enc.agent, enc.target, enc.agent_code, enc.value_code)
+        for name, text in (("direct", compiled.slugsin),
+                           ("structured", translate_structured(compiled.structured))):
+            path = tmp / f"{name}.slugsin"
+            path.write_text(text)
+            res = solve_slugsin(path, backend="native")
+            assert np.array_equal(decode_winning(res.bdd, res.winning, codes),
+                                  cpre(problem.game, sol.winning)), name
+            assert res.realizable == sol.realizable
+        native = backends.winning_region(problem, "native")
+        assert np.array_equal(native.region.to_matrix(), sol.winning)
+        assert native.realizable == sol.realizable
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 10_000), st.integers(3, 5), st.integers(3, 5), st.integers(1, 3))
+def test_a_second_agent_never_loses_a_won_state(seed, h, w, k):
+    """If the first agent wins (l, v) alone, the team wins ((l, l2), v) for every l2 (with
+    collisions allowed the second agent only adds sight): W_single(l, v) implies
+    W_team((l, l2), v), beliefs matched by their regions."""
+    grid = random_grid(seed, h, w)
+    a1, a2 = _arena(grid, 1, 1.5), _arena(grid, 1, 2.5)
+    regions = np.arange(a1.n) % 2
+    tstart = np.arange(a1.n)
+    single = build_game(a1, k=k, agent_start=0, target_start=tstart, regions=regions)
+    team = build_team(["a1", "a2"], [a1, a2])
+    tgame = build_game(a1, k=k, agent_start=0, target_start=tstart, regions=regions, team=team)
+    Ws, Wt = solve(single).winning, solve(tgame).winning
+    for v in range(single.n_values):
+        tv = v if v < single.n else tgame.value_of_mask(int(single.beliefs[v - single.n]))
+        if tv < 0:
+            continue  # that belief never arises with the team's sight
+        won = np.flatnonzero(Ws[:, v])
+        rows = Wt[:, tv].reshape(a1.n, a1.n)  # positions (l, l2) in lexicographic order
+        assert rows[won].all(), v
+
+
+def test_the_ring_needs_k_7_alone_and_k_1_with_a_second_agent(tmp_path):
+    """tests/test_hand_games.py's ring: one agent needs k = 7; two agents on opposite corners
+    see every cell of the ring between them."""
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    spec = tmp_path / "ring.surv"
+    spec.write_text(f'map "{ring}"\nabstraction none\nvisibility los\n'
+                    "agent a1 speed 1 start (0, 0)\nagent a2 speed 1 start (4, 4)\n"
+                    "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    problem = build_problem(parse_spec(spec.read_text(), str(spec)), command="solve")
+    assert solve_problem(problem).realizable
+    assert problem.game.n_agent == 16 * 16
+
+
+def test_the_manifest_and_the_structured_file_declare_every_agent(tmp_path):
+    grid = random_grid(3, 3, 3, 0.0)
+    problem = _problem(grid, _team_spec(grid, np.random.default_rng(0), "always belief <= 1",
+                                        "allowed"), tmp_path)
+    enc = Encoding.of(problem)
+    assert [v.name for v in enc.agent] == ["ar1", "ac1", "ar2", "ac2"]
+    assert enc.agent_code.shape == (problem.team.n_positions, 4)
+    man = manifest(problem, enc)
+    assert [a["name"] for a in man["agent"]["team"]] == ["a1", "a2"]
+    text = compile_problem(problem, structured=True).structured
+    for name in ("ar1", "ac1", "ar2", "ac2"):
+        assert f"\n{name}:" in text
+
+
+@pytest.mark.parametrize("command", ["simulate", "check", "explain", "refine", "play", "main"])
+def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, capsys, command):
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    spec = tmp_path / "team.surv"
+    spec.write_text(f'map "{ring}"\nabstraction none\n'
+                    "agent a1 speed 1 start (0, 0)\nagent a2 speed 1 start (4, 4)\n"
+                    "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    args = [command, "--spec", str(spec)] if command == "main" else [command, str(spec)]
+    if command in ("check", "explain", "refine", "main"):
+        args += ["--out", str(tmp_path / "out")]
+    rc = main(args)
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert "Traceback" not in err
+    lines = [x for x in err.splitlines() if x.startswith(f"{spec}:")]
+    assert len(lines) == 1 and lines[0].startswith(
+        f"{spec}:4:1: `synth {command}` does not handle a team"), err
+    assert not (tmp_path / "out").exists()
