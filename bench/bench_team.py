@@ -10,10 +10,15 @@
 2. ``synth main --spec specs/case_study_team.surv --json`` (the spec with that camera): the
    verdict, ``sound`` and the claims' statuses, the wall time;
 3. ``synth simulate specs/case_study_team.surv --steps N --target evasive --json``: guard
-   violations, the fine-map claim (steps tracked, violations), the decision median.
+   violations, the fine-map claim (steps tracked, violations), the decision median;
+4. with ``--agents``: ``synth solve specs/case_study_two_agents.surv --backend native --json``
+   under ``/usr/bin/time -v`` (two agents on the case-study arena, the joint game): verdict,
+   states, the solver's seconds, the wall time and the peak memory.  ``--agents-only`` runs
+   this row alone.
 
 A benchmark, not a test: it prints a table and asserts nothing.  The goals (issue: teams):
-the team found in <= 5 minutes; 0 guard violations in >= 10,000 steps against the evasive target.
+the team found in <= 5 minutes; 0 guard violations in >= 10,000 steps against the evasive target;
+two agents' joint W by the native solver in <= 10 min and <= 8 GB.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SYNTH = [sys.executable, "-m", "synth"]
 CHICAGO = ROOT.parent / "shared" / "reference" / "maps" / "chicago4_45_2454_5673_128.png"
 TEAM = ROOT / "specs" / "case_study_team.surv"
+TWO_AGENTS = ROOT / "specs" / "case_study_two_agents.surv"
 
 
 def run(args: list[str]) -> tuple[dict, float, int]:
@@ -70,8 +76,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--budget", type=float, default=300.0)
     ap.add_argument("--steps", type=int, default=10_000)
+    ap.add_argument("--agents", action="store_true", help="also the two agents' joint game")
+    ap.add_argument("--agents-only", action="store_true", help="only the two agents' row")
     args = ap.parse_args()
     rows = []
+    if args.agents or args.agents_only:
+        rows.append(two_agents())
+    if args.agents_only:
+        return table(rows)
     with tempfile.TemporaryDirectory(prefix="bench-team-") as tmp:
         work = Path(tmp)
         ex, secs, rc = run(["explain", str(base_spec(work)), "--budget", str(args.budget),
@@ -99,6 +111,28 @@ def main() -> None:
                      f"{fine.get('violations')} violations), decision median "
                      f"{1000 * float(sim.get('decision_seconds_median') or 0):.0f} ms",
                      f"{secs:.1f}", rc, "0 violations in >= 10,000 steps"))
+    table(rows)
+
+
+def two_agents() -> tuple:
+    """``synth solve`` of the two agents' case study under ``/usr/bin/time -v``."""
+    t0 = time.perf_counter()
+    out = subprocess.run(["/usr/bin/time", "-v", *SYNTH, "solve", str(TWO_AGENTS), "--backend",
+                          "native", "--json"], capture_output=True, text=True, cwd=ROOT)
+    secs = time.perf_counter() - t0
+    line = out.stdout.strip().splitlines()[-1] if out.stdout.strip() else "{}"
+    res = json.loads(line)
+    peak = [ln.split(":")[-1].strip() for ln in out.stderr.splitlines()
+            if "Maximum resident set size" in ln]
+    gb = int(peak[0]) / 1e6 if peak else float("nan")
+    verdict = {False: "unrealizable", True: "realizable"}.get(res.get("realizable"), "?")
+    return ("synth solve (two agents, native)",
+            f"{verdict}; {res.get('winning_states', 0):,} of {res.get('states', 0):,} states "
+            f"win; solver {float(res.get('seconds') or 0):.1f} s; peak {gb:.1f} GB",
+            f"{secs:.1f}", out.returncode, "<= 10 min, <= 8 GB")
+
+
+def table(rows: list[tuple]) -> None:
     print("| command | result | wall s | exit | goal |")
     print("|---|---|---|---|---|")
     for r in rows:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from support import SPECS
 
-from synth.compile import load_problem, parse_spec
+from synth.compile import load_problem, load_spec, parse_spec
 from synth.compile.problem import build_problem
 from synth.solve.explicit import solve_problem
 
@@ -17,14 +17,17 @@ VERDICTS = {
     "city_patrol.surv": False,
     "rooms_quadrants.surv": False,
     "case_study_team.surv": True,
+    "tiny_ring_team.surv": True,
 }
 
 
 def test_every_shipped_spec_has_a_verdict() -> None:
     shipped = {p.name for p in SPECS.glob("*.surv")}
     # the case studies are solved in tests/expected/test_compile_native.py and
-    # docs/symbolic-scale.md (the concrete one takes minutes on the native solver)
-    assert shipped == set(VERDICTS) | {"case_study.surv", "case_study_concrete.surv"}
+    # docs/symbolic-scale.md (the concrete one takes minutes on the native solver); the two
+    # agents' case study (5.7 x 10^8 states) in bench/bench_team.py and docs/teams.md
+    assert shipped == set(VERDICTS) | {"case_study.surv", "case_study_concrete.surv",
+                                       "case_study_two_agents.surv"}
 
 
 def test_the_concrete_case_study_is_the_block_case_study_in_cells() -> None:
@@ -39,7 +42,7 @@ def test_the_concrete_case_study_is_the_block_case_study_in_cells() -> None:
 
 @pytest.mark.parametrize("name", sorted(VERDICTS))
 def test_verdict(name: str) -> None:
-    problem = load_problem(SPECS / name)
+    problem = build_problem(load_spec(SPECS / name), command="solve")
     assert solve_problem(problem).realizable is VERDICTS[name]
 
 
