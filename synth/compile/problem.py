@@ -577,14 +577,15 @@ def _duration(seconds: float) -> str:
 
 
 def build_problem(spec: Spec, log: Callable[[str], None] | None = None,
-                  command: str | None = None) -> Problem:
+                  command: str | None = None, team_ok: bool = False) -> Problem:
     """Load the map, build the arena and the belief game, resolve starts and goals; an arena
     not in the cache is first weighed by :func:`view_budget` (``log``: its announcement).
 
     A team (several agents) is built for the commands of :data:`TEAM_COMMANDS` only (``command``
     names the caller; the others get :func:`refuse_team`'s error): one arena per agent, its own
-    speed and range, and the team's joint positions (:mod:`synth.model.team`)."""
-    if spec.team and command not in TEAM_COMMANDS:
+    speed and range, and the team's joint positions (:mod:`synth.model.team`).  ``team_ok``:
+    an internal caller that solves a team's verdict itself (explain's "one more agent")."""
+    if spec.team and command not in TEAM_COMMANDS and not team_ok:
         refuse_team(spec, command or "this command")
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()

@@ -234,18 +234,26 @@ def explain(problem: Problem, out_dir: Path | None, log: Callable[[str], None] |
 
 def _team_picture(problem: Problem, search: Search, out_dir: Path) -> Path | None:
     """``team.png``: the map with the cameras of the first team flip added to the spec's (what
-    they watch light blue), when the search found one."""
+    they watch light blue), when the search found one; else the second agent of an agent flip
+    and its view from its start."""
     import dataclasses
 
     from synth.explain.pictures import render_team
-    from synth.model.visibility import Camera, Sensors, watched_cells
+    from synth.model.visibility import Camera, Sensors, visible_from, watched_cells
 
     flip = next((f for f in search.flips if f.parameter in ("camera", "cameras")), None)
+    flip = flip or next((f for f in search.flips if f.parameter == "agent"), None)
     if flip is None:
         return None
     cells = [tuple(int(x) for x in c.strip("() ").split(","))
              for c in str(flip.value).split(" + ")]
     vis = problem.visibility
+    if flip.parameter == "agent":
+        own = dataclasses.replace(vis, sensors=None)
+        seen = visible_from(problem.grid.free, cells[0], own)  # type: ignore[arg-type]
+        return render_team(problem, MapCells(problem), seen, [],
+                           f"{flip.change()} makes the spec realizable", out_dir / "team.png",
+                           agents=cells)  # type: ignore[arg-type]
     old = vis.sensors or Sensors()
     added = tuple(Camera(c, vis.radius) for c in cells)  # type: ignore[arg-type]
     team = dataclasses.replace(vis, sensors=Sensors(old.cameras + added, old.alarms))

@@ -208,9 +208,11 @@ def render_counterplay_gif(problem: Problem, cells: MapCells, play: CounterPlay,
 
 
 def render_team(problem: Problem, cells: MapCells, watched: np.ndarray,
-                cameras: list[tuple[int, int]], title: str, path: Path) -> Path:
-    """``team.png``: the map with the cells the static sensors watch (``watched``, a grid of
-    the map) light blue and the cameras (map cells) as triangles, under ``title``."""
+                cameras: list[tuple[int, int]], title: str, path: Path,
+                agents: list[tuple[int, int]] | None = None) -> Path:
+    """``team.png``: the map with the cells the team's additions watch (``watched``, a grid of
+    the map) light blue, the cameras (map cells) as triangles and the start cells of
+    ``agents`` (one more agent) as discs, under ``title``."""
     canvas = _Canvas(cells, legend=True)
     img = np.empty(cells.shape + (3,), dtype=np.uint8)
     img[:] = OBSTACLE
@@ -222,7 +224,13 @@ def render_team(problem: Problem, cells: MapCells, watched: np.ndarray,
         h = max(6.0, min(14.0, 0.45 * canvas.s))
         draw.polygon([(x, y - h), (x - h, y + h), (x + h, y + h)], fill=CAMERA,
                      outline=(0, 0, 0))
+    for cell in agents or []:
+        x, y = canvas.xy(cell)
+        h = max(6.0, min(14.0, 0.45 * canvas.s))
+        draw.ellipse([x - h, y - h, x + h, y + h], fill=AGENT, outline=(0, 0, 0))
     canvas.title(draw, title)
-    canvas.legend(draw, [("camera", CAMERA), ("watched", WATCHED)])
+    keys = [("camera", CAMERA)] if cameras else []
+    keys += [("agent's start", AGENT)] if agents else []
+    canvas.legend(draw, keys + [("watched", WATCHED)])
     atomic_write_bytes(path, _png(out))
     return path

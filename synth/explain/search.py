@@ -39,6 +39,10 @@ before), killed when the budget runs out:
   most is not known in advance, so the first that flips is reported, ``least: false``); when
   every single camera was solved and none flips, ``cameras``: two more, the pairs of the best
   :data:`CAMERA_PAIRS_FROM` candidates;
+* ``agent``: one more agent like the spec's (its speed and range), starting on one of the
+  :data:`AGENT_CANDIDATES` cells the camera search ranks first (not the agent's start): the
+  team's joint game (docs/teams.md), solved by the native solver where it is built (the
+  explicit one, up to its limit, otherwise); the first that flips is reported, ``least: false``;
 * ``partition``: the grid partitions 2 x 2 .. 8 x 8 with more regions than the spec's (the arena
   is reused; only the belief game is rebuilt);
 
@@ -58,17 +62,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from synth.compile.problem import Problem, assemble_problem, build_problem, spec_block
-from synth.compile.spec import CameraStmt, Cell, Pos, Value
+from synth.compile.spec import AgentSpec, CameraStmt, Cell, CellSet, Pos, Value
 from synth.errors import SynthError
 from synth.model.game import MAX_REGIONS
 from synth.solve.backends import EXPLICIT_PREFERRED
 from synth.solve.explicit import Solution, solve_gr1, solve_safety
+from synth.solve.slugs_backend import NATIVE_BINARY
 
 Log = Callable[[str], None]
 MIN_START = 0.25  # seconds of budget below which no further candidate is started
 CAMERA_CANDIDATES = 8  # cells tried for one more camera
 CAMERA_VIEWS = 4000  # fields of view measured (a stride over the free cells) to rank them
 CAMERA_PAIRS_FROM = 4  # two more cameras: the pairs of the best candidates
+AGENT_CANDIDATES = 4  # start cells tried for one more agent (each a joint game)
 
 
 @dataclass
@@ -105,6 +111,8 @@ class Flip:
         """The change in words: ``k 1 -> 3``, ``one more camera at (17, 81)``."""
         if self.parameter == "camera":
             return f"one more camera at {self.value}"
+        if self.parameter == "agent":
+            return f"one more agent starting at {self.value}"
         if self.parameter == "cameras":
             return f"two more cameras at {self.value}"
         return f"{self.parameter} {self.spec_value} -> {self.value}"
@@ -261,7 +269,14 @@ def _evaluate(conn, problem: Problem, changes: dict, reuse_arena: bool) -> None:
         if reuse_arena:
             p = assemble_problem(spec, problem.grid, problem.arena, problem.visibility)
         else:
-            p = build_problem(spec)
+            p = build_problem(spec, team_ok=True)
+        if p.team is not None and NATIVE_BINARY.exists():  # a team: the symbolic solver
+            from synth.solve.backends import winning_region
+
+            res = winning_region(p, "native", dense=False)
+            conn.send({"realizable": res.realizable, "locations": p.n,
+                       "states": p.game.n_states, "note": "native solver"})
+            return
         if p.game.n_states > EXPLICIT_PREFERRED:
             conn.send({"realizable": None, "locations": p.n, "states": p.game.n_states,
                        "note": f"{p.game.n_states:,} states, over the explicit solver's "
@@ -503,6 +518,9 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
                       [(" + ".join(f"({r}, {c})" for r, c in pq), more(pq), False)
                        for pq in pairs], deadline, search, log)
 
+    # one more agent
+    _one_more_agent(problem, deadline, search, log)
+
     # belief partition
     m = _regions_count(problem)
     cands = []
@@ -516,6 +534,35 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
         search.not_tried.append(f"partition: {m} regions already")
     search.seconds = time.perf_counter() - t0
     return search
+
+
+def _one_more_agent(problem: Problem, deadline: float, search: Search, log: Log) -> None:
+    """A second agent like the first (its speed and range), starting on one of the cells with
+    the largest views (:func:`agent_candidates`); the team's joint game is solved by the native
+    solver (docs/teams.md).  Only one more agent makes the team: it never loses a state the
+    first agent wins alone (collisions allowed; tested), so a flip is the smallest team."""
+    spec = problem.spec
+    if deadline - time.perf_counter() <= MIN_START:
+        search.not_tried.append("agent: one more agent (budget spent)")
+        return
+    where = Pos(1, 1)  # candidates are free map cells: no message will point at it
+    radius = spec.agents[0].radius if spec.agents else None
+    first = AgentSpec("a1", spec.agent_speed, spec.agent_start, radius, where)
+
+    def another(r: int, c: int) -> dict:
+        start = CellSet((Cell(r, c, where),), where, f"({r}, {c})")
+        return {"agents": [first, AgentSpec("a2", spec.agent_speed, start, radius, where)]}
+
+    cells = agent_candidates(problem)
+    _in_order(problem, "agent", "1 agent", [(f"({r}, {c})", another(r, c), False)
+                                            for r, c in cells], deadline, search, log)
+
+
+def agent_candidates(problem: Problem, count: int = AGENT_CANDIDATES) -> list[tuple[int, int]]:
+    """Where a second agent is tried to start: the cells :func:`camera_candidates` ranks first
+    (the largest views, spread over the map), but not the first agent's start cell."""
+    start = problem.agent_start_cell
+    return [c for c in camera_candidates(problem, count + 1) if c != start][:count]
 
 
 def camera_candidates(problem: Problem, count: int = CAMERA_CANDIDATES,

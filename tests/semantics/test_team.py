@@ -226,3 +226,40 @@ def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, ca
     assert len(lines) == 1 and lines[0].startswith(
         f"{spec}:4:1: `synth {command}` does not handle a team"), err
     assert not (tmp_path / "out").exists()
+
+
+def test_explain_proposes_one_more_agent_and_the_team_is_realizable(tmp_path, capsys):
+    """On the ring (one agent needs k = 7) explain's search proposes a second agent; the team
+    spec it names, built and solved here with the explicit solver, is realizable, and every
+    agent candidate it solved unrealizable is unrealizable here too."""
+    import json
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring.surv"
+    rc = main(["explain", str(ring), "--budget", "60", "--out", str(tmp_path / "ex"),
+               "--json"])
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rc == 0
+    flips = [f for f in out["flips"] if f["parameter"] == "agent"]
+    assert flips and flips[0]["value"] == [t for t in out["tried"]
+                                           if t["parameter"] == "agent"][-1]["value"]
+    base = ring.read_text().replace('"maps/', f'"{ring.parent}/maps/')
+    base = base.replace("agent speed 1 start (0, 0)", "agent a1 speed 1 start (0, 0)")
+    for t in (t for t in out["tried"] if t["parameter"] == "agent"):
+        text = base.replace("target speed", f"agent a2 speed 1 start {t['value']}\n"
+                                            "target speed", 1)
+        spec = tmp_path / "team.surv"
+        spec.write_text(text)
+        p = build_problem(parse_spec(text, str(spec)), command="solve")
+        assert p.team is not None
+        assert solve_problem(p).realizable is t["realizable"], t
+
+
+def test_the_team_picture_of_an_agent_flip_marks_the_agent_and_its_view(tmp_path):
+    from synth.explain.explanation import _team_picture
+    from synth.explain.search import Flip, Search
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring.surv"
+    problem = build_problem(parse_spec(ring.read_text(), str(ring)))
+    search = Search(1.0, flips=[Flip("agent", "1 agent", "(4, 4)", False)])
+    path = _team_picture(problem, search, tmp_path)
+    assert path is not None and path.exists() and path.stat().st_size > 1000
