@@ -25,6 +25,11 @@ The readings fixed here (docs/sweeps.md, "What each key overrides"):
 * ``cameras``: one camera set per value, a list of ``[row, col]`` map cells (``[]`` or
   ``"none"``: no camera), replacing the spec's ``camera`` statements (docs/spec-language.md,
   "Cameras and alarms"; each camera sees as far as the agent);
+* ``agents``: the team (docs/teams.md): a number N >= 1 (the spec's agent and N - 1 more like
+  it, placed by :func:`spread_starts`: each on the free map cell farthest from the agents before
+  it), or a list of ``[row, col]`` start cells of the agents after the spec's (``[]``: the
+  spec's agent alone); a team point runs the ``solve`` task only (the other tasks do not handle
+  teams yet);
 * ``steps``, ``seed``, ``target``, ``gain`` are the spec's ``planner`` items; ``planner``
   (``receding`` | ``paper``), ``baseline`` (``none`` | ``still``) and ``backend`` are settings of
   the point's tasks, not of the spec.
@@ -142,6 +147,17 @@ def is_cell(v: object) -> bool:
             and all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in v))
 
 
+def _agents(v: object) -> object:
+    if isinstance(v, int) and not isinstance(v, bool):
+        if not 1 <= v <= 4:
+            raise ParameterError(f"expected a number of agents from 1 to 4, got {v!r}")
+        return int(v)
+    if not isinstance(v, list) or not all(is_cell(c) for c in v) or len(v) > 3:
+        raise ParameterError("expected a number of agents (1 to 4) or a list of up to 3 "
+                             f"[row, col] start cells of the agents after the spec's, got {v!r}")
+    return [list(c) for c in v]
+
+
 def _cameras(v: object) -> object:
     if v == "none":
         return []
@@ -168,6 +184,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
     Parameter("range", "the visibility range", _range, "spec"),
     Parameter("collision", "allowed or forbidden", _choice("allowed", "forbidden"), "spec"),
     Parameter("cameras", "a camera set: [[row, col], ...]", _cameras, "spec"),
+    Parameter("agents", "the number of agents, or the start cells of the others", _agents,
+              "spec"),
     Parameter("patrol_window", "the patrol window K", _int_at_least(1, 10_000), "spec"),
     Parameter("steps", "simulation steps", _int_at_least(1, 1_000_000), "planner"),
     Parameter("seed", "the simulation's seed", _int_at_least(0, 2**63 - 1), "planner"),
@@ -206,8 +224,10 @@ def _start_set(value: object, free: np.ndarray | None, label: str) -> CellSet:
 
 
 def needs_map(params: Mapping[str, object]) -> bool:
-    """Whether applying ``params`` needs the map's free cells (a start word)."""
-    return any(params.get(k) in START_WORDS for k in ("agent_start", "target_start"))
+    """Whether applying ``params`` needs the map's free cells (a start word, a number of
+    agents to place)."""
+    return (any(params.get(k) in START_WORDS for k in ("agent_start", "target_start"))
+            or isinstance(params.get("agents"), int))
 
 
 def _requirements(spec: Spec, params: Mapping[str, object]) -> dict[str, Value | None]:
@@ -279,6 +299,8 @@ def apply(spec: Spec, params: Mapping[str, object], map_path: str | None = None,
     if "cameras" in params:
         changes["cameras"] = [CameraStmt(Cell(int(r), int(c), None), None, None)  # type: ignore
                               for r, c in params["cameras"]]  # type: ignore[union-attr]
+    if "agents" in params:
+        changes["agents"] = _team(spec, changes, params["agents"], free)
     if "patrol_window" in params:
         changes["patrol_window"] = Value(int(params["patrol_window"]), None)  # type: ignore
     planner = dict(spec.planner)
@@ -302,3 +324,41 @@ def check_against(spec: Spec, params: Mapping[str, object]) -> None:
 
 __all__ = ["PARAMETERS", "REFINED_AVAILABLE", "Parameter", "ParameterError",
            "apply", "check_against", "is_cell", "needs_map", "normalize", "refines"]
+
+
+def _team(spec: Spec, changes: dict, agents: object, free: np.ndarray | None) -> list:
+    """The spec's agent (after the point's speed and start) and the others of ``agents``."""
+    from synth.compile.spec import AgentSpec
+
+    speed = changes.get("agent_speed", spec.agent_speed)
+    start = changes.get("agent_start", spec.agent_start)
+    radius = spec.agents[0].radius if spec.agents else None
+    first = start.single_cell()  # type: ignore[union-attr]
+    if isinstance(agents, int):
+        assert free is not None
+        cells = spread_starts(free, (first.row, first.col), agents - 1)  # type: ignore
+    else:
+        cells = [tuple(c) for c in agents]  # type: ignore[union-attr]
+    if not cells:
+        return [AgentSpec(None, speed, start, radius, spec.agents[0].pos  # type: ignore
+                          if spec.agents else None)]  # type: ignore[arg-type]
+    out = [AgentSpec("a1", speed, start, radius, None)]  # type: ignore[arg-type]
+    for i, (r, c) in enumerate(cells):
+        cs = CellSet((Cell(int(r), int(c), None),), None, f"({r}, {c})")  # type: ignore
+        out.append(AgentSpec(f"a{i + 2}", speed, cs, radius, None))  # type: ignore[arg-type]
+    return out
+
+
+def spread_starts(free: np.ndarray, first: tuple[int, int], more: int) -> list[tuple[int, int]]:
+    """``more`` start cells after ``first``: each the free map cell farthest (Euclidean, the
+    first such cell in row-major order on ties) from the cells chosen before."""
+    cells = np.argwhere(free)
+    dist = np.full(len(cells), np.inf)
+    out: list[tuple[int, int]] = []
+    last = np.array(first)
+    for _ in range(more):
+        dist = np.minimum(dist, np.hypot(*(cells - last).T))
+        i = int(np.argmax(dist))
+        last = cells[i]
+        out.append((int(last[0]), int(last[1])))
+    return out

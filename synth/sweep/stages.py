@@ -57,7 +57,12 @@ def build(task: PointTask) -> tuple[object, dict]:
         spec = apply(spec, params, task.map, free)
     except ParameterError as exc:
         raise SynthError(str(exc), file=task.spec) from None
-    problem = build_problem(spec, command="sweep")
+    if spec.team and set(task.tasks) - {"solve"}:
+        others = ", ".join(sorted(set(task.tasks) - {"solve"}))
+        raise SynthError(f"the point is a team of {len(spec.agents)} agents: the sweep's "
+                         f"tasks {others} do not handle teams yet (tasks = [\"solve\"] does; "
+                         "docs/teams.md)", file=task.spec)
+    problem = build_problem(spec, command="sweep", team_ok=True)
     if not refines(params):
         return problem, {}
     from synth.refine.cegar import refine  # block = "refined": synth refine's loop, in memory
@@ -85,6 +90,7 @@ def problem_figures(problem) -> dict:
         "agent_speed_used": va, "target_speed_used": vt,
         "visibility_model": vis.model, "visibility_range": vis.radius,
         "collision": game.collision, "agent_goals": len(problem.goals),
+        "team_size": 1 if problem.team is None else problem.team.m,
         "locations": game.n, "values": game.n_values, "beliefs": game.n_values - game.n,
         "states": game.n_states,
         "build_seconds": sum(problem.seconds.values()),

@@ -284,9 +284,9 @@ def _as_list(key: str, values: object) -> list:
     if key in ("agent_start", "target_start") and isinstance(values, list) \
             and len(values) == 2 and all(isinstance(x, int) for x in values):
         return [values]
-    if key == "cameras" and isinstance(values, list) and values and all(
+    if key in ("cameras", "agents") and isinstance(values, list) and values and all(
             is_cell(c) for c in values):
-        return [values]  # one camera set, not a list of sets
+        return [values]  # one camera set (or the agents' starts), not a list of sets
     return values if isinstance(values, list) else [values]
 
 

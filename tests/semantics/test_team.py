@@ -263,3 +263,37 @@ def test_the_team_picture_of_an_agent_flip_marks_the_agent_and_its_view(tmp_path
     search = Search(1.0, flips=[Flip("agent", "1 agent", "(4, 4)", False)])
     path = _team_picture(problem, search, tmp_path)
     assert path is not None and path.exists() and path.stat().st_size > 1000
+
+
+def test_a_sweep_over_the_number_of_agents(tmp_path):
+    """``agents`` as a grid key: 1 (the spec's agent), 2 (one more on the farthest free cell)
+    and an explicit start cell; each point's verdict equals the explicit solver's on the same
+    team spec, and a team point with a task other than solve is a failed point that says so."""
+    import csv
+    import json
+
+    from synth.sweep.params import spread_starts
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring.surv"
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'specs = ["{ring}"]\ntasks = ["solve"]\n[grid]\n'
+                     "agents = [1, 2, [[0, 4]]]\nk = [1]\n")
+    assert main(["sweep", str(sweep), "--out", str(tmp_path / "out")]) == 0
+    rows = {r["agents"]: r for r in csv.DictReader(open(tmp_path / "out" / "table.csv"))}
+    grid = build_problem(parse_spec(ring.read_text(), str(ring))).grid
+    assert spread_starts(grid.free, (0, 0), 1) == [(4, 4)]
+    base = ring.read_text().replace('"maps/', f'"{ring.parent}/maps/').replace(
+        "always belief <= 6", "always belief <= 1")
+    for key, second in (("1", None), ("2", (4, 4)), ("[[0, 4]]", (0, 4))):
+        text = base if second is None else base.replace(
+            "agent speed 1 start (0, 0)",
+            f"agent a1 speed 1 start (0, 0)\nagent a2 speed 1 start {second}")
+        p = build_problem(parse_spec(text, str(tmp_path / "t.surv")), command="solve")
+        assert rows[key]["realizable"] == str(solve_problem(p).realizable), key
+        assert rows[key]["team_size"] == ("1" if second is None else "2")
+        assert int(rows[key]["states"]) == p.game.n_states
+    sweep.write_text(f'specs = ["{ring}"]\ntasks = ["solve", "reach"]\n[grid]\nagents = [2]\n')
+    main(["sweep", str(sweep), "--out", str(tmp_path / "out2")])
+    rec = [json.loads(x) for x in open(tmp_path / "out2" / "results.jsonl")]
+    assert rec and all(r["status"] != "done" for r in rec)
+    assert "do not handle teams" in json.dumps(rec)
