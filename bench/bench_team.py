@@ -13,8 +13,10 @@
    violations, the fine-map claim (steps tracked, violations), the decision median;
 4. with ``--agents``: ``synth solve specs/case_study_two_agents.surv --backend native --json``
    under ``/usr/bin/time -v`` (two agents on the case-study arena, the joint game): verdict,
-   states, the solver's seconds, the wall time and the peak memory.  ``--agents-only`` runs
-   this row alone.
+   states, the solver's seconds, the wall time and the peak memory; and ``synth solve
+   specs/case_study_decentralized.surv --decentralized`` (four agents, one local game each):
+   the claim, the local verdicts, the premises, the wall time.  ``--agents-only`` runs these
+   rows alone.
 
 A benchmark, not a test: it prints a table and asserts nothing.  The goals (issue: teams):
 the team found in <= 5 minutes; 0 guard violations in >= 10,000 steps against the evasive target;
@@ -82,6 +84,7 @@ def main() -> None:
     rows = []
     if args.agents or args.agents_only:
         rows.append(two_agents())
+        rows.append(decentralized())
     if args.agents_only:
         return table(rows)
     with tempfile.TemporaryDirectory(prefix="bench-team-") as tmp:
@@ -130,6 +133,21 @@ def two_agents() -> tuple:
             f"{verdict}; {res.get('winning_states', 0):,} of {res.get('states', 0):,} states "
             f"win; solver {float(res.get('seconds') or 0):.1f} s; peak {gb:.1f} GB",
             f"{secs:.1f}", out.returncode, "<= 10 min, <= 8 GB")
+
+
+def decentralized() -> tuple:
+    """``synth solve --decentralized`` of the four agents' case study (one per quadrant)."""
+    t0 = time.perf_counter()
+    out = subprocess.run([*SYNTH, "solve", str(ROOT / "specs" / "case_study_decentralized.surv"),
+                          "--decentralized", "--json"], capture_output=True, text=True, cwd=ROOT)
+    secs = time.perf_counter() - t0
+    res = json.loads(out.stdout.strip().splitlines()[-1]) if out.stdout.strip() else {}
+    won = sum(g["realizable"] for g in res.get("local_games", []))
+    held = sum(p["holds"] for p in res.get("premises", []))
+    return ("synth solve --decentralized (four agents)",
+            f"claim {res.get('claim')}; {won} of {len(res.get('local_games', []))} local games "
+            f"won; {held} of {len(res.get('premises', []))} premises hold",
+            f"{secs:.1f}", out.returncode, "<= 0.1 x the two agents' wall time")
 
 
 def table(rows: list[tuple]) -> None:

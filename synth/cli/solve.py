@@ -33,6 +33,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--out", metavar="DIR", type=folder_path,
                    help="also write the compiled files and NAME.solve.json to DIR")
     p.add_argument("--json", action="store_true", help="print the result as one JSON line")
+    p.add_argument("--decentralized", action="store_true",
+                   help="a team with regions of responsibility (`agent NAME ... in SET`): one "
+                        "local game per agent, the premises and the global claim "
+                        "(docs/teams.md, \"Decentralized synthesis\")")
 
 
 def solve_summary(problem, backend: str, slugs_path: str | None = None,
@@ -72,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
     from synth.model.grid import atomic_write_bytes
     from synth.solve.backends import default_backend
 
+    if args.decentralized:
+        return _decentralized(args, spec, t0)
     backend = args.backend or ("native" if args.slugs else default_backend())
     check_solver_binary(backend, args.slugs)
     with output_folder(args.out, "-o") if args.out else nullcontext() as out:
@@ -96,4 +102,50 @@ def run(args: argparse.Namespace) -> int:
         print(f"{args.spec}: {verdict} ({backend}); {result['winning_states']} of "
               f"{result['states']} states winning; solved in {result['seconds']:.2f} s "
               f"(total {result['total_seconds']:.2f} s)")
+    return EXIT_OK
+
+
+def _decentralized(args: argparse.Namespace, spec, t0: float) -> int:
+    """``--decentralized``: the local games (:mod:`synth.solve.decentralized`)."""
+    from contextlib import nullcontext
+
+    from synth.compile.problem import build_problem
+    from synth.model.grid import atomic_write_bytes
+    from synth.solve.decentralized import solve_decentralized
+
+    if not spec.team or all(a.region is None for a in spec.agents):
+        pos = spec.agents[0].pos if spec.agents else spec.agent_speed.pos
+        raise spec.error("--decentralized needs a team whose every agent has a region of "
+                         "responsibility: `agent NAME ... in SET` (docs/teams.md)", pos)
+    if spec.objective != "G" or spec.goals:
+        pos = (spec.liveness_k or spec.goals[0]).pos  # type: ignore[union-attr]
+        raise spec.error("--decentralized composes safety only (`always belief <= k`): a "
+                         "liveness requirement or an agent goal does not split over regions",
+                         pos)
+    with output_folder(args.out, "-o") if args.out else nullcontext() as out:
+        problem = build_problem(spec, command="solve", joint=False)
+        result = solve_decentralized(problem)
+        result["total_seconds"] = time.perf_counter() - t0
+        if out is not None:
+            p = out.path / f"{problem.name}.decentralized.json"
+            atomic_write_bytes(p, (json.dumps(result, indent=1) + "\n").encode())
+    if args.json:
+        emit_json(result)
+        return EXIT_OK
+    print(f"{args.spec}: decentralized, {len(result['local_games'])} local games; the global "
+          f"claim {result['claim']}: {result['claim_text']}")
+    for g in result["local_games"]:
+        verdict = "realizable" if g["realizable"] else "unrealizable"
+        print(f"  agent {g['agent']}: {g['locations']} locations, {g['states']:,} states, "
+              f"{verdict} ({g['seconds']:.2f} s)")
+    for p in result["premises"]:
+        print(f"  {p['name']} ({p['agent']}): {'holds' if p['holds'] else 'fails'}"
+              + (f": {p['detail']}" if p["detail"] else ""))
+    j = result["joint"]
+    if j.get("status") == "solved":
+        print(f"  the joint game with exact beliefs ({j['states']:,} states): "
+              f"{'realizable' if j['realizable'] else 'unrealizable'} ({j['seconds']:.2f} s)")
+    else:
+        print(f"  the joint game with exact beliefs: {j['status']} ({j.get('why', '')})")
+    print(f"  total {result['total_seconds']:.2f} s")
     return EXIT_OK

@@ -83,6 +83,12 @@ class Problem:
     target_start_mask: np.ndarray  # over the map's cells (free cells of the start set)
     seconds: dict[str, float] = field(default_factory=dict)
     team: Team | None = None  # several agents: the joint game's positions (docs/teams.md)
+    # the agents' regions of responsibility (``in SET``) as location masks, when given
+    responsibility: tuple[np.ndarray, ...] | None = None
+    # each agent's start location; the game is the team's joint game unless ``joint`` is False
+    # (a decentralized solve: ``game`` is then the first agent's alone, docs/teams.md)
+    team_starts: tuple[int, ...] | None = None
+    joint: bool = True
 
     @property
     def name(self) -> str:
@@ -577,14 +583,16 @@ def _duration(seconds: float) -> str:
 
 
 def build_problem(spec: Spec, log: Callable[[str], None] | None = None,
-                  command: str | None = None, team_ok: bool = False) -> Problem:
+                  command: str | None = None, team_ok: bool = False,
+                  joint: bool = True) -> Problem:
     """Load the map, build the arena and the belief game, resolve starts and goals; an arena
     not in the cache is first weighed by :func:`view_budget` (``log``: its announcement).
 
     A team (several agents) is built for the commands of :data:`TEAM_COMMANDS` only (``command``
     names the caller; the others get :func:`refuse_team`'s error): one arena per agent, its own
     speed and range, and the team's joint positions (:mod:`synth.model.team`).  ``team_ok``:
-    an internal caller that solves a team's verdict itself (explain's "one more agent")."""
+    an internal caller that solves a team's verdict itself (explain's "one more agent").
+    ``joint=False`` (``synth solve --decentralized``): the team's joint game is not built."""
     if spec.team and command not in TEAM_COMMANDS and not team_ok:
         refuse_team(spec, command or "this command")
     seconds: dict[str, float] = {}
@@ -616,7 +624,7 @@ def build_problem(spec: Spec, log: Callable[[str], None] | None = None,
 
         collision = str(spec.collision.value) if spec.collision else "allowed"
         team = build_team([a.name for a in spec.agents], arenas, collision)
-    return assemble_problem(spec, grid, arenas[0], models[0], seconds, team=team)
+    return assemble_problem(spec, grid, arenas[0], models[0], seconds, team=team, joint=joint)
 
 
 def _arena(spec: Spec, grid: GridMap, va: int, vt: int, visibility: VisibilityModel,
@@ -654,7 +662,8 @@ def _arena(spec: Spec, grid: GridMap, va: int, vt: int, visibility: VisibilityMo
 def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: VisibilityModel,
                      seconds: dict[str, float] | None = None,
                      regions: np.ndarray | None = None, side: str = "must",
-                     units: np.ndarray | None = None, team: Team | None = None) -> Problem:
+                     units: np.ndarray | None = None, team: Team | None = None,
+                     joint: bool = True) -> Problem:
     """The problem of ``spec`` on a given ``arena`` of ``grid`` (starts, goals, the belief
     game); ``regions`` (a region per location) replaces the spec's belief partition, ``units``
     (a unit per location) the spec's ``belief unit``.
@@ -685,8 +694,11 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
         raise spec.error("the target's start set has no free cell", spec.target_start.pos)
     target_locs = np.flatnonzero(res.meeting(target_cells))
     collision = str(spec.collision.value) if spec.collision else "allowed"
+    responsibility = starts = None
     if team is not None:
-        agent_start = _team_start(spec, res, team, collision)
+        starts = _team_starts(spec, res, collision)
+        agent_start = team.index(starts) if joint else starts[0]
+        responsibility = _responsibility(spec, res, arena.n)
     goals = []
     for g in spec.goals:
         cells = res.cell_mask(g.cells)
@@ -709,7 +721,8 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
     t0 = time.perf_counter()
     game = build_game(arena, k=spec.k, agent_start=agent_start,
                       target_start=target_locs if len(target_locs) > 1 else int(target_locs[0]),
-                      regions=regions, collision=collision, units=units, team=team)
+                      regions=regions, collision=collision, units=units,
+                      team=team if joint else None)
     seconds["game"] = time.perf_counter() - t0
     sc = start_cell
     if sc.block:
@@ -723,12 +736,57 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
         patrol_window=spec.patrol_k, planner=spec.planner_defaults,
         agent_start_cell=(int(sc_cell[0]), int(sc_cell[1])),
         target_start_mask=target_cells.reshape(grid.shape), seconds=seconds, team=team,
+        responsibility=responsibility, team_starts=starts, joint=joint,
     )
 
 
-def _team_start(spec: Spec, res: _Resolver, team: Team, collision: str) -> int:
-    """The joint position of the agents' start cells; under ``collision forbidden`` two agents
-    on one location is an error at the later agent's start."""
+def _responsibility(spec: Spec, res: _Resolver, n: int) -> tuple[np.ndarray, ...] | None:
+    """The agents' regions of responsibility as location masks (the locations meeting each
+    ``in SET``): none given, or one per agent that partition the locations, each holding its
+    agent's start (docs/teams.md, "Decentralized synthesis")."""
+    given = [a for a in spec.agents if a.region is not None]
+    if not given:
+        return None
+    if len(given) < len(spec.agents):
+        missing = next(a for a in spec.agents if a.region is None)
+        raise spec.error(f"agent {missing.name} has no region of responsibility (`in SET`), "
+                         f"but agent {given[0].name} has one: give every agent one, or none",
+                         missing.pos)
+    owner = -np.ones(n, dtype=np.int64)
+    masks = []
+    for i, a in enumerate(spec.agents):
+        mask = res.meeting(res.cell_mask(a.region))  # type: ignore[arg-type]
+        clash = np.flatnonzero(mask & (owner >= 0))
+        if len(clash):
+            other = spec.agents[int(owner[clash[0]])].name
+            raise spec.error(f"the region of agent {a.name} meets agent {other}'s at "
+                             f"{_location_text(res, int(clash[0]))}: regions of "
+                             "responsibility must not share a location",
+                             a.region.pos)  # type: ignore[union-attr]
+        owner[mask] = i
+        start = res.start_location(a.start.single_cell())  # type: ignore[arg-type]
+        if not mask[start]:
+            raise spec.error(f"agent {a.name} starts outside its region of responsibility",
+                             a.start.pos)
+        mask.setflags(write=False)
+        masks.append(mask)
+    if (owner < 0).any():
+        loc = int(np.flatnonzero(owner < 0)[0])
+        raise spec.error(f"no agent is responsible for {_location_text(res, loc)}: the regions "
+                         "of responsibility must cover the map's free cells",
+                         spec.agents[0].region.pos)  # type: ignore[union-attr]
+    return tuple(masks)
+
+
+def _location_text(res: _Resolver, loc: int) -> str:
+    cells = res.cells_of_location(loc)
+    r, c = divmod(int(cells[0]), res.grid.width)
+    return f"({r}, {c})" if len(cells) == 1 else f"the block of ({r}, {c})"
+
+
+def _team_starts(spec: Spec, res: _Resolver, collision: str) -> tuple[int, ...]:
+    """The locations of the agents' start cells; under ``collision forbidden`` two agents on
+    one location is an error at the later agent's start."""
     locs = []
     for a in spec.agents:
         cell = a.start.single_cell()
@@ -740,7 +798,7 @@ def _team_start(spec: Spec, res: _Resolver, team: Team, collision: str) -> int:
             raise spec.error(f"agent {a.name} starts on the {where} of agent {other} and "
                              "collisions are forbidden (`collision forbidden`)", a.start.pos)
         locs.append(loc)
-    return team.index(locs)
+    return tuple(locs)
 
 
 def load_problem(path: str | Path) -> Problem:

@@ -164,6 +164,7 @@ class AgentSpec:
     start: CellSet
     radius: Value | None
     pos: Pos
+    region: CellSet | None = None  # ``in SET``: its region of responsibility (docs/teams.md)
 
 
 @dataclass(frozen=True)
@@ -625,7 +626,14 @@ class _Collector:
         label = "agent" if name is None else f"agent {name}"
         key = "agent" if name is None else f"agent {name}"
         rng = [item for item in ch if item.data == "agent_range"]
-        self._player(label, [item for item in ch if item.data != "agent_range"], key)
+        for item in (item for item in ch if item.data == "agent_region"):
+            if name is None:
+                raise self.src.error("a region of responsibility belongs to a named agent of "
+                                     "a team: `agent a1 ... in SET`", _pos(item))
+            self.check_refs(item.children[0])
+            self.once(f"{key}_region", f"{label} region", item.children[0], _pos(item))
+        self._player(label, [item for item in ch
+                             if item.data not in ("agent_range", "agent_region")], key)
         for item in rng:
             tok = item.children[0]
             radius = float(tok)
@@ -634,7 +642,7 @@ class _Collector:
                 raise self.src.error(f"{label} range must be between 0 and {hi:,}, got "
                                      f"{_short(tok)}", _pos(tok))
             self.once(f"{key}_range", f"{label} range", Value(radius, _pos(tok)), _pos(item))
-        for part in ("speed", "start", "range"):
+        for part in ("speed", "start", "range", "region"):
             if f"{key}_{part}" in self.fields:
                 entry[part] = self.fields[f"{key}_{part}"]
 
@@ -856,5 +864,6 @@ def _agents(src: SourceText, col: _Collector) -> list[AgentSpec]:
                     raise src.error(f"agent {name} has no {part}: `agent {name} {example}`",
                                     entry["pos"])  # type: ignore[arg-type]
         out.append(AgentSpec(name, entry["speed"], entry["start"],  # type: ignore[arg-type]
-                             entry.get("range"), entry["pos"]))  # type: ignore[arg-type]
+                             entry.get("range"), entry["pos"],  # type: ignore[arg-type]
+                             entry.get("region")))  # type: ignore[arg-type]
     return out

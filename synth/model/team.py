@@ -52,8 +52,15 @@ class Team:
 
     names: tuple[str, ...]
     arenas: tuple[Arena, ...] = field(repr=False)
-    positions: np.ndarray = field(repr=False)
     collision: str = "allowed"
+
+    @cached_property
+    def positions(self) -> np.ndarray:
+        """P (module docstring), built on first use (a decentralized solve never needs it);
+        a :class:`GameError` when there are more than :data:`MAX_POSITIONS`."""
+        out = joint_positions(self.n, self.m, self.collision)
+        out.setflags(write=False)
+        return out
 
     @property
     def m(self) -> int:
@@ -179,6 +186,4 @@ def build_team(names, arenas, collision: str = "allowed") -> Team:
             raise GameError("the agents of a team must share the locations of one arena")
         if (a.target_moves != a0.target_moves).nnz:
             raise GameError("the agents of a team must share the target's moves")
-    positions = joint_positions(a0.n, len(names), collision)
-    positions.setflags(write=False)
-    return Team(names, arenas, positions, collision)
+    return Team(names, arenas, collision)

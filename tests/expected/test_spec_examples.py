@@ -27,7 +27,21 @@ def test_every_shipped_spec_has_a_verdict() -> None:
     # docs/symbolic-scale.md (the concrete one takes minutes on the native solver); the two
     # agents' case study (5.7 x 10^8 states) in bench/bench_team.py and docs/teams.md
     assert shipped == set(VERDICTS) | {"case_study.surv", "case_study_concrete.surv",
-                                       "case_study_two_agents.surv"}
+                                       "case_study_two_agents.surv",
+                                       "case_study_decentralized.surv"}
+
+
+def test_the_decentralized_case_study_holds_its_global_claim() -> None:
+    """Four agents, one per quadrant of the case-study arena, alarm lines on the borders: every
+    premise holds and every local game is won (docs/teams.md, "Decentralized synthesis")."""
+    from synth.solve.decentralized import solve_decentralized
+
+    problem = build_problem(load_spec(SPECS / "case_study_decentralized.surv"),
+                            command="solve", joint=False)
+    out = solve_decentralized(problem)
+    assert out["claim"] == "holds", out
+    assert len(out["local_games"]) == 4
+    assert out["joint"]["status"] == "not checked"
 
 
 def test_the_concrete_case_study_is_the_block_case_study_in_cells() -> None:

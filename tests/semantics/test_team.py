@@ -297,3 +297,116 @@ def test_a_sweep_over_the_number_of_agents(tmp_path):
     rec = [json.loads(x) for x in open(tmp_path / "out2" / "results.jsonl")]
     assert rec and all(r["status"] != "done" for r in rec)
     assert "do not handle teams" in json.dumps(rec)
+
+
+# decentralized synthesis ------------------------------------------------------------------------
+def _decentralized_spec(grid, rng, watch_all: bool) -> str | None:
+    """A random two-agent team split at a column, with alarms on every crossing of the split
+    (``watch_all``) or on a random half of them."""
+    from synth.model.local import boundary
+
+    h, w = grid.shape
+    cut = int(rng.integers(1, w))
+    left = np.zeros(grid.shape, dtype=bool)
+    left[:, :cut] = True
+    arena = grid_arena(grid, 1, 1)
+    region = left.ravel()[arena.coords[:, 0] * w + arena.coords[:, 1]]
+    if region.all() or not region.any():
+        return None
+    cross = set()
+    for mask in (region, ~region):
+        entries, exits = boundary(arena.target_moves, mask)
+        cross |= {tuple(arena.coords[i]) for i in np.flatnonzero(entries | exits)}
+    cross = sorted(cross)
+    if not watch_all:
+        cross = [c for c in cross if rng.random() < 0.5]
+    a = arena.coords[rng.choice(np.flatnonzero(region))]
+    b = arena.coords[rng.choice(np.flatnonzero(~region))]
+    t = arena.coords[rng.integers(arena.n)]
+    alarms = "".join(f"alarm at ({r}, {c})\n" for r, c in cross)
+    return (f'map "m.txt"\nabstraction none\nvisibility los\n{alarms}'
+            f"region west = rect (0, 0) to ({h - 1}, {cut - 1})\n"
+            f"region east = rect (0, {cut}) to ({h - 1}, {w - 1})\n"
+            f"agent a1 speed {int(rng.integers(1, 3))} start ({a[0]}, {a[1]}) range 1.5 in west\n"
+            f"agent a2 speed 1 start ({b[0]}, {b[1]}) in east\n"
+            f"target speed 1 start ({t[0]}, {t[1]})\n"
+            f"collision {rng.choice(['allowed', 'forbidden'])}\n"
+            f"always belief <= {int(rng.integers(1, 3))}\n")
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 4), st.integers(2, 5), st.booleans())
+def test_local_wins_imply_a_joint_win(seed, h, w, watch_all):
+    """The composition theorem on random maps: whenever its premises hold and every local game
+    is won, the team's joint game with exact beliefs is won too (and the claim is never
+    contradicted); without the premises no claim is made."""
+    from synth.solve.decentralized import solve_decentralized
+
+    grid = random_grid(seed, h, w, 0.15)
+    rng = np.random.default_rng(seed)
+    text = _decentralized_spec(grid, rng, watch_all)
+    if text is None:
+        return
+    with tempfile.TemporaryDirectory() as d:
+        try:
+            problem = _problem(grid, text, Path(d))
+        except Exception as exc:  # a start clash under collision forbidden: not a team
+            assert "collisions are forbidden" in str(exc)
+            return
+        out = solve_decentralized(problem)
+    assert out["claim"] != "contradicted", out
+    assert out["joint"]["status"] == "solved"
+    if out["claim"] == "holds":
+        assert out["joint"]["realizable"], out
+    else:
+        assert not all(p["holds"] for p in out["premises"]) or not all(
+            g["realizable"] for g in out["local_games"])
+
+
+def test_the_local_game_is_the_region_with_an_outside(tmp_path):
+    """The local arena of the ring's top rows: the target leaves only from the region's
+    crossings into ``out`` and enters only at them; ``out`` is always seen."""
+    from synth.model.local import boundary, local_arena
+
+    spec = tmp_path / "r.surv"
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    text = (f'map "{ring}"\nabstraction none\nregion top = rect (0, 0) to (1, 4)\n'
+            "region rest = rect (2, 0) to (4, 4)\nagent a1 speed 1 start (0, 0) in top\n"
+            "agent a2 speed 1 start (4, 4) in rest\ntarget speed 1 start (4, 0)\n"
+            "always belief <= 1\n")
+    spec.write_text(text)
+    p = build_problem(parse_spec(text, str(spec)), command="solve")
+    top = p.responsibility[0]
+    assert sorted(tuple(p.arena.coords[i]) for i in np.flatnonzero(top)) == \
+        [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4), (1, 0), (1, 4)]
+    la, L = local_arena(p.team.arenas[0], top)
+    out = la.n - 1
+    assert np.array_equal(L, np.flatnonzero(top))  # no sensors: nothing outside is watched
+    entries, exits = boundary(p.arena.target_moves, top)
+    cells = {tuple(p.arena.coords[L[j]]) for j in la.target_moves[:, out].nonzero()[0]
+             if j != out}
+    assert cells == {(1, 0), (1, 4)} == {tuple(p.arena.coords[i])
+                                         for i in np.flatnonzero(entries)}
+    assert {tuple(p.arena.coords[i]) for i in np.flatnonzero(exits)} == {(2, 0), (2, 4)}
+    assert la.vis[:, out].all() and not la.agent_moves[:out, out].nnz
+
+
+@pytest.mark.parametrize("text,msg", [
+    ("agent a1 speed 1 start (0, 0) in top\nagent a2 speed 1 start (4, 4)\n",
+     "agent a2 has no region of responsibility"),
+    ("agent a1 speed 1 start (0, 0) in top\nagent a2 speed 1 start (4, 4) in top\n",
+     "regions of responsibility must not share a location"),
+    ("agent a1 speed 1 start (4, 4) in top\nagent a2 speed 1 start (0, 0) in rest\n",
+     "starts outside its region"),
+    ("agent a1 speed 1 start (0, 0) in top\nagent a2 speed 1 start (4, 4) in (4, 4)\n",
+     "must cover the map's free cells"),
+])
+def test_bad_regions_of_responsibility(tmp_path, capsys, text, msg):
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    spec = tmp_path / "r.surv"
+    spec.write_text(f'map "{ring}"\nabstraction none\nregion top = rect (0, 0) to (1, 4)\n'
+                    f"region rest = rect (2, 0) to (4, 4)\n{text}"
+                    "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    rc = main(["solve", str(spec), "--decentralized"])
+    err = capsys.readouterr().err
+    assert rc == 2 and msg in err and "Traceback" not in err, err
