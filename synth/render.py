@@ -210,3 +210,60 @@ def render_run(vantage_map: GridMap, result, out_dir: str | Path, K: int, seen_f
     ax.set_title(f"sum {result.receding.sum():.2f}")
     files["gain"] = _save(fig, out_dir / f"{name}_gain.png")
     return files
+
+
+TEAM_COLORS = ("#1f5fbf", "#2ca02c", "#9467bd", "#8c564b")  # one per agent, then repeated
+
+
+def _team_frame(ax, vantage_map: GridMap, cells: np.ndarray, run, step: int, K: int,
+                seen_fn, sensors: SensorOverlay | None) -> None:
+    ax.clear()
+    window = run.positions[max(0, step - K + 1): step + 1]
+    _base(ax, vantage_map.free, seen_fn(window.ravel().tolist()), sensors)
+    for i, name in enumerate(run.names):
+        color = TEAM_COLORS[i % len(TEAM_COLORS)]
+        trail = cells[run.positions[: step + 1, i]]
+        ax.plot(trail[:, 1], trail[:, 0], "-", color=color, lw=0.8, alpha=0.5)
+        ax.plot(trail[-1, 1], trail[-1, 0], "o", color=color, ms=7, mec="k", label=name)
+    t = cells[run.targets[step]]
+    lost = run.values[step] >= len(cells)
+    ax.plot(t[1], t[0], "o", color=TARGET, ms=11, mec="k", alpha=0.4 if lost else 1.0)
+    ax.legend(loc="lower right", fontsize=6, framealpha=0.7)
+    ax.set_title(f"step {step}  team gain {run.receding[step]:.3f}"
+                 + ("  (target hidden)" if lost else ""))
+
+
+def render_team_run(vantage_map: GridMap, cells: np.ndarray, run, out_dir: str | Path, K: int,
+                    seen_fn, name: str = "team_run", gif: bool = True, max_frames: int = 120,
+                    sensors: SensorOverlay | None = None) -> dict[str, Path]:
+    """A team's run (:class:`synth.plan.team_patrol.TeamRun`): the last frame as PNG with every
+    agent's trail in its colour, the frames as a GIF, and the team's receding gain plot."""
+    import imageio.v2 as imageio
+
+    out_dir = Path(out_dir)
+    files: dict[str, Path] = {}
+    steps_n = len(run.targets) - 1
+    fig, ax = plt.subplots(figsize=(5, 5))
+    _team_frame(ax, vantage_map, cells, run, steps_n, K, seen_fn, sensors)
+    files["png"] = _save(fig, out_dir / f"{name}.png")
+    if gif:
+        frames = []
+        fig, ax = plt.subplots(figsize=(4, 4))
+        for s in np.linspace(0, steps_n, min(max_frames, steps_n + 1)).astype(int):
+            _team_frame(ax, vantage_map, cells, run, int(s), K, seen_fn, sensors)
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=70)
+            buf.seek(0)
+            frames.append(imageio.imread(buf))
+        plt.close(fig)
+        gbuf = io.BytesIO()
+        imageio.mimsave(gbuf, frames, format="GIF", duration=0.2, loop=0)
+        atomic_write_bytes(out_dir / f"{name}.gif", gbuf.getvalue())
+        files["gif"] = out_dir / f"{name}.gif"
+    fig, ax = plt.subplots(figsize=(6, 2.5))
+    ax.plot(run.receding, color=TEAM_COLORS[0])
+    ax.set_xlabel("time step")
+    ax.set_ylabel("team receding gain")
+    ax.set_title(f"sum {run.receding.sum():.2f}")
+    files["gain"] = _save(fig, out_dir / f"{name}_gain.png")
+    return files

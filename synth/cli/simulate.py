@@ -163,6 +163,8 @@ def run(args: argparse.Namespace) -> int:
     problem = load(args)
     check_output(Path(args.out) if args.out else Path("out") / problem.name,
                  "--out" if args.out else "the output folder")
+    if problem.team is not None:
+        return _team_run(args, problem)
     defaults = problem.planner
     steps = args.steps or int(defaults.get("steps", 60))
     target = args.target or str(defaults.get("target", "random"))
@@ -209,3 +211,63 @@ def fine_summary(fine: dict) -> str:
     if fine["untracked"]:
         tail += f"; tracking ended: {fine['untracked']}"
     return head + tail
+
+
+def _team_run(args: argparse.Namespace, problem) -> int:
+    """A team's patrol (:mod:`synth.plan.team_patrol`): the joint moves shielded by the team's
+    W, against a random or an evasive target; ``team_run.json`` and its pictures."""
+    from synth.model.gain import window_seen
+    from synth.plan.team_patrol import TeamPatrol, patrol
+    from synth.render import SensorOverlay, render_team_run
+    from synth.solve.backends import choose_backend, winning_region
+
+    spec = problem.spec
+    for flag, default in (("planner", "receding"), ("mode", "paper")):
+        if getattr(args, flag) != default:
+            raise spec.error(f"--{flag} is for one agent: a team patrols with its own planner "
+                             "(docs/teams.md)", spec.agents[1].pos)
+    if args.baseline or args.gain not in (None, "auto", "exact"):
+        raise spec.error("--baseline and --gain cnn/hybrid are for one agent: a team patrols "
+                         "with the exact gain (docs/teams.md)", spec.agents[1].pos)
+    defaults = problem.planner
+    steps = args.steps or int(defaults.get("steps", 60))
+    target = args.target or str(defaults.get("target", "random"))
+    if target not in ("random", "evasive"):
+        raise spec.error(f"a team patrols against a random or an evasive target, not "
+                         f"{target!r} (docs/teams.md)", spec.agents[1].pos)
+    seed = args.seed if args.seed is not None else int(defaults.get("seed", 0))
+    res = winning_region(problem, choose_backend(problem), log=solve_log(problem), dense=False)
+    if not res.realizable:
+        raise SynthError("the team's spec is unrealizable from its initial state: nothing to "
+                         "simulate", file=spec.file)
+    tp = TeamPatrol(problem, res.region)
+    run_ = patrol(problem, res.region, steps, target=target, seed=seed,
+                  progress=progress("simulating"), team=tp)
+    out = run_.to_json()
+    out.update(spec=args.spec, seed=seed, K=problem.patrol_window, backend=res.backend,
+               fine_map={"held": None, "untracked": "a team's run is not tracked on the fine "
+                                                    "map yet"})
+    dest = Path(args.out) if args.out else Path("out") / problem.name
+    with output_folder(dest, "--out" if args.out else "the output folder") as folder:
+        if not args.no_pictures:
+            cells = tp.views.cells
+
+            def seen_fn(locs):
+                return window_seen(problem.grid.free, [tuple(cells[x]) for x in locs], None,
+                                   problem.visibility)
+
+            files = render_team_run(problem.grid, cells, run_, folder.path,
+                                    problem.patrol_window, seen_fn,
+                                    sensors=SensorOverlay.of(problem.grid.free,
+                                                             problem.visibility))
+            out["files"] = {k: str(folder.final(v)) for k, v in files.items()}
+        write_json(folder.path / "team_run.json", out)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{steps} steps, team of {len(run_.names)} ({', '.join(run_.names)}), target "
+              f"{target}: team receding gain sum {out['receding_gain_sum']:.3f} "
+              f"({100 * out['receding_gain_mean']:.2f} % per step), decisions median "
+              f"{out['decision_seconds_median']:.3f} s, guard violations "
+              f"{out['guard_violations']}")
+    return EXIT_OK if run_.guard_violations == 0 else EXIT_CHECK_FAILED

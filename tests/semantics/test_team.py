@@ -208,7 +208,7 @@ def test_the_manifest_and_the_structured_file_declare_every_agent(tmp_path):
         assert f"\n{name}:" in text
 
 
-@pytest.mark.parametrize("command", ["simulate", "check", "explain", "refine", "play", "main"])
+@pytest.mark.parametrize("command", ["check", "explain", "refine", "play", "main"])
 def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, capsys, command):
     ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
     spec = tmp_path / "team.surv"
@@ -410,3 +410,65 @@ def test_bad_regions_of_responsibility(tmp_path, capsys, text, msg):
     rc = main(["solve", str(spec), "--decentralized"])
     err = capsys.readouterr().err
     assert rc == 2 and msg in err and "Traceback" not in err, err
+
+
+# the team's patrol ------------------------------------------------------------------------------
+@settings(max_examples=8, deadline=None)
+@given(st.integers(0, 10_000), st.integers(3, 5), st.integers(3, 5), collisions,
+       st.sampled_from(["random", "evasive"]))
+def test_the_team_patrol_stays_in_w(seed, h, w, collision, target):
+    """On random realizable team specs the patrol's every joint move is a team move into W
+    (checked here again, state by state, against the explicit W), p_k holds at every step, and
+    the gains are the team's: the union of the agents' views over the window."""
+    from synth.plan.team_patrol import TeamPatrol, patrol
+
+    grid = random_grid(seed, h, w)
+    if grid.n_free < 2:
+        return
+    rng = np.random.default_rng(seed)
+    with tempfile.TemporaryDirectory() as d:
+        problem = _problem(grid, _team_spec(grid, rng, "always belief <= 2", collision),
+                           Path(d))
+    sol = solve_problem(problem)
+    if not sol.realizable:
+        return
+    tp = TeamPatrol(problem, sol.winning)
+    run = patrol(problem, sol.winning, 40, target=target, seed=seed, team=tp)
+    assert run.guard_violations == 0 and run.escapes == 0
+    game = problem.game
+    pos = [int(tp.team.index(row)) for row in run.positions]
+    for i in range(1, len(pos)):
+        assert pos[i] in set(game.agent_successors(pos[i - 1]).tolist())
+        assert sol.winning[pos[i], run.values[i]] and game.safe[pos[i], run.values[i]]
+    views = tp.views
+    omega = views.omega([int(x) for row in run.positions[:1] for x in row])
+    union = views.packed(run.positions[1]).__or__(0)
+    union = np.bitwise_or.reduce(union, axis=0)
+    assert run.receding[1] == pytest.approx(
+        np.bitwise_count(union & ~omega).sum() / views.n_free)
+
+
+def test_the_guard_counts_moves_out_of_w(tmp_path):
+    """The ring alone at k = 6 is lost from its start: the patrol's guard counts violations."""
+    from synth.plan.team_patrol import patrol
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring.surv"
+    problem = build_problem(parse_spec(ring.read_text(), str(ring)))
+    sol = solve_problem(problem)
+    assert not sol.realizable
+    run = patrol(problem, sol.winning, 30, target="evasive", seed=0)
+    assert run.guard_violations > 0
+
+
+def test_synth_simulate_patrols_a_team(tmp_path, capsys):
+    import json
+
+    spec = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring_team.surv"
+    rc = main(["simulate", str(spec), "--steps", "20", "--target", "evasive", "--out",
+               str(tmp_path / "sim"), "--json"])
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rc == 0 and out["guard_violations"] == 0 and out["agents"] == ["a1", "a2"]
+    for name in ("team_run.png", "team_run.gif", "team_run_gain.png", "team_run.json"):
+        assert (tmp_path / "sim" / name).stat().st_size > 0
+    rc = main(["simulate", str(spec), "--baseline", "still", "--out", str(tmp_path / "b")])
+    assert rc == 2 and "for one agent" in capsys.readouterr().err
