@@ -468,14 +468,22 @@ def check_problem(problem: Problem, options: CheckOptions | None = None,
         (log or (lambda msg: None))("  the native solver's W as a certificate")
         claims.append(native_certificate_claim(problem, results["native"]))
     ctx = _Context(problem, sol, options, log or (lambda msg: None), progress)
-    if problem.block is not None:
+    if problem.team is not None and problem.block is not None:
+        # a team's abstraction: argued per agent (docs/teams.md), not checked on its concrete
+        # joint game, whose product of fine maps no check here enumerates
+        claims.append(ClaimResult(
+            "abstract win implies concrete win (team)", NOT_CHECKED,
+            reason="a team's concrete joint game is not built: the abstraction argument is "
+                   "per agent (docs/teams.md, \"The game\"), not checked"))
+        abstraction = problem.abstraction
+    elif problem.block is not None:
         claims += soundness_claims(ctx)
         abstraction = problem.abstraction
     else:
         abstraction = "none (the game is played on the map itself)"
     sound = verdict(claims)
     saved = None
-    if certificate_dir is not None and problem.block is not None:
+    if certificate_dir is not None and problem.block is not None and problem.team is None:
         from synth.check.saved import save
 
         saved = save(ctx, Path(certificate_dir))

@@ -208,7 +208,7 @@ def test_the_manifest_and_the_structured_file_declare_every_agent(tmp_path):
         assert f"\n{name}:" in text
 
 
-@pytest.mark.parametrize("command", ["check", "explain", "refine", "play", "main"])
+@pytest.mark.parametrize("command", ["explain", "refine", "play", "main"])
 def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, capsys, command):
     ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
     spec = tmp_path / "team.surv"
@@ -216,7 +216,7 @@ def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, ca
                     "agent a1 speed 1 start (0, 0)\nagent a2 speed 1 start (4, 4)\n"
                     "target speed 1 start (4, 0)\nalways belief <= 1\n")
     args = [command, "--spec", str(spec)] if command == "main" else [command, str(spec)]
-    if command in ("check", "explain", "refine", "main"):
+    if command in ("explain", "refine", "main"):
         args += ["--out", str(tmp_path / "out")]
     rc = main(args)
     err = capsys.readouterr().err
@@ -472,3 +472,29 @@ def test_synth_simulate_patrols_a_team(tmp_path, capsys):
         assert (tmp_path / "sim" / name).stat().st_size > 0
     rc = main(["simulate", str(spec), "--baseline", "still", "--out", str(tmp_path / "b")])
     assert rc == 2 and "for one agent" in capsys.readouterr().err
+
+
+@needs_native
+def test_synth_check_certifies_a_teams_w_and_says_what_it_did_not_check(tmp_path, capsys):
+    """On a team: the native W agrees with the explicit one state by state and is certified on
+    the compiled relations; under an abstraction the concrete claim is "not checked", so the
+    verdict is not "sound"."""
+    import json
+
+    spec = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring_team.surv"
+    assert main(["check", str(spec), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    status = {c["claim"]: (c["status"], c["held"]) for c in out["claims"]}
+    assert status["winning region certificate (native)"] == ("certified", True)
+    assert status["backend agreement (native vs explicit)"] == ("exhaustive", True)
+    assert out["sound"] is True
+    city = Path(__file__).resolve().parents[2] / "specs" / "maps" / "city_32.txt"
+    block = tmp_path / "b.surv"
+    block.write_text(f'map "{city}"\nabstraction block 4\nagent a1 speed 2 start (0, 0)\n'
+                     "agent a2 speed 2 start (31, 16)\ntarget speed 1 start (0, 4)\n"
+                     "belief partition grid 2 x 2\nalways belief <= 4\n")
+    assert main(["check", str(block), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    team_claim = [c for c in out["claims"] if c["claim"].endswith("(team)")]
+    assert team_claim and team_claim[0]["status"] == "not checked"
+    assert out["sound"] is None
