@@ -267,3 +267,31 @@ def render_team_run(vantage_map: GridMap, cells: np.ndarray, run, out_dir: str |
     ax.set_title(f"sum {run.receding.sum():.2f}")
     files["gain"] = _save(fig, out_dir / f"{name}_gain.png")
     return files
+
+
+def render_team_winning_region(game: BeliefGame, winning: WinningRegion | np.ndarray,
+                               path: str | Path, title: str = "winning region") -> Path:
+    """A team's W, one panel per agent: at each location l of the game grid, the share of the
+    states ("target seen at c" values, every joint position with that agent at l) that win."""
+    team = game.team
+    matrix = as_region(winning).to_matrix()
+    rows = matrix[:, : game.n].mean(axis=1)  # per joint position
+    fig, axes = plt.subplots(1, team.m, figsize=(5 * team.m, 4.8), squeeze=False)
+    for i, name in enumerate(team.names):
+        at = team.positions[:, i]
+        share_loc = (np.bincount(at, weights=rows, minlength=game.n)
+                     / np.maximum(1, np.bincount(at, minlength=game.n)))
+        grid = np.full(game.arena.shape, np.nan)
+        grid[game.arena.coords[:, 0], game.arena.coords[:, 1]] = share_loc
+        ax = axes[0, i]
+        _base(ax, game.arena.free_grid())
+        im = ax.imshow(grid, cmap="Blues", vmin=0, vmax=max(float(np.nanmax(grid)), 1e-9),
+                       interpolation="nearest")
+        fig.colorbar(im, ax=ax, fraction=0.046, label="share of states winning")
+        start = game.arena.coords[team.positions[game.init_agent, i]]
+        ax.plot(start[1], start[0], "o", color=TEAM_COLORS[i % len(TEAM_COLORS)], ms=8,
+                mec="k", label=f"{name}'s start")
+        ax.legend(loc="lower right", fontsize=7)
+        ax.set_title(f"{title}\nagent {name} at each location, the others anywhere"
+                     if i == 0 else f"agent {name} at each location, the others anywhere")
+    return _save(fig, path)

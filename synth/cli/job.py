@@ -136,7 +136,7 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     """The stages, writing into ``out.path`` (moved to its destination at the end)."""
     from synth.cli.report import report_markdown
     from synth.model.grid import atomic_write_bytes
-    from synth.render import render_map, render_winning_region
+    from synth.render import render_map, render_team_winning_region, render_winning_region
 
     out_dir = out.path
     use_store = not args.no_cache
@@ -155,7 +155,11 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
         "the explicit solver fits)")
     solved = solve_stage(problem)
     sections: list[str] = []
-    if not solved.solution.realizable:
+    if not solved.solution.realizable and problem.team is not None:
+        sections.append("## A team's unrealizable spec\n\n`synth explain` and `synth refine` "
+                        "do not handle a team yet (docs/teams.md): the job ends after the "
+                        "check.\n")
+    elif not solved.solution.realizable:
         refined, refined_solution = _explain_and_refine(problem, solved, out, summary, sections)
         if refined is not None:  # the rest of the job runs on the refined spec
             (out_dir / "original").mkdir()
@@ -181,12 +185,20 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     summary["realizable"] = bool(sol.realizable)
     summary["winning_states"] = sol.winning_states
     render_map(problem.grid, out_dir / "map.png", visibility=problem.visibility)
-    render_winning_region(game, sol.winning, out_dir / "winning_region.png",
-                          title=f"W of {problem.objective} p_{problem.k}: "
-                                f"{sol.winning_states:,} states")
+    title = f"W of {problem.objective} p_{problem.k}: {sol.winning_states:,} states"
+    if problem.team is None:
+        render_winning_region(game, sol.winning, out_dir / "winning_region.png", title=title)
+    elif game.n_states <= TEAM_PICTURE_STATES:
+        render_team_winning_region(game, sol.winning, out_dir / "winning_region.png",
+                                   title=title)
 
-    say("[4/6] maximal reach set R* from the initial state")
-    summary["reach"] = reach_stage(problem, sol, out_dir)
+    if problem.team is not None:
+        say("[4/6] R* is the single agent's (paper V-B): not computed for a team")
+        summary["reach"] = {"size": None, "depth": None,
+                            "note": "R* is not computed for a team (docs/teams.md)"}
+    else:
+        say("[4/6] maximal reach set R* from the initial state")
+        summary["reach"] = reach_stage(problem, sol, out_dir)
 
     say(f"[5/6] checking the abstraction against the concrete game ({args.check})")
     checked = check_stage(problem, solved, out, keys, args.check)
@@ -196,7 +208,11 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     summary["provenance"] = chk["provenance"]
 
     runs: dict = {}
-    if sol.realizable:
+    if sol.realizable and problem.team is not None:
+        say("[6/6] simulating the team's patrol (joint moves inside the team's W)")
+        steps = args.steps or int(problem.planner.get("steps", 60))
+        runs = {"team": team_simulate_stage(problem, sol, out, steps)}
+    elif sol.realizable:
         say("[6/6] simulating patrol + surveillance and surveillance only, each run tracked "
             "on the fine map")
         steps = args.steps or int(problem.planner.get("steps", 60))
@@ -226,6 +242,7 @@ def _game_figures(problem) -> dict:
     sensors = problem.visibility.sensors
     return {"locations": game.n, "values": game.n_values, "states": game.n_states,
             "block": problem.block, "abstraction": problem.abstraction,
+            "agents": list(problem.team.names) if problem.team is not None else ["agent"],
             "cameras": [list(c.cell) for c in sensors.cameras] if sensors else [],
             "alarm_cells": len(sensors.alarms) if sensors else 0}
 
@@ -371,6 +388,40 @@ def simulate_stage(problem, sol, out, keys: Keys, steps: int) -> Runs:
     for m in runs.values():  # the summary names the pictures where they end up
         m["files"] = {k: str(out.final(out.path / rel)) for k, rel in m["files"].items()}
     return Runs(runs, how)
+
+
+#: a team's winning-region picture is drawn up to these joint states (one column of W each)
+TEAM_PICTURE_STATES = 20_000_000
+
+
+def team_simulate_stage(problem, sol, out, steps: int) -> dict:
+    """A team's patrol (:mod:`synth.plan.team_patrol`) against the spec's target (random or
+    evasive; another policy is played as random), with its pictures; not stored."""
+    from synth.model.gain import window_seen
+    from synth.plan.team_patrol import TeamPatrol, patrol
+    from synth.render import SensorOverlay, render_team_run
+
+    d = problem.planner
+    target = str(d.get("target", "random"))
+    target = target if target in ("random", "evasive") else "random"
+    tp = TeamPatrol(problem, sol.winning)
+    run = patrol(problem, sol.winning, steps, target=target, seed=int(d.get("seed", 0)),
+                 progress=progress("team patrol"), team=tp)
+    m = run.to_json()
+    cells = tp.views.cells
+
+    def seen_fn(locs):
+        return window_seen(problem.grid.free, [tuple(cells[x]) for x in locs], None,
+                           problem.visibility)
+
+    files = render_team_run(problem.grid, cells, run, out.path, problem.patrol_window, seen_fn,
+                            name="team", sensors=SensorOverlay.of(problem.grid.free,
+                                                                  problem.visibility))
+    m.update(gain="exact (team)", fine_map={
+        "held": None, "untracked": "a team's run is not tracked on the fine map yet"},
+        files={k: str(out.final(v)) for k, v in files.items()})
+    write_json(out.path / "team.json", m)
+    return m
 
 
 def _explain_and_refine(problem, solved: Solved, out, summary: dict, sections: list[str]):

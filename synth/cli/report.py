@@ -39,8 +39,10 @@ def _sensors_words(s: dict) -> str:
 def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
     """The report of a main-job summary (the dict written to ``summary.json``); ``sections``
     (the explanation and the refinement of an unrealizable spec) follow the stages' table."""
+    team = s.get("agents") or []
     lines = [f"# {s['spec']}", "",
-             f"map {s['map']}, {s['locations']} locations, {s['states']:,} states, "
+             f"map {s['map']}, {s['locations']} locations, {s['states']:,} states"
+             + (f" (a team of {len(team)}: {', '.join(team)})" if len(team) > 1 else "") + ", "
              f"objective {s['objective']} p_{s['k']}"
              + (f", {s['abstraction']}" if s.get("abstraction", "none") != "none"
                 else "") + _sensors_words(s), ""]
@@ -68,8 +70,11 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
                                             r["agrees_with_explicit"] else ", DISAGREES")
         lines.append(f"| solve ({b}) | {'realizable' if r['realizable'] else 'unrealizable'}, "
                      f"{r['winning_states']:,} winning states{agree} | {r['seconds']:.2f} |")
-    lines.append(f"| R* from the start | {s['reach']['size']} locations, depth "
-                 f"{s['reach']['depth']} | |")
+    if s["reach"].get("size") is None:
+        lines.append(f"| R* from the start | {s['reach'].get('note', 'not computed')} | |")
+    else:
+        lines.append(f"| R* from the start | {s['reach']['size']} locations, depth "
+                     f"{s['reach']['depth']} | |")
     c = s["check"]
     cons = "" if c["conservatism"] is None else f"; conservatism {c['conservatism']:.3f}"
     served = {k: v for k, v in (s.get("cache") or {}).items() if v.get("served_from_cache")}
@@ -88,7 +93,8 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
         lines += ["", "## What was checked", ""]
         lines += [f"* {ClaimResult.from_json(x).summary()}" for x in c["claims"]]
     lines += [""] + [sec.rstrip() + "\n" for sec in sections]
-    pictures = ["map.png", "winning_region.png", "reach.png"]
+    pictures = ["map.png", "winning_region.png"] + (
+        ["reach.png"] if s["reach"].get("size") is not None else [])
     pictures += [f"{label}.gif" for label in s["simulation"]]
     for stage in ("explanation", "refinement"):
         pictures += [Path(p).name for p in (s.get(stage) or {}).get("pictures", [])]

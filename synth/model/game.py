@@ -242,6 +242,10 @@ class BeliefGame:
         return out
 
     def agent_successors(self, agent: int) -> np.ndarray:
+        """succ_a(agent) (a team's: succ_team of the joint position, from the members' moves
+        unless the joint relation was built already)."""
+        if self.team is not None and "moves" not in self.team.__dict__:
+            return self.team.successors(agent)
         m = self.agent_moves
         return m.indices[m.indptr[agent] : m.indptr[agent + 1]]
 

@@ -145,6 +145,20 @@ class Team:
         out.sort_indices()
         return out
 
+    def successors(self, p: int) -> np.ndarray:
+        """succ_team(p), ascending: the product of the members' successors of position p,
+        enumerated for this position alone (the joint relation is not built)."""
+        import itertools
+
+        per = []
+        for i, arena in enumerate(self.arenas):
+            am = arena.agent_moves
+            loc = int(self.positions[p, i])
+            per.append(am.indices[am.indptr[loc]:am.indptr[loc + 1]])
+        combos = np.array(list(itertools.product(*per)), dtype=np.int64).reshape(-1, self.m)
+        idx = self.indices(combos)
+        return np.sort(idx[idx >= 0])
+
     def containing(self, location: int) -> np.ndarray:
         """The joint positions with some agent on ``location``, ascending."""
         return np.flatnonzero((self.positions == location).any(axis=1))

@@ -26,7 +26,6 @@ hidden (the single agent's evasive patrol keys, :class:`synth.plan.targets.Evasi
 
 from __future__ import annotations
 
-import itertools
 import statistics
 import time
 from collections.abc import Callable
@@ -87,17 +86,11 @@ class TeamPatrol:
 
     # the joint game, one position at a time ----------------------------------------------------
     def successors(self, p: int) -> np.ndarray:
-        """succ_team(p), ascending joint positions."""
-        per = []
-        for i, arena in enumerate(self.arenas):
-            am = arena.agent_moves
-            loc = int(self.positions[p, i])
-            per.append(am.indices[am.indptr[loc]:am.indptr[loc + 1]])
+        """succ_team(p), ascending joint positions (:meth:`synth.model.team.Team.successors`)."""
         if self.team is None:
-            return np.sort(per[0])
-        combos = np.array(list(itertools.product(*per)), dtype=np.int64)
-        idx = self.team.indices(combos)
-        return np.sort(idx[idx >= 0])
+            am = self.arenas[0].agent_moves
+            return np.sort(am.indices[am.indptr[p]:am.indptr[p + 1]])
+        return self.team.successors(p)
 
     def sees(self, p: int, t: int) -> bool:
         return any(bool(a.vis[int(self.positions[p, i]), t]) for i, a in enumerate(self.arenas))

@@ -208,15 +208,15 @@ def test_the_manifest_and_the_structured_file_declare_every_agent(tmp_path):
         assert f"\n{name}:" in text
 
 
-@pytest.mark.parametrize("command", ["explain", "refine", "play", "main"])
+@pytest.mark.parametrize("command", ["explain", "refine", "play"])
 def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, capsys, command):
     ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
     spec = tmp_path / "team.surv"
     spec.write_text(f'map "{ring}"\nabstraction none\n'
                     "agent a1 speed 1 start (0, 0)\nagent a2 speed 1 start (4, 4)\n"
                     "target speed 1 start (4, 0)\nalways belief <= 1\n")
-    args = [command, "--spec", str(spec)] if command == "main" else [command, str(spec)]
-    if command in ("explain", "refine", "main"):
+    args = [command, str(spec)]
+    if command in ("explain", "refine"):
         args += ["--out", str(tmp_path / "out")]
     rc = main(args)
     err = capsys.readouterr().err
@@ -498,3 +498,23 @@ def test_synth_check_certifies_a_teams_w_and_says_what_it_did_not_check(tmp_path
     team_claim = [c for c in out["claims"] if c["claim"].endswith("(team)")]
     assert team_claim and team_claim[0]["status"] == "not checked"
     assert out["sound"] is None
+
+
+@needs_native
+def test_the_main_job_runs_a_team_end_to_end(tmp_path, capsys):
+    """``synth main`` on a team spec: compiled, solved by both solvers (agreeing), checked
+    (the native W certified), the team's patrol with no guard violation, the pictures."""
+    import json
+
+    spec = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring_team.surv"
+    out = tmp_path / "main"
+    assert main(["main", "--spec", str(spec), "--out", str(out), "--steps", "20",
+                 "--json"]) == 0
+    s = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert s["agents"] == ["a1", "a2"] and s["realizable"] is True
+    assert s["check"]["sound"] is True and s["check"]["backends_agree"] is True
+    assert s["simulation"]["team"]["guard_violations"] == 0
+    assert s["reach"]["size"] is None
+    for name in ("map.png", "winning_region.png", "team.png", "team.gif", "report.md"):
+        assert (out / name).stat().st_size > 0
+    assert "a team of 2: a1, a2" in (out / "report.md").read_text()
