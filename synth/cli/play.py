@@ -47,23 +47,36 @@ def run(args: argparse.Namespace) -> int:
     say(f"building the game of {args.spec}")
     problem = load(args)
     say(f"solving ({problem.game.n_states:,} states)")
-    sol = winning_region(problem, choose_backend(problem), log=solve_log(problem)).solution
+    res = winning_region(problem, choose_backend(problem), log=solve_log(problem),
+                         dense=problem.team is None)
+    sol = res.solution
     if not sol.realizable:
         raise SynthError("the spec is unrealizable from its initial state: nothing to play",
                          file=problem.spec.file)
-    views = ViewTable(problem.grid, vantage_cells(problem.game, problem.grid),
-                      problem.visibility)
-    views.fill()
     seed = args.seed if args.seed is not None else int(problem.planner.get("seed", 0))
+    if problem.team is not None:  # against the team's patrol (docs/teams.md)
+        from synth.play.team_session import TeamPlaySession
 
-    def controller():
-        ctrl, _ = make_controller(problem, sol, planner=args.planner, gain="exact",
-                                  baseline=False, views=views)
-        return ctrl
+        if args.planner != "receding":
+            raise problem.spec.error("--planner is for one agent: a team plays with its own "
+                                     "planner (docs/teams.md)", problem.spec.agents[1].pos)
+        session = TeamPlaySession(problem, res.region, problem.grid, K=problem.patrol_window,
+                                  seed=seed, title=problem.name,
+                                  objective=objective_text(problem))
+    else:
+        views = ViewTable(problem.grid, vantage_cells(problem.game, problem.grid),
+                          problem.visibility)
+        views.fill()
 
-    session = PlaySession(problem.game, sol, problem.grid, controller, K=problem.patrol_window,
-                          seed=seed, visibility=problem.visibility, title=problem.name,
-                          objective=objective_text(problem))
+        def controller():
+            ctrl, _ = make_controller(problem, sol, planner=args.planner, gain="exact",
+                                      baseline=False, views=views)
+            return ctrl
+
+        session = PlaySession(problem.game, sol, problem.grid, controller,
+                              K=problem.patrol_window, seed=seed,
+                              visibility=problem.visibility, title=problem.name,
+                              objective=objective_text(problem))
     try:
         server = PlayServer(session, args.host, args.port)
     except OSError as exc:

@@ -19,7 +19,8 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 from support import SPECS, random_grid
 
-from synth.compile.problem import load_problem
+from synth.compile.problem import build_problem, load_problem
+from synth.compile.spec import load_spec
 from synth.errors import SynthError
 from synth.explain import explain
 from synth.explain.cells import MapCells
@@ -50,10 +51,16 @@ def spec_text(grid: GridMap, p: dict) -> str:
     if p["goal"]:
         r, c = cells[len(cells) // 2]
         goal = f"always eventually agent in {{({r}, {c})}}"
-    return SPEC.format(abstraction=p["abstraction"], va=p["va"], vt=p["vt"], ar=cells[0][0],
+    text = SPEC.format(abstraction=p["abstraction"], va=p["va"], vt=p["vt"], ar=cells[0][0],
                        ac=cells[0][1], tr=t[0], tc=t[1], visibility=p["visibility"],
                        partition=p["partition"], objective=objective, goal=goal,
                        collision=p.get("collision", "allowed"), camera=p.get("camera", ""))
+    if "agent2" in p:  # one more agent (explain's team flip): a team of two named agents
+        first = f"agent speed {p['va']} start ({cells[0][0]}, {cells[0][1]})"
+        text = text.replace(first, f"agent a1 speed {p['va']} start ({cells[0][0]}, "
+                                   f"{cells[0][1]})\nagent a2 speed {p['va']} start "
+                                   f"{p['agent2']}")
+    return text
 
 
 def write(grid: GridMap, p: dict, folder: Path) -> Path:
@@ -64,7 +71,8 @@ def write(grid: GridMap, p: dict, folder: Path) -> Path:
 
 
 def realizable(grid: GridMap, p: dict, folder: Path) -> bool:
-    return bool(solve_problem(load_problem(write(grid, p, folder))).realizable)
+    spec = load_spec(write(grid, p, folder))
+    return bool(solve_problem(build_problem(spec, command="solve")).realizable)
 
 
 # biased towards unrealizable specs: a slow agent, a short sight, the tightest bounds
@@ -169,6 +177,7 @@ def test_least_k_is_least_and_every_flip_flips(seed, h, w, p) -> None:
                       "camera": {"camera": f"camera at {f.value}"},
                       "cameras": {"camera": "\n".join(f"camera at {c}"
                                                        for c in str(f.value).split(" + "))},
+                      "agent": {"agent2": f.value},
                       }[f.parameter]
             if change is None:
                 continue  # k_live is fixed at 1 by the template
@@ -197,14 +206,17 @@ def test_tiny_ring_flips_by_a_finer_partition_and_the_spec_text_agrees(tmp_path)
     lines = {"k": ("always belief <= 6", "always belief <= {}"),
              "partition": ("belief partition one", "belief partition {}"),
              "agent speed": ("agent speed 1", "agent speed {}"),
-             "camera": ("always belief", "camera at {}\nalways belief")}
+             "camera": ("always belief", "camera at {}\nalways belief"),
+             "agent": ("agent speed 1 start (0, 0)",
+                       "agent a1 speed 1 start (0, 0)\nagent a2 speed 1 start {}")}
     found = {f.parameter for f in ex.search.flips}
     assert {"k", "camera", "partition"} <= found
     for f in ex.search.flips:
         old, new = lines[f.parameter]
         path = tmp_path / f"{f.parameter.replace(' ', '_')}.surv"
         path.write_text(text.replace(old, new.format(f.value)))
-        assert solve_problem(load_problem(path)).realizable, f
+        flipped = build_problem(load_spec(path), command="solve")  # a team for "agent"
+        assert solve_problem(flipped).realizable, f
     assert not solve_problem(load_problem(SPECS / "tiny_ring.surv")).realizable
 
 

@@ -208,7 +208,7 @@ def test_the_manifest_and_the_structured_file_declare_every_agent(tmp_path):
         assert f"\n{name}:" in text
 
 
-@pytest.mark.parametrize("command", ["explain", "refine", "play"])
+@pytest.mark.parametrize("command", ["explain", "refine"])
 def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, capsys, command):
     ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
     spec = tmp_path / "team.surv"
@@ -518,3 +518,54 @@ def test_the_main_job_runs_a_team_end_to_end(tmp_path, capsys):
     for name in ("map.png", "winning_region.png", "team.png", "team.gif", "report.md"):
         assert (out / name).stat().st_size > 0
     assert "a team of 2: a1, a2" in (out / "report.md").read_text()
+
+
+def test_a_person_plays_the_target_against_the_team(tmp_path):
+    """``synth play`` on a team spec serves the same page: each move is one round of the team's
+    patrol (the guard's count 0, the state in W), every agent is in the state, and "sees" is the
+    union of the agents' views."""
+    import base64
+    import http.client
+    import json
+    import threading
+
+    from synth.play.server import PlayServer
+    from synth.play.team_session import TeamPlaySession
+
+    spec = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring_team.surv"
+    problem = build_problem(parse_spec(spec.read_text(), str(spec)), command="play")
+    sol = solve_problem(problem)
+    session = TeamPlaySession(problem, sol.winning, problem.grid, K=problem.patrol_window)
+    srv = PlayServer(session, "127.0.0.1", 0)
+    thread = threading.Thread(target=srv.serve_forever, kwargs={"poll_interval": 0.05},
+                              daemon=True)
+    thread.start()
+    try:
+        host, port = srv.server_address[:2]
+
+        def call(method, path, body=None):
+            conn = http.client.HTTPConnection(host, port, timeout=10)
+            conn.request(method, path, body=body, headers={"Content-Type": "application/json"})
+            data = conn.getresponse().read()
+            conn.close()
+            return json.loads(data)
+
+        info = call("GET", "/api/map")
+        assert info["agents"] == ["a1", "a2"]
+        state = call("GET", "/api/state")
+        for _ in range(6):
+            state = call("POST", "/api/move", json.dumps({"move": state["legal"][0]}).encode())
+        assert state["step"] == 6 and state["guard_violations"] == 0 and state["in_w"]
+        assert len(state["agents"]) == 2 and not state["escaped"]
+        p = session.path[-1]
+        h, w = problem.grid.shape
+        sees = np.unpackbits(np.frombuffer(base64.b64decode(state["sees"]), dtype=np.uint8),
+                             count=h * w).reshape(h, w).astype(bool)
+        want = session.views.watched.copy()
+        for loc in session.patrol.positions[p].tolist():
+            want |= session.views.visible(int(loc))
+        assert np.array_equal(sees, want)
+        assert sol.winning[p, session.values[-1]]
+    finally:
+        srv.shutdown()
+        srv.server_close()

@@ -104,8 +104,10 @@ function drawMap(s) {
   const [tr, tc] = s.target_location;
   const rad = Math.max(5, Math.min(14, 0.4 * b));
   disc((tc + 0.5) * b, (tr + 0.5) * b, rad, s.target_seen ? "#d62728" : "rgba(214, 39, 40, 0.4)");
-  const [ar, ac] = s.agent;
-  disc((ac + 0.5) * px, (ar + 0.5) * px, rad, "#0072bd");
+  const team = ["#0072bd", "#2ca02c", "#9467bd", "#8c564b"];  // a team: one colour per agent
+  (s.agents || [s.agent]).forEach(([ar, ac], i) => {
+    disc((ac + 0.5) * px, (ar + 0.5) * px, rad, team[i % team.length]);
+  });
   canvas.classList.toggle("escaped", s.escaped);
   document.getElementById("escaped").hidden = !s.escaped;
 }
