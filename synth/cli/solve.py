@@ -9,12 +9,14 @@ from pathlib import Path
 
 from synth.cli.common import (
     EXIT_OK,
+    bounded_int,
     check_solver_binary,
     emit_json,
     folder_path,
     output_folder,
     solve_log,
 )
+from synth.errors import SynthError
 
 NAME = "solve"
 HELP = "solve a spec (explicit IR solver, native slugs-compatible solver, upstream)"
@@ -37,6 +39,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a team with regions of responsibility (`agent NAME ... in SET`): one "
                         "local game per agent, the premises and the global claim "
                         "(docs/teams.md, \"Decentralized synthesis\")")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="with --decentralized: solve the local games on this Dask scheduler "
+                        "(tcp://host:port) through the sweep engine")
+    p.add_argument("--workers", type=bounded_int("--workers", 1, 1024), default=None,
+                   help="with --decentralized: solve the local games on a local Dask cluster "
+                        "of N workers")
 
 
 def solve_summary(problem, backend: str, slugs_path: str | None = None,
@@ -76,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
     from synth.model.grid import atomic_write_bytes
     from synth.solve.backends import default_backend
 
+    if (args.scheduler is not None or args.workers) and not args.decentralized:
+        raise SynthError("--scheduler and --workers solve the local games of --decentralized")
     if args.decentralized:
         return _decentralized(args, spec, t0)
     backend = args.backend or ("native" if args.slugs else default_backend())
@@ -122,9 +132,19 @@ def _decentralized(args: argparse.Namespace, spec, t0: float) -> int:
         raise spec.error("--decentralized composes safety only (`always belief <= k`): a "
                          "liveness requirement or an agent goal does not split over regions",
                          pos)
+    if args.scheduler is not None:  # checked before any work: '' is not "local"
+        from synth.sweep.engine import parse_scheduler
+
+        parse_scheduler(args.scheduler)
+    if args.scheduler and args.workers:
+        raise SynthError("--workers: sets the local cluster's size; with --scheduler the "
+                         "cluster's own workers run the tasks")
+    on_dask = args.scheduler is not None or args.workers is not None
     with output_folder(args.out, "-o") if args.out else nullcontext() as out:
         problem = build_problem(spec, command="solve", joint=False)
-        result = solve_decentralized(problem)
+        result = solve_decentralized(problem, map_locals=_on_dask(args) if on_dask else None)
+        if on_dask:
+            result["dask"] = args.scheduler or f"a local cluster of {args.workers} workers"
         result["total_seconds"] = time.perf_counter() - t0
         if out is not None:
             p = out.path / f"{problem.name}.decentralized.json"
@@ -149,3 +169,20 @@ def _decentralized(args: argparse.Namespace, spec, t0: float) -> int:
         print(f"  the joint game with exact beliefs: {j['status']} ({j.get('why', '')})")
     print(f"  total {result['total_seconds']:.2f} s")
     return EXIT_OK
+
+
+def _on_dask(args: argparse.Namespace):
+    """The local games solved by the sweep engine (one task each, on Dask)."""
+    from synth.solve.decentralized import solve_local
+    from synth.sweep.engine import run_tasks
+
+    def solve_all(games: list) -> list[dict]:
+        items = [(f"local-{i}", g) for i, g in enumerate(games)]
+        outcomes = run_tasks(solve_local, items, scheduler=args.scheduler,
+                             workers=args.workers or 2)
+        failed = [o for o in outcomes.values() if o.status != "done"]
+        if failed:
+            raise SynthError(f"a local game failed on Dask: {failed[0].error}",
+                             file=args.spec)
+        return [outcomes[key].value for key, _ in items]
+    return solve_all

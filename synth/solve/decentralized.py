@@ -13,6 +13,7 @@ the theorem.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -24,17 +25,25 @@ from synth.solve.explicit import solve
 JOINT_STATE_LIMIT = 5_000_000  # the exact joint game is solved (explicitly) up to these states
 
 
-def solve_decentralized(problem, joint: bool = True) -> dict:
-    """The JSON of ``synth solve --decentralized`` (module docstring)."""
+def solve_local(game) -> dict:
+    """One local game solved by the explicit solver: its verdict, |W| and seconds (a
+    module-level function, so that a Dask worker can run it by reference)."""
+    sol = solve(game)
+    return {"states": int(game.n_states), "realizable": bool(sol.realizable),
+            "winning_states": int(sol.winning.sum()), "seconds": float(sol.seconds)}
+
+
+def solve_decentralized(problem, joint: bool = True,
+                        map_locals: Callable[[list], list[dict]] | None = None) -> dict:
+    """The JSON of ``synth solve --decentralized`` (module docstring); ``map_locals`` solves
+    the local games (a list of games to a list of :func:`solve_local` results; default: one
+    after the other here; the CLI passes the sweep engine's Dask cluster when asked)."""
     t0 = time.perf_counter()
     prem = premises(problem)
-    locals_ = []
-    for lg in local_games(problem):
-        sol = solve(lg.game)
-        locals_.append({"agent": lg.name, "locations": int(len(lg.locations)),
-                        "states": int(lg.game.n_states), "realizable": bool(sol.realizable),
-                        "winning_states": int(sol.winning.sum()),
-                        "seconds": float(sol.seconds)})
+    games = local_games(problem)
+    solved = (map_locals or (lambda gs: [solve_local(g) for g in gs]))([lg.game for lg in games])
+    locals_ = [{"agent": lg.name, "locations": int(len(lg.locations)), **res}
+               for lg, res in zip(games, solved, strict=True)]
     local_seconds = time.perf_counter() - t0
     holds = all(p.holds for p in prem) and all(x["realizable"] for x in locals_)
     out = {

@@ -569,3 +569,28 @@ def test_a_person_plays_the_target_against_the_team(tmp_path):
     finally:
         srv.shutdown()
         srv.server_close()
+
+
+def test_the_local_games_on_dask_give_the_same_claim(tmp_path, capsys):
+    """``--workers 1``: the local games solved by the sweep engine on a local Dask cluster give
+    what the sequential solve gives, local game by local game."""
+    import json
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    spec = tmp_path / "dec.surv"
+    spec.write_text(f'map "{ring}"\nabstraction none\nvisibility los\n'
+                    "alarm at (1, 0) + (2, 0) + (1, 4) + (2, 4)\n"
+                    "region top = rect (0, 0) to (1, 4)\nregion rest = rect (2, 0) to (4, 4)\n"
+                    "agent a1 speed 1 start (0, 0) in top\n"
+                    "agent a2 speed 1 start (4, 4) in rest\n"
+                    "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    outs = []
+    for extra in ([], ["--workers", "1"]):
+        assert main(["solve", str(spec), "--decentralized", "--json", *extra]) == 0
+        outs.append(json.loads(capsys.readouterr().out.strip().splitlines()[-1]))
+    seq, dask = outs
+    assert seq["claim"] == dask["claim"] == "holds" and "dask" in dask
+    strip = [{k: v for k, v in g.items() if k != "seconds"} for g in seq["local_games"]]
+    assert strip == [{k: v for k, v in g.items() if k != "seconds"}
+                     for g in dask["local_games"]]
+    assert seq["joint"]["realizable"] is True
