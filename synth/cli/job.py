@@ -191,6 +191,9 @@ def _job(args: argparse.Namespace, problem, out, t_start: float) -> int:
     elif game.n_states <= TEAM_PICTURE_STATES:
         render_team_winning_region(game, sol.winning, out_dir / "winning_region.png",
                                    title=title)
+    else:  # a team's W over every joint position: too many rows to draw
+        summary["winning_region_picture"] = (f"not drawn: {game.n_states:,} joint states, "
+                                             f"over {TEAM_PICTURE_STATES:,}")
 
     if problem.team is not None:
         say("[4/6] R* is the single agent's (paper V-B): not computed for a team")

@@ -66,8 +66,12 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
                                          for k, v in s["compile"]["bytes"].items())
               + f" | {s['compile']['seconds']:.2f} |"]
     for b, r in s["solve"].items():
-        agree = "" if b == "explicit" else (", agrees with explicit" if
-                                            r["agrees_with_explicit"] else ", DISAGREES")
+        if r.get("ran") is False:  # the explicit oracle over its size
+            lines.append(f"| solve ({b}) | not run: {r.get('reason', '')} | |")
+            continue
+        compared = r.get("agrees_with_explicit")
+        agree = ("" if b == "explicit" else ", not compared (no explicit W)" if compared is None
+                 else ", agrees with explicit" if compared else ", DISAGREES")
         lines.append(f"| solve ({b}) | {'realizable' if r['realizable'] else 'unrealizable'}, "
                      f"{r['winning_states']:,} winning states{agree} | {r['seconds']:.2f} |")
     if s["reach"].get("size") is None:
@@ -93,8 +97,9 @@ def report_markdown(s: dict, sections: list[str] | tuple[str, ...] = ()) -> str:
         lines += ["", "## What was checked", ""]
         lines += [f"* {ClaimResult.from_json(x).summary()}" for x in c["claims"]]
     lines += [""] + [sec.rstrip() + "\n" for sec in sections]
-    pictures = ["map.png", "winning_region.png"] + (
-        ["reach.png"] if s["reach"].get("size") is not None else [])
+    pictures = ["map.png"] + (["winning_region.png"] if "winning_region_picture" not in s
+                              else []) + (["reach.png"] if s["reach"].get("size") is not None
+                                          else [])
     pictures += [f"{label}.gif" for label in s["simulation"]]
     for stage in ("explanation", "refinement"):
         pictures += [Path(p).name for p in (s.get(stage) or {}).get("pictures", [])]

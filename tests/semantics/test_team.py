@@ -594,3 +594,23 @@ def test_the_local_games_on_dask_give_the_same_claim(tmp_path, capsys):
     assert strip == [{k: v for k, v in g.items() if k != "seconds"}
                      for g in dask["local_games"]]
     assert seq["joint"]["realizable"] is True
+
+
+def test_the_report_says_when_the_explicit_solver_did_not_run():
+    """A game over the explicit solver's size (the two agents' case study): the report's solve
+    rows say "not run" and "not compared" instead of failing on the missing figures."""
+    from synth.cli.report import report_markdown
+
+    s = {"spec": "s.surv", "map": "m.txt", "locations": 829, "states": 570_410_030,
+         "objective": "G", "k": 1, "abstraction": "4 x 4 blocks", "agents": ["a1", "a2"],
+         "values": 830, "build_seconds": 1.0, "realizable": True,
+         "compile": {"bytes": {"slugsin": 1e6}, "seconds": 1.0},
+         "solve": {"explicit": {"ran": False, "reason": "570,410,030 states"},
+                   "native": {"realizable": True, "winning_states": 5, "seconds": 2.0}},
+         "reach": {"size": None, "note": "R* is not computed for a team"},
+         "check": {"sound": None, "violations": 0, "conservatism": None, "seconds": 1.0,
+                   "claims": []},
+         "simulation": {}, "seconds": 9.0}
+    text = report_markdown(s)
+    assert "| solve (explicit) | not run: 570,410,030 states |" in text
+    assert "not compared (no explicit W)" in text and "a team of 2: a1, a2" in text
