@@ -614,3 +614,35 @@ def test_the_report_says_when_the_explicit_solver_did_not_run():
     text = report_markdown(s)
     assert "| solve (explicit) | not run: 570,410,030 states |" in text
     assert "not compared (no explicit W)" in text and "a team of 2: a1, a2" in text
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([6, 8]), st.sampled_from([6, 8]),
+       st.sampled_from(["always belief <= 2", "always belief <= 3", "always belief <= 4"]),
+       collisions)
+def test_an_abstract_team_win_is_a_concrete_team_win(seed, h, w, objective, collision):
+    """The abstraction argument for teams (docs/teams.md, "The game"), tested: the team's game
+    at block 2 (must-side moves and sight per agent) realizable implies the same team on the map
+    itself realizable (speeds in cells, k in the same 2 x 2 blocks: ``belief unit block 2``).
+    The bounds are loose enough that most abstract games are won (about 3 in 4 in a 40-seed
+    run), so the implication is exercised."""
+    grid = random_grid(seed, h, w, 0.2)
+    rng = np.random.default_rng(seed)
+    free = np.argwhere(grid.free)
+    a, b, t = (free[rng.integers(len(free))] for _ in range(3))
+    if collision == "forbidden" and (a // 2 == b // 2).all():
+        return
+    va = int(rng.integers(1, 3))
+
+    def text(block: bool) -> str:
+        s = 1 if block else 2  # speeds in blocks of 2, or in cells
+        return (f'map "m.txt"\n{"abstraction block 2" if block else "abstraction none"}\n'
+                f"visibility permissive\nbelief unit block 2\n"
+                f"agent a1 speed {va * s} start ({a[0]}, {a[1]})\n"
+                f"agent a2 speed {s} start ({b[0]}, {b[1]})\n"
+                f"target speed {s} start ({t[0]}, {t[1]})\ncollision {collision}\n{objective}\n")
+    with tempfile.TemporaryDirectory() as d:
+        abstract = _problem(grid, text(True), Path(d))
+        concrete = _problem(grid, text(False), Path(d))
+    if solve_problem(abstract).realizable:
+        assert solve_problem(concrete).realizable
