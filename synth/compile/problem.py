@@ -467,7 +467,7 @@ def spec_visibility(spec: Spec, grid: GridMap | None = None, agent: int = 0
 
 
 #: the commands that solve a team's joint game (docs/teams.md); the others refuse a team
-TEAM_COMMANDS = ("compile", "solve", "simulate", "check", "main", "play")
+TEAM_COMMANDS = ("compile", "solve", "simulate", "check", "main", "play", "explain")
 
 
 def refuse_team(spec: Spec, command: str) -> None:

@@ -19,6 +19,7 @@ class MapCells:
 
     def __init__(self, problem: Problem) -> None:
         grid, arena = problem.grid, problem.arena
+        self.team = problem.team  # a team: the agent's index is a joint position
         self.shape = grid.shape
         self.free = grid.free
         h, w = grid.shape
@@ -68,6 +69,23 @@ class MapCells:
             return f"({r}, {c})"
         r0, c0, r1, c1 = (int(x) for x in self.box[loc])
         return f"the block at map rows {r0}..{r1}, cols {c0}..{c1}"
+
+    def agent_locations(self, agent: int) -> list[int]:
+        """The locations of the agent's position: itself, or each team member's."""
+        if self.team is None:
+            return [int(agent)]
+        return [int(x) for x in self.team.positions[agent]]
+
+    def agent_cells(self, agent: int) -> list[list[int]]:
+        return [self.cell(x) for x in self.agent_locations(agent)]
+
+    def agent_name(self, agent: int) -> str:
+        """``the agent at X``, or for a team ``the agents a1 at X and a2 at Y``."""
+        if self.team is None:
+            return f"the agent at {self.name(agent)}"
+        parts = [f"{nm} at {self.name(x)}"
+                 for nm, x in zip(self.team.names, self.agent_locations(agent), strict=True)]
+        return "the agents " + ", ".join(parts[:-1]) + " and " + parts[-1]
 
     def mask(self, locs: np.ndarray) -> np.ndarray:
         """The map cells of a boolean mask (or index list) of locations, as an (h, w) mask."""

@@ -195,7 +195,7 @@ def counter_tree(strategy: TargetStrategy, start: tuple[int, int], limit: int = 
             v2, goal2 = strategy.move(agent, value, goal)
             replies = strategy.best_defences(agent, v2)[:defences]
             if v2 >= n:
-                hidden = np.flatnonzero(game.target_successors(value) & ~game.arena.vis[agent])
+                hidden = np.flatnonzero(game.target_successors(value) & ~game.agent_vis[agent])
                 escapes.append(Escape(agent, value, v2, hidden, replies))
             for a2 in replies.tolist():
                 rounds.append(Round(agent, value, v2, a2))

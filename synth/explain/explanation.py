@@ -70,9 +70,10 @@ class Explanation:
         out = []
         for i, (a, v) in enumerate(self.play.states):
             seen = v < game.n
-            unseen = (int(not game.arena.vis[a, v]) if seen
+            unseen = (int(not game.agent_vis[a, v]) if seen
                       else int(game.belief_hidden[a, v - game.n]))
-            out.append({"round": i, "agent": cells.cell(a),
+            out.append({"round": i, "agent": cells.agent_cells(a)[0],
+                        **({"agents": cells.agent_cells(a)} if cells.team is not None else {}),
                         "target": cells.cell(v) if seen else None,
                         "belief": None if seen else int(game.gamma(v).sum()),
                         "unseen": unseen, "p_k": p_holds(self.problem, a, v)})
@@ -100,7 +101,9 @@ class Explanation:
         }
         if self.play is not None:
             a, v = self.play.start
-            out["initial_state"] = {"agent": self.cells.cell(a),
+            out["initial_state"] = {"agent": self.cells.agent_cells(a)[0],
+                                    **({"agents": self.cells.agent_cells(a)}
+                                       if self.cells.team is not None else {}),
                                     "knowledge": game.describe_value(v)}
         if self.reason is not None:
             out.update({f"reason_{k}": val for k, val in self.reason.to_json(self.cells).items()

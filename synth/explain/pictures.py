@@ -47,7 +47,7 @@ def _unseen(problem: Problem, agent: int, value: int) -> int:
     game = problem.game
     if value >= game.n:
         return int(game.belief_hidden[agent, value - game.n])
-    return int(not game.arena.vis[agent, value])
+    return int(not game.agent_vis[agent, value])
 
 
 def p_holds(problem: Problem, agent: int, value: int) -> bool:
@@ -57,7 +57,10 @@ def p_holds(problem: Problem, agent: int, value: int) -> bool:
     if _unseen(problem, agent, value) > problem.k:
         return False
     if game.collision == "forbidden":
-        return int(game.singleton_location()[value]) != agent
+        loc = int(game.singleton_location()[value])
+        team = game.team
+        return loc not in (set(team.positions[agent].tolist()) if team is not None
+                           else {agent})
     return True
 
 
@@ -67,7 +70,7 @@ def state_image(problem: Problem, cells: MapCells, agent: int, value: int) -> np
     img = np.empty(cells.shape + (3,), dtype=np.uint8)
     img[:] = OBSTACLE
     img[cells.free] = FREE
-    seen = cells.mask(game.arena.vis[agent])
+    seen = cells.mask(game.agent_vis[agent])
     img[seen] = SEEN
     if value >= game.n:
         belief = cells.mask(game.gamma(value))
@@ -139,7 +142,8 @@ def _draw_state(canvas: _Canvas, problem: Problem, cells: MapCells, agent: int, 
     img, draw = canvas.new(state_image(problem, cells, agent, value))
     if value < problem.game.n:
         canvas.dot(draw, cells.rep[value], TARGET, 0.55)
-    canvas.dot(draw, cells.rep[agent], AGENT, 0.5)
+    for loc in cells.agent_locations(agent):
+        canvas.dot(draw, cells.rep[loc], AGENT, 0.5)
     return img, draw
 
 
@@ -160,13 +164,17 @@ def render_counterplay(problem: Problem, cells: MapCells, play: CounterPlay, rea
         canvas.outline(img, cells.mask(np.asarray(reason.escape, dtype=np.int64)), ESCAPE)
         draw = ImageDraw.Draw(img)
     states = play.states
-    canvas.track(draw, cells.rep[[a for a, _ in states]], AGENT)
+    tracks = np.array([cells.agent_locations(a) for a, _ in states])  # (states, agents)
+    for j in range(tracks.shape[1]):  # every agent's track (a team's: one each)
+        canvas.track(draw, cells.rep[tracks[:, j]], AGENT)
     seen = [v for _, v in states if v < game.n]
     canvas.track(draw, cells.rep[seen] if seen else [], TARGET)
-    canvas.dot(draw, cells.rep[play.start[0]], AGENT, 0.45, square=True)
+    for loc in cells.agent_locations(play.start[0]):
+        canvas.dot(draw, cells.rep[loc], AGENT, 0.45, square=True)
     if v_end < game.n:
         canvas.dot(draw, cells.rep[v_end], TARGET, 0.55)
-    canvas.dot(draw, cells.rep[a_end], AGENT, 0.5)
+    for loc in cells.agent_locations(a_end):
+        canvas.dot(draw, cells.rep[loc], AGENT, 0.5)
     if play.ends == "violation" and reason.unseen is not None:
         head = (f"p_{k} breaks after round {len(play.rounds)}: {reason.unseen} unseen "
                 f"{cells.unit} > k = {k}")

@@ -106,49 +106,54 @@ def explain_play(problem: Problem, strategy: TargetStrategy, play: CounterPlay,
     k = problem.k
     unit = cells.unit
     a0, v0 = play.start
-    parts = [f"From the initial state (the agent at {cells.name(a0)}, "
-             f"{_knowledge(problem, cells, v0)}) the target wins against every agent strategy"]
+    parts = [f"From the initial state ({cells.agent_name(a0)}, "
+             f"{_knowledge(problem, cells, v0)}) the target wins against every "
+             f"{'strategy of the team' if problem.team is not None else 'agent strategy'}"]
     reason = Reason(play.ends, len(play.rounds), "")
+    team = problem.team is not None  # a team: positions are joint, the knowledge the team's
+    place = "joint position of the team" if team else "agent location"
+    mover = "the team" if team else "the agent"
     e = last_escape(game, play)
     if e is not None:
         r = play.rounds[e]
-        hidden = np.flatnonzero(game.target_successors(r.value) & ~game.arena.vis[r.agent])
-        seen_by = game.arena.vis[:, hidden].sum(axis=0)
+        hidden = np.flatnonzero(game.target_successors(r.value) & ~game.agent_vis[r.agent])
+        seen_by = game.agent_vis[:, hidden].sum(axis=0)
         reason.escape_round, reason.escape = e + 1, hidden.tolist()
         reason.escape_seen_by = [int(x) for x in seen_by]
         never = [int(h) for h, s in zip(hidden, seen_by, strict=True) if s == 0]
         what = "sees entirely" if cells.abstract else "sees"
         text = (f"in round {e + 1} the target, known to be at {cells.name(r.value)}, steps out "
-                f"of the sight of the agent at {cells.name(r.agent)} into "
+                f"of the sight of {cells.agent_name(r.agent)} into "
                 f"{_count(len(hidden), unit)}: "
                 f"{_listing(cells, hidden.tolist())}")
         nxt = game.agent_successors(r.agent)
-        reason.escape_seen_from_next = [int(x) for x in game.arena.vis[np.ix_(nxt, hidden)]
+        reason.escape_seen_from_next = [int(x) for x in game.agent_vis[np.ix_(nxt, hidden)]
                                         .sum(axis=0)]
         if never and len(never) == len(hidden):
-            text += f", which no agent location {what}"
+            text += f", which no {place} {what}"
         elif never:
-            text += (f"; of these, {_listing(cells, never)} no agent location {what}")
+            text += (f"; of these, {_listing(cells, never)} no {place} {what}")
         if not any(reason.escape_seen_from_next) and len(never) < len(hidden):
-            text += f", and no location the agent can move to in that round {what} any of them"
+            text += (f", and no {'joint position' if team else 'location'} {mover} can move to "
+                     f"in that round {what} any of them")
         regions = game.belief_regions(r.value_next)
         size = int(game.gamma(r.value_next).sum())
         if game.n_regions == 1:
-            text += (f"; with one belief region the agent's knowledge becomes the whole map's "
+            text += (f"; with one belief region {mover}'s knowledge becomes the whole map's "
                      f"{size} {unit}")
         else:
-            text += (f"; the agent's knowledge becomes the belief over regions "
+            text += (f"; {mover}'s knowledge becomes the belief over regions "
                      f"{{{', '.join(map(str, regions))}}} of the {game.n_regions}, "
                      f"{size} {unit}")
         parts.append(text)
     elif v0 >= game.n:
         reason.starts_hidden = True
-        parts.append(f"the target starts out of the agent's sight (the initial knowledge is a "
+        parts.append(f"the target starts out of {mover}'s sight (the initial knowledge is a "
                      f"belief over {int(game.gamma(v0).sum())} {unit})")
     a, v = play.end
     if play.ends == "violation":
         column = (game.belief_hidden[:, v - game.n] if v >= game.n
-                  else (~game.arena.vis[:, v]).astype(np.int64))
+                  else (~game.agent_vis[:, v]).astype(np.int64))
         unseen = int(column[a])
         reason.break_round = len(play.rounds)
         reason.unseen = unseen
@@ -161,17 +166,18 @@ def explain_play(problem: Problem, strategy: TargetStrategy, play: CounterPlay,
         reason.collision = unseen <= k
         when = "in the initial state" if not play.rounds else f"after round {len(play.rounds)}"
         if reason.collision:
-            parts.append(f"{when} the target is known to stand on the agent's location "
-                         f"{cells.name(a)}, which collision forbidden rules out")
+            parts.append(f"{when} the target is known to stand on the location of "
+                         f"{cells.agent_name(a)}, which collision forbidden rules out")
         else:
             what = "the belief covers" if v >= game.n else "the target's location is"
-            text = (f"{when} {what} {unseen} > k = {k} unseen {unit} from the agent at "
-                    f"{cells.name(a)}: p_{k} breaks")
+            text = (f"{when} {what} {unseen} > k = {k} unseen {unit} from "
+                    f"{cells.agent_name(a)}: p_{k} breaks")
             if reason.unseen_best_move is not None:
-                text += (f" (every location the agent could move to in that round leaves at "
+                text += (f" (every {'joint position' if team else 'location'} {mover} could "
+                         "move to in that round leaves at "
                          f"least {reason.unseen_best_move} unseen)")
             if reason.unseen_best_anywhere > k:
-                text += (f"; no agent location on the whole map keeps this belief within "
+                text += (f"; no {place} on the whole map keeps this belief within "
                          f"k = {k} (the best leaves {reason.unseen_best_anywhere} unseen): the "
                          f"belief is too coarse for k")
             parts.append(text)
@@ -183,9 +189,11 @@ def explain_play(problem: Problem, strategy: TargetStrategy, play: CounterPlay,
         text = (f"from round {reason.loop_from} on the play repeats forever (a lasso of "
                 f"{lasso}) without '{goal}' ever holding")
         live = problem.liveness()
-        if play.goal < len(live) and live[play.goal][0].startswith("agent in"):
+        if team and play.goal < len(live) and live[play.goal][0].startswith("agent in"):
+            text += ": no agent of the team reaches the goal without giving the target the win"
+        elif play.goal < len(live) and live[play.goal][0].startswith("agent in"):
             where = np.flatnonzero(live[play.goal][1][:, 0])
-            text += (f": the agent never reaches {_listing(cells, where.tolist())} (the goal's "
+            text += (f": {mover} never reaches {_listing(cells, where.tolist())} (the goal's "
                      f"{_count(len(where), unit)}) without giving the target the win")
         else:
             text += ": the target keeps the belief from ever getting back within the bound"

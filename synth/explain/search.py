@@ -426,7 +426,7 @@ def _in_order(problem: Problem, parameter: str, spec_value: object,
             search.not_tried.append(f"{parameter}: {rest} (budget spent)")
             return
         tr = evaluate(problem, parameter, value, changes, deadline, search.trials, log,
-                      reuse_arena=reuse)
+                      reuse_arena=reuse and problem.team is None)  # a team: rebuilt whole
         if tr.realizable:
             search.flips.append(Flip(parameter, spec_value, value, False,
                                      "the first that flips in the order tried"))
@@ -491,8 +491,15 @@ def search_flips(problem: Problem, realizable: bool, budget: float, log: Log) ->
     va = int(spec.agent_speed.value)  # type: ignore[arg-type]
     vt = int(spec.target_speed.value)  # type: ignore[arg-type]
     cap = max(1, -(-diameter_bound(problem.grid.free) // (block or 1)))  # the same game above
-    _monotone(problem, "agent speed", va, list(range(va + 1, cap + 1)),
-              lambda v: {"agent_speed": Value(v, None)}, deadline, search, log)
+    if spec.team:  # every agent of the team one speed faster (each can still move as before)
+        va = max(int(a.speed.value) for a in spec.agents)  # type: ignore[arg-type]
+        _monotone(problem, "agent speed", va, list(range(va + 1, cap + 1)),
+                  lambda v: {"agents": [dataclasses.replace(a, speed=Value(
+                      max(v, int(a.speed.value)), None)) for a in spec.agents]},  # type: ignore
+                  deadline, search, log)
+    else:
+        _monotone(problem, "agent speed", va, list(range(va + 1, cap + 1)),
+                  lambda v: {"agent_speed": Value(v, None)}, deadline, search, log)
     _monotone(problem, "target speed", vt, list(range(vt - 1, 0, -1)),
               lambda v: {"target_speed": Value(v, None)}, deadline, search, log,
               proven=False)  # a slower target has other beliefs: not proven monotone
@@ -547,15 +554,19 @@ def _one_more_agent(problem: Problem, deadline: float, search: Search, log: Log)
         return
     where = Pos(1, 1)  # candidates are free map cells: no message will point at it
     radius = spec.agents[0].radius if spec.agents else None
-    first = AgentSpec("a1", spec.agent_speed, spec.agent_start, radius, where)
+    team = (list(spec.agents) if spec.team else
+            [AgentSpec("a1", spec.agent_speed, spec.agent_start, radius, where)])
+    taken = {a.name for a in team}
+    name = next(f"a{i}" for i in range(len(team) + 1, len(team) + 100) if f"a{i}" not in taken)
 
     def another(r: int, c: int) -> dict:
         start = CellSet((Cell(r, c, where),), where, f"({r}, {c})")
-        return {"agents": [first, AgentSpec("a2", spec.agent_speed, start, radius, where)]}
+        return {"agents": [*team, AgentSpec(name, team[0].speed, start, radius, where)]}
 
     cells = agent_candidates(problem)
-    _in_order(problem, "agent", "1 agent", [(f"({r}, {c})", another(r, c), False)
-                                            for r, c in cells], deadline, search, log)
+    _in_order(problem, "agent", f"{len(team)} agent{'s' if len(team) > 1 else ''}",
+              [(f"({r}, {c})", another(r, c), False) for r, c in cells], deadline, search,
+              log)
 
 
 def agent_candidates(problem: Problem, count: int = AGENT_CANDIDATES) -> list[tuple[int, int]]:

@@ -208,7 +208,7 @@ def test_the_manifest_and_the_structured_file_declare_every_agent(tmp_path):
         assert f"\n{name}:" in text
 
 
-@pytest.mark.parametrize("command", ["explain", "refine"])
+@pytest.mark.parametrize("command", ["refine"])
 def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, capsys, command):
     ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
     spec = tmp_path / "team.surv"
@@ -216,7 +216,7 @@ def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, ca
                     "agent a1 speed 1 start (0, 0)\nagent a2 speed 1 start (4, 4)\n"
                     "target speed 1 start (4, 0)\nalways belief <= 1\n")
     args = [command, str(spec)]
-    if command in ("explain", "refine"):
+    if command == "refine":
         args += ["--out", str(tmp_path / "out")]
     rc = main(args)
     err = capsys.readouterr().err
@@ -646,3 +646,39 @@ def test_an_abstract_team_win_is_a_concrete_team_win(seed, h, w, objective, coll
         concrete = _problem(grid, text(False), Path(d))
     if solve_problem(abstract).realizable:
         assert solve_problem(concrete).realizable
+
+
+def test_explain_on_a_team_spec(tmp_path, capsys):
+    """``synth explain`` on an unrealizable team spec: the counter-play is the team's (every
+    agent in the words and the JSON), and every flip it reports, written into the spec's text
+    and solved from scratch by the explicit solver, is realizable (one more agent is a third)."""
+    import json
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    text = (f'map "{ring}"\nabstraction none\nvisibility los\n'
+            "agent a1 speed 1 start (0, 0)\nagent a2 speed 1 start (0, 1)\n"
+            "target speed 1 start (4, 4)\nalways belief <= 1\n")
+    spec = tmp_path / "team.surv"
+    spec.write_text(text)
+    assert main(["explain", str(spec), "--budget", "30", "--out", str(tmp_path / "ex"),
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["realizable"] is False and out["least_k"] == 7
+    assert "the agents a1 at (0, 0) and a2 at (0, 1)" in out["reason"]
+    assert out["initial_state"]["agents"] == [[0, 0], [0, 1]]
+    assert all(len(r["agents"]) == 2 for r in out["counterplay"])
+    edits = {"k": lambda v: text.replace("belief <= 1", f"belief <= {v}"),
+             "agent speed": lambda v: text.replace("speed 1 start (0", f"speed {v} start (0"),
+             "camera": lambda v: text + f"camera at {v}\n",
+             "agent": lambda v: text.replace("target speed", f"agent a3 speed 1 start {v}\n"
+                                                           "target speed"),
+             "partition": lambda v: text + f"belief partition {v}\n"}
+    flips = out["flips"]
+    assert {"k", "agent"} <= {f["parameter"] for f in flips}
+    for f in flips:
+        changed = edits[f["parameter"]](f["value"])
+        p = build_problem(parse_spec(changed, str(spec)), command="solve")
+        assert solve_problem(p).realizable, f
+        if f["parameter"] == "agent":
+            assert p.team.m == 3
+    assert (tmp_path / "ex" / "counterplay.png").stat().st_size > 0
