@@ -401,15 +401,17 @@ def team_simulate_stage(problem, sol, out, steps: int) -> dict:
     """A team's patrol (:mod:`synth.plan.team_patrol`) against the spec's target (random or
     evasive; another policy is played as random), with its pictures; not stored."""
     from synth.model.gain import window_seen
-    from synth.plan.team_patrol import TeamPatrol, patrol
+    from synth.plan.team_patrol import TeamPatrol, patrol, team_fine_run
     from synth.render import SensorOverlay, render_team_run
 
     d = problem.planner
     target = str(d.get("target", "random"))
     target = target if target in ("random", "evasive") else "random"
     tp = TeamPatrol(problem, sol.winning)
-    run = patrol(problem, sol.winning, steps, target=target, seed=int(d.get("seed", 0)),
-                 progress=progress("team patrol"), team=tp)
+    seed = int(d.get("seed", 0))
+    run = patrol(problem, sol.winning, steps, target=target, seed=seed,
+                 progress=progress("team patrol"), team=tp,
+                 fine=team_fine_run(problem, tp.views.cells, seed=seed))
     m = run.to_json()
     cells = tp.views.cells
 
@@ -420,9 +422,7 @@ def team_simulate_stage(problem, sol, out, steps: int) -> dict:
     files = render_team_run(problem.grid, cells, run, out.path, problem.patrol_window, seen_fn,
                             name="team", sensors=SensorOverlay.of(problem.grid.free,
                                                                   problem.visibility))
-    m.update(gain="exact (team)", fine_map={
-        "held": None, "untracked": "a team's run is not tracked on the fine map yet"},
-        files={k: str(out.final(v)) for k, v in files.items()})
+    m.update(gain="exact (team)", files={k: str(out.final(v)) for k, v in files.items()})
     write_json(out.path / "team.json", m)
     return m
 

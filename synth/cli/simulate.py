@@ -217,7 +217,7 @@ def _team_run(args: argparse.Namespace, problem) -> int:
     """A team's patrol (:mod:`synth.plan.team_patrol`): the joint moves shielded by the team's
     W, against a random or an evasive target; ``team_run.json`` and its pictures."""
     from synth.model.gain import window_seen
-    from synth.plan.team_patrol import TeamPatrol, patrol
+    from synth.plan.team_patrol import TeamPatrol, patrol, team_fine_run
     from synth.render import SensorOverlay, render_team_run
     from synth.solve.backends import choose_backend, winning_region
 
@@ -242,11 +242,10 @@ def _team_run(args: argparse.Namespace, problem) -> int:
                          "simulate", file=spec.file)
     tp = TeamPatrol(problem, res.region)
     run_ = patrol(problem, res.region, steps, target=target, seed=seed,
-                  progress=progress("simulating"), team=tp)
+                  progress=progress("simulating"), team=tp,
+                  fine=team_fine_run(problem, tp.views.cells, seed=seed))
     out = run_.to_json()
-    out.update(spec=args.spec, seed=seed, K=problem.patrol_window, backend=res.backend,
-               fine_map={"held": None, "untracked": "a team's run is not tracked on the fine "
-                                                    "map yet"})
+    out.update(spec=args.spec, seed=seed, K=problem.patrol_window, backend=res.backend)
     dest = Path(args.out) if args.out else Path("out") / problem.name
     with output_folder(dest, "--out" if args.out else "the output folder") as folder:
         if not args.no_pictures:
@@ -270,4 +269,6 @@ def _team_run(args: argparse.Namespace, problem) -> int:
               f"({100 * out['receding_gain_mean']:.2f} % per step), decisions median "
               f"{out['decision_seconds_median']:.3f} s, guard violations "
               f"{out['guard_violations']}")
-    return EXIT_OK if run_.guard_violations == 0 else EXIT_CHECK_FAILED
+        print(fine_summary(out["fine_map"]))
+    fine_failed = run_.fine is not None and not run_.fine.held
+    return EXIT_OK if run_.guard_violations == 0 and not fine_failed else EXIT_CHECK_FAILED

@@ -162,3 +162,70 @@ class FineRun:
 
     def _where(self, block: int) -> tuple[int, ...]:
         return tuple(int(x) for x in self.game.arena.coords[block])
+
+
+class TeamFineView(FineView):
+    """The fine map as a team sees it: one :class:`FineView` per agent (its own line of sight,
+    the sensors folded in); a view of a joint position (a tuple of the agents' cells) is the
+    union of the agents' views."""
+
+    def __init__(self, members: list[FineView]) -> None:
+        first = members[0]
+        self.__dict__.update({k: v for k, v in first.__dict__.items() if k != "_views"})
+        self.members = members
+        self._views = {}
+
+    def V(self, cell) -> np.ndarray:  # type: ignore[override]
+        if cell not in self._views:
+            out = np.zeros_like(self.free)
+            for fv, c in zip(self.members, cell, strict=True):
+                out |= fv.V(c)
+            self._views[cell] = out
+        return self._views[cell]
+
+
+class TeamFineRun(FineRun):
+    """The concrete companion of a team's patrol (:mod:`synth.plan.team_patrol`): the agents on
+    cells of their blocks, each following its block within its own reach (``agent_reach[i]``)
+    to the cell nearest the block's vantage cell; the exact belief under the team's union of
+    views; the same checks as :class:`FineRun`."""
+
+    def __init__(self, fv: TeamFineView, game: BeliefGame, ks: list[int],
+                 unit_of_location: np.ndarray | None, agent_reach: list[int],
+                 target_reach: int, agent_cells: list[tuple[int, int]],
+                 target_start: np.ndarray, vantage: np.ndarray, seed: int = 0) -> None:
+        super().__init__(fv, game, ks, unit_of_location, 0, target_reach,
+                         tuple(agent_cells), target_start, vantage, seed)  # type: ignore[arg-type]
+        self.reaches = list(agent_reach)
+
+    def advance(self, step: int, target_block: int, value: int,  # type: ignore[override]
+                agent_blocks) -> None:
+        """Round ``step``: the target into ``target_block``, the observation from the agents'
+        cells, each agent i into ``agent_blocks[i]``; then the checks against ``value``."""
+        if not self.tracking or self.c is None:
+            return
+        fv = self.fv
+        reach = self._reach if self._reach is not None else fv.reach(self.c, self.target_reach)
+        self._reach = None
+        into = reach & (fv.block_of == target_block)
+        if not into.any():
+            self.report.untracked = (f"step {step}: the target's move to block "
+                                     f"{self._where(target_block)} has no concrete counterpart "
+                                     f"from cell {self.c}")
+            return
+        hidden = into & ~fv.V(self.a)
+        self.c = pick(self.rng, np.argwhere(hidden if hidden.any() else into))
+        self.B = fv.next_belief(self.B, self.a, self.c, self.target_reach)
+        cells = []
+        for i, block in enumerate(np.asarray(agent_blocks).tolist()):
+            here = self.a[i]  # type: ignore[index]
+            cand = np.argwhere(fv.reach(here, self.reaches[i]) & (fv.block_of == block))
+            if len(cand) == 0:
+                self._fail(step, f"no cell of block {self._where(block)} within agent {i + 1}'s "
+                                 f"reach from {here} (the agent rule)")
+                self.report.untracked = f"step {step}: a concrete agent cannot follow"
+                return
+            d = np.abs(cand - self.vantage[block]).sum(axis=1)
+            cells.append(tuple(int(x) for x in cand[int(np.argmin(d))]))
+        self.a = tuple(cells)  # type: ignore[assignment]
+        self._check(step, value)

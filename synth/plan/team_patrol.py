@@ -50,6 +50,7 @@ class TeamRun:
     escapes: int
     decision_seconds: list[float]
     target_policy: str
+    fine: object | None = None  # the FineReport of the run on the fine map, if it was tracked
 
     def to_json(self) -> dict:
         secs = self.decision_seconds
@@ -63,6 +64,10 @@ class TeamRun:
             "decisions": len(secs),
             "decision_seconds_median": statistics.median(secs) if secs else 0.0,
             "decision_seconds_p95": float(np.percentile(secs, 95)) if secs else 0.0,
+            "fine_map": (self.fine.to_json() if self.fine is not None else
+                         {"held": None, "untracked": "the game is played on the map itself "
+                                                     "(abstraction none), or no fine run was "
+                                                     "asked for"}),
         }
 
 
@@ -141,10 +146,34 @@ class TeamPatrol:
         return int(safe[best])
 
 
+def team_fine_run(problem, vantage: np.ndarray, seed: int = 0):
+    """The :class:`~synth.plan.fine_track.TeamFineRun` of a team's patrol (None for
+    ``abstraction none``: the game is played on the map itself, the run is concrete)."""
+    from synth.compile.problem import effective_speed, spec_visibility
+    from synth.model.fine_view import FineView
+    from synth.plan.fine_track import TeamFineRun, TeamFineView
+
+    if problem.block is None or problem.team is None:
+        return None
+    spec, grid, game = problem.spec, problem.grid, problem.game
+    s = game.arena.block
+    members = [FineView(grid, arena, spec_visibility(spec, grid, i))
+               for i, arena in enumerate(problem.team.arenas)]
+    reaches = [s * effective_speed(int(a.speed.value), grid.n_free, problem.block)  # type: ignore
+               for a in spec.agents]
+    vt = effective_speed(int(spec.target_speed.value), grid.n_free, problem.block)  # type: ignore
+    starts = [a.start.single_cell() for a in spec.agents]
+    ks = [problem.k] if problem.objective in ("G", "G+GF") else []
+    return TeamFineRun(TeamFineView(members), game, ks, game.units, reaches, s * vt,
+                       [(c.row, c.col) for c in starts], problem.target_start_mask,  # type: ignore
+                       vantage, seed=seed)
+
+
 def patrol(problem, winning, steps: int, target: str = "random", seed: int = 0,
            progress: Callable[[int, int], None] | None = None,
-           team: TeamPatrol | None = None) -> TeamRun:
-    """``steps`` rounds of the team against ``target`` (``random`` or ``evasive``)."""
+           team: TeamPatrol | None = None, fine=None) -> TeamRun:
+    """``steps`` rounds of the team against ``target`` (``random`` or ``evasive``); with
+    ``fine`` (:func:`team_fine_run`) the run is also played and checked on the fine map."""
     if target not in ("random", "evasive"):
         raise ValueError(f"a team patrols against a random or an evasive target, not {target!r}")
     tp = team or TeamPatrol(problem, winning)
@@ -159,8 +188,12 @@ def patrol(problem, winning, steps: int, target: str = "random", seed: int = 0,
     path, targets, values, gains, secs = [p], [t], [v], [0.0], []
     violations = escapes = 0
     tm = game.arena.target_moves
+    if fine is not None:
+        fine.start(t, v)
     for i in range(steps):
         moves = tm.indices[tm.indptr[t]:tm.indptr[t + 1]]
+        if fine is not None:
+            moves = fine.target_moves(moves)
         if target == "random":
             t_next = int(rng.choice(moves))
         else:
@@ -176,6 +209,8 @@ def patrol(problem, winning, steps: int, target: str = "random", seed: int = 0,
         gains.append(float(tp.gains(tp.omega(path[-K:]), np.array([nxt]))[0])
                      / tp.views.n_free)
         p, t, v = nxt, t_next, v_next
+        if fine is not None:
+            fine.advance(i + 1, t, v, tp.positions[p])
         escapes += not tp.p_k(p, v)
         path.append(p)
         targets.append(t)
@@ -183,7 +218,8 @@ def patrol(problem, winning, steps: int, target: str = "random", seed: int = 0,
         if progress is not None:
             progress(i + 1, steps)
     return TeamRun(tp.names, tp.positions[np.array(path)], targets, values, np.array(gains),
-                   violations, escapes, secs, target)
+                   violations, escapes, secs, target,
+                   fine.report if fine is not None else None)
 
 
 def _evasive(tp: TeamPatrol, p: int, v: int, moves: np.ndarray, window: list[int],

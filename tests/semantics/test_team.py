@@ -682,3 +682,34 @@ def test_explain_on_a_team_spec(tmp_path, capsys):
         if f["parameter"] == "agent":
             assert p.team.m == 3
     assert (tmp_path / "ex" / "counterplay.png").stat().st_size > 0
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([6, 8]), st.sampled_from([6, 8]),
+       st.sampled_from(["random", "evasive"]))
+def test_the_teams_run_holds_on_the_fine_map(seed, h, w, target):
+    """A team's patrol at block 2 played beside on the fine map (every agent on a cell of its
+    block, the exact belief under the union of the agents' fine views): the spec's requirement
+    holds at every tracked step, as the abstraction argument says."""
+    from synth.plan.team_patrol import TeamPatrol, patrol, team_fine_run
+
+    grid = random_grid(seed, h, w, 0.2)
+    rng = np.random.default_rng(seed)
+    free = np.argwhere(grid.free)
+    a, b, t = (free[rng.integers(len(free))] for _ in range(3))
+    text = (f'map "m.txt"\nabstraction block 2\nvisibility permissive\nbelief unit block 2\n'
+            f"agent a1 speed 2 start ({a[0]}, {a[1]}) range 4\n"
+            f"agent a2 speed 1 start ({b[0]}, {b[1]})\n"
+            f"target speed 1 start ({t[0]}, {t[1]})\nalways belief <= 3\n")
+    with tempfile.TemporaryDirectory() as d:
+        problem = _problem(grid, text, Path(d))
+    sol = solve_problem(problem)
+    if not sol.realizable:
+        return
+    tp = TeamPatrol(problem, sol.winning)
+    fine = team_fine_run(problem, tp.views.cells, seed=seed)
+    run = patrol(problem, sol.winning, 40, target=target, seed=seed, team=tp, fine=fine)
+    report = run.to_json()["fine_map"]
+    assert run.guard_violations == 0
+    assert report["held"] is True, report
+    assert report["steps_tracked"] >= 1
