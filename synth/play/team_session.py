@@ -6,8 +6,10 @@ The same interface as :class:`~synth.play.session.PlaySession` (the server and t
 shared): :meth:`map_info`, :meth:`state`, :meth:`move`, :meth:`reset`.  The state has every
 agent's vantage cell (``agents``; ``agent`` is the first's, for the page's single-agent
 parts), what the team sees (the union of the agents' views and the sensors' cells), the target
-and the team's knowledge, the team's receding gain and the guard's count.  W and R* are not
-drawn for a team: W's rows are joint positions, and R* is a single agent's construction.
+and the team's knowledge, the team's receding gain and the guard's count.  W is drawn as the
+locations where one agent could stand, the others staying where they are, with the team still
+winning for the current knowledge (the union over the agents); R* is a single agent's
+construction and is not drawn.
 """
 
 from __future__ import annotations
@@ -112,6 +114,21 @@ class TeamPlaySession:
         with self.lock:
             return self._state()
 
+    def _winning(self, p: int, v: int) -> np.ndarray:
+        """The locations l such that moving one agent to l (the others where they are) is a
+        joint position in W for the knowledge v (module docstring)."""
+        tp, n = self.patrol, self.game.n
+        here = tp.positions[p]
+        found = np.zeros(n, dtype=bool)
+        for i in range(len(here)):
+            rows = np.repeat(here[None, :], n, axis=0)
+            rows[:, i] = np.arange(n)
+            idx = tp.team.indices(rows)
+            ok = idx >= 0
+            found[np.flatnonzero(ok)[tp.region.winning_for_all(np.array([v]),
+                                                                among=idx[ok])]] = True
+        return np.flatnonzero(found)
+
     def _state(self) -> dict:
         tp, game = self.patrol, self.game
         coords, cells = game.arena.coords, self.views.cells
@@ -129,7 +146,7 @@ class TeamPlaySession:
             "target_seen": bool(v < game.n),
             "belief": coords[np.flatnonzero(game.gamma(v))].tolist(),
             "sees": pack(sees),
-            "winning": [], "reach": [], "plan": [],
+            "winning": coords[self._winning(p, v)].tolist(), "reach": [], "plan": [],
             "receding": [round(float(x), 6) for x in self.receding],
             "receding_sum": float(np.sum(self.receding)),
             "in_w": bool(tp.region.contains(p, v)),

@@ -566,6 +566,18 @@ def test_a_person_plays_the_target_against_the_team(tmp_path):
             want |= session.views.visible(int(loc))
         assert np.array_equal(sees, want)
         assert sol.winning[p, session.values[-1]]
+        # W on the page: a location where one agent could stand, the others staying, in W
+        v = session.values[-1]
+        here = session.patrol.positions[p]
+        want_w = set()
+        for i in range(2):
+            for loc in range(problem.game.n):
+                row = here.copy()
+                row[i] = loc
+                q = session.patrol.team.index(row)
+                if q >= 0 and sol.winning[q, v]:
+                    want_w.add(tuple(problem.arena.coords[loc]))
+        assert set(map(tuple, state["winning"])) == want_w and want_w
     finally:
         srv.shutdown()
         srv.server_close()
