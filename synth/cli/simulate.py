@@ -54,6 +54,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", type=folder_path,
                    help="pictures and simulate.json (default out/NAME)")
     p.add_argument("--no-pictures", action="store_true", help="skip PNG/GIF output")
+    p.add_argument("--decentralized", action="store_true",
+                   help="a team with regions of responsibility: every agent plays its local "
+                        "game's strategy, the global claim checked at every step "
+                        "(docs/teams.md)")
 
 
 PLANNERS = ("receding", "paper")
@@ -160,6 +164,8 @@ def render_simulation(problem, res, out_dir: Path, name: str) -> dict:
 def run(args: argparse.Namespace) -> int:
     from synth.solve.backends import choose_backend, winning_region
 
+    if args.decentralized:
+        return _decentralized_run(args)
     problem = load(args)
     check_output(Path(args.out) if args.out else Path("out") / problem.name,
                  "--out" if args.out else "the output folder")
@@ -272,3 +278,48 @@ def _team_run(args: argparse.Namespace, problem) -> int:
         print(fine_summary(out["fine_map"]))
     fine_failed = run_.fine is not None and not run_.fine.held
     return EXIT_OK if run_.guard_violations == 0 and not fine_failed else EXIT_CHECK_FAILED
+
+
+def _decentralized_run(args: argparse.Namespace) -> int:
+    """``--decentralized``: the local strategies at play (:mod:`synth.plan.local_patrol`);
+    ``decentralized_run.json``; exit 1 when a check failed."""
+    from synth.compile.problem import build_problem
+    from synth.compile.spec import load_spec
+    from synth.plan.local_patrol import play_decentralized
+    from synth.solve.decentralized import solve_decentralized
+
+    spec = load_spec(args.spec)
+    if not spec.team or all(a.region is None for a in spec.agents):
+        pos = spec.agents[0].pos if spec.agents else spec.agent_speed.pos
+        raise spec.error("--decentralized needs a team whose every agent has a region of "
+                         "responsibility: `agent NAME ... in SET` (docs/teams.md)", pos)
+    if spec.objective != "G" or spec.goals:
+        raise spec.error("--decentralized composes safety only (`always belief <= k`)",
+                         (spec.liveness_k or spec.goals[0]).pos)  # type: ignore[union-attr]
+    problem = build_problem(spec, log=None, command="simulate", joint=False)
+    dest = Path(args.out) if args.out else Path("out") / problem.name
+    check_output(dest, "--out" if args.out else "the output folder")
+    solved = solve_decentralized(problem, joint=False)
+    if solved["claim"] != "holds":
+        raise SynthError("the composition theorem's claim does not hold for this team (a "
+                         "premise fails or a local game is lost: synth solve --decentralized "
+                         "says which): nothing to play", file=spec.file)
+    defaults = problem.planner
+    steps = args.steps or int(defaults.get("steps", 60))
+    target = args.target or str(defaults.get("target", "random"))
+    if target not in ("random", "evasive"):
+        raise SynthError(f"a decentralized team plays a random or an evasive target, not "
+                         f"{target!r}", file=spec.file)
+    seed = args.seed if args.seed is not None else int(defaults.get("seed", 0))
+    out = play_decentralized(problem, steps, target=target, seed=seed).to_json()
+    out.update(spec=args.spec, seed=seed, K=problem.patrol_window)
+    with output_folder(dest, "--out" if args.out else "the output folder") as folder:
+        write_json(folder.path / "decentralized_run.json", out)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{steps} steps, decentralized team of {len(out['agents'])}, target {target}: "
+              f"the global claim {'held' if out['held'] else 'FAILED'} at every step "
+              f"(at most {out['max_hidden_units']} hidden units; model violations "
+              f"{out['model_violations']}, claim violations {out['claim_violations']})")
+    return EXIT_OK if out["held"] else EXIT_CHECK_FAILED

@@ -725,3 +725,53 @@ def test_the_teams_run_holds_on_the_fine_map(seed, h, w, target):
     assert run.guard_violations == 0
     assert report["held"] is True, report
     assert report["steps_tracked"] >= 1
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.integers(3, 4), st.integers(3, 5),
+       st.sampled_from(["random", "evasive"]))
+def test_the_decentralized_team_keeps_its_global_claim_in_play(seed, h, w, target):
+    """Where the composition theorem's claim holds, the agents playing their local strategies
+    (each seeing only its local game) keep the team's exact knowledge within k at every step of
+    the real play, and every agent's local observation is a move of its local game."""
+    from synth.plan.local_patrol import play_decentralized
+    from synth.solve.decentralized import solve_decentralized
+
+    grid = random_grid(seed, h, w, 0.15)
+    rng = np.random.default_rng(seed)
+    text = _decentralized_spec(grid, rng, True)
+    if text is None:
+        return
+    with tempfile.TemporaryDirectory() as d:
+        try:
+            problem = _problem(grid, text, Path(d))
+        except Exception as exc:
+            assert "collisions are forbidden" in str(exc)
+            return
+    if solve_decentralized(problem, joint=False)["claim"] != "holds":
+        return
+    run = play_decentralized(problem, 60, target=target, seed=seed)
+    out = run.to_json()
+    assert out["held"], out
+
+
+def test_synth_simulate_decentralized(tmp_path, capsys):
+    import json
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    spec = tmp_path / "dec.surv"
+    spec.write_text(f'map "{ring}"\nabstraction none\nvisibility los\n'
+                    "alarm at (1, 0) + (2, 0) + (1, 4) + (2, 4)\n"
+                    "region top = rect (0, 0) to (1, 4)\nregion rest = rect (2, 0) to (4, 4)\n"
+                    "agent a1 speed 1 start (0, 0) in top\n"
+                    "agent a2 speed 1 start (4, 4) in rest\n"
+                    "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    rc = main(["simulate", str(spec), "--decentralized", "--steps", "50", "--target",
+               "evasive", "--out", str(tmp_path / "d"), "--json"])
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rc == 0 and out["held"] and out["steps"] == 50
+    assert (tmp_path / "d" / "decentralized_run.json").exists()
+    no_regions = tmp_path / "plain.surv"
+    no_regions.write_text(spec.read_text().replace(" in top", "").replace(" in rest", ""))
+    assert main(["simulate", str(no_regions), "--decentralized"]) == 2
+    assert "region of responsibility" in capsys.readouterr().err
