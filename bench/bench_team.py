@@ -58,9 +58,10 @@ def base_spec(work: Path) -> Path:
     return path
 
 
-def found_after(explain: dict) -> tuple[str, float | None]:
-    """The first team flip and the search seconds up to and including its trial."""
-    flips = [f for f in explain.get("flips", []) if f["parameter"] in ("camera", "cameras")]
+def found_after(explain: dict, kinds: tuple[str, ...] = ("camera", "cameras")
+                ) -> tuple[str, float | None]:
+    """The first team flip of ``kinds`` and the search seconds up to and including its trial."""
+    flips = [f for f in explain.get("flips", []) if f["parameter"] in kinds]
     if not flips:
         return "none", None
     first = flips[0]
@@ -69,8 +70,8 @@ def found_after(explain: dict) -> tuple[str, float | None]:
         total += float(t["seconds"])
         if t["parameter"] == first["parameter"] and t["value"] == first["value"]:
             break
-    words = ("one more camera at " if first["parameter"] == "camera" else
-             "two more cameras at ") + str(first["value"])
+    words = {"camera": "one more camera at ", "cameras": "two more cameras at ",
+             "agent": "one more agent starting at "}[first["parameter"]] + str(first["value"])
     return words, total
 
 
@@ -96,6 +97,10 @@ def main() -> None:
         found = f", found {after:.0f} s into the search" if after is not None else ""
         rows.append(("synth explain (agent alone)", f"{verdict}; team: {words}{found}",
                      f"{secs:.1f}", rc, "team found <= 300 s"))
+        words, after = found_after(ex, ("agent",))
+        found = f", found {after:.0f} s into the search" if after is not None else ""
+        rows.append(("synth explain (agent alone): the agent flip", f"team: {words}{found}",
+                     "", rc, "team found <= 300 s"))
         main_out, secs, rc = run(["main", "--spec", str(TEAM), "--out", str(work / "main"),
                                   "--json"])
         check = main_out.get("check") or {}
