@@ -270,7 +270,8 @@ def _evaluate(conn, problem: Problem, changes: dict, reuse_arena: bool) -> None:
             p = assemble_problem(spec, problem.grid, problem.arena, problem.visibility)
         else:
             p = build_problem(spec, team_ok=True)
-        if p.team is not None and NATIVE_BINARY.exists():  # a team: the symbolic solver
+        if (p.team is not None or p.game.n_states > EXPLICIT_PREFERRED) \
+                and NATIVE_BINARY.exists():  # a team or a large game: the symbolic solver
             from synth.solve.backends import winning_region
 
             res = winning_region(p, "native", dense=False)

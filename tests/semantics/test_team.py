@@ -775,3 +775,27 @@ def test_synth_simulate_decentralized(tmp_path, capsys):
     no_regions.write_text(spec.read_text().replace(" in top", "").replace(" in rest", ""))
     assert main(["simulate", str(no_regions), "--decentralized"]) == 2
     assert "region of responsibility" in capsys.readouterr().err
+
+
+@needs_native
+def test_an_explain_trial_over_the_explicit_limit_is_solved_natively(monkeypatch):
+    """A candidate game over the explicit solver's size is solved by the native solver in the
+    trial (its note says so), with the explicit solver's verdict."""
+    import multiprocessing as mp
+
+    import synth.explain.search as search
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring.surv"
+    problem = build_problem(parse_spec(ring.read_text(), str(ring)))
+    from synth.compile.spec import Value
+
+    for k, want in ((6, False), (7, True)):
+        monkeypatch.setattr(search, "EXPLICIT_PREFERRED", 10)
+        recv, send = mp.Pipe(duplex=False)
+        search._evaluate(send, problem, {"safety_k": Value(k, None)}, False)
+        out = {}
+        while recv.poll(1):
+            out.update(recv.recv())
+            if "seconds" in out:
+                break
+        assert out["note"] == "native solver" and out["realizable"] is want, out
