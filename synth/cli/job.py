@@ -400,8 +400,9 @@ TEAM_PICTURE_STATES = 20_000_000
 def team_simulate_stage(problem, sol, out, steps: int) -> dict:
     """A team's patrol (:mod:`synth.plan.team_patrol`) against the spec's target (random or
     evasive; another policy is played as random), with its pictures; not stored."""
+    from synth.cli.simulate import team_fine_run
     from synth.model.gain import window_seen
-    from synth.plan.team_patrol import TeamPatrol, patrol, team_fine_run
+    from synth.plan.team_patrol import TeamPatrol, patrol
     from synth.render import SensorOverlay, render_team_run
 
     d = problem.planner

@@ -143,6 +143,29 @@ def fine_run(problem, vantage: np.ndarray, seed: int = 0, fine_view: FineView | 
                    problem.target_start_mask, vantage, seed=seed)
 
 
+def team_fine_run(problem, vantage: np.ndarray, seed: int = 0):
+    """The :class:`~synth.plan.fine_track.TeamFineRun` of a team's patrol (None for
+    ``abstraction none``: the game is played on the map itself, the run is concrete)."""
+    from synth.compile.problem import effective_speed, spec_visibility
+    from synth.model.fine_view import FineView
+    from synth.plan.fine_track import TeamFineRun, TeamFineView
+
+    if problem.block is None or problem.team is None:
+        return None
+    spec, grid, game = problem.spec, problem.grid, problem.game
+    s = game.arena.block
+    members = [FineView(grid, arena, spec_visibility(spec, grid, i))
+               for i, arena in enumerate(problem.team.arenas)]
+    reaches = [s * effective_speed(int(a.speed.value), grid.n_free, problem.block)  # type: ignore
+               for a in spec.agents]
+    vt = effective_speed(int(spec.target_speed.value), grid.n_free, problem.block)  # type: ignore
+    starts = [a.start.single_cell() for a in spec.agents]
+    ks = [problem.k] if problem.objective in ("G", "G+GF") else []
+    return TeamFineRun(TeamFineView(members), game, ks, game.units, reaches, s * vt,
+                       [(c.row, c.col) for c in starts], problem.target_start_mask,  # type: ignore
+                       vantage, seed=seed)
+
+
 def render_simulation(problem, res, out_dir: Path, name: str) -> dict:
     """The run's GIF and receding-gain plot under ``out_dir``."""
     from synth.model.gain import window_seen
@@ -223,7 +246,7 @@ def _team_run(args: argparse.Namespace, problem) -> int:
     """A team's patrol (:mod:`synth.plan.team_patrol`): the joint moves shielded by the team's
     W, against a random or an evasive target; ``team_run.json`` and its pictures."""
     from synth.model.gain import window_seen
-    from synth.plan.team_patrol import TeamPatrol, patrol, team_fine_run
+    from synth.plan.team_patrol import TeamPatrol, patrol
     from synth.render import SensorOverlay, render_team_run
     from synth.solve.backends import choose_backend, winning_region
 

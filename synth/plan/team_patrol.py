@@ -146,34 +146,13 @@ class TeamPatrol:
         return int(safe[best])
 
 
-def team_fine_run(problem, vantage: np.ndarray, seed: int = 0):
-    """The :class:`~synth.plan.fine_track.TeamFineRun` of a team's patrol (None for
-    ``abstraction none``: the game is played on the map itself, the run is concrete)."""
-    from synth.compile.problem import effective_speed, spec_visibility
-    from synth.model.fine_view import FineView
-    from synth.plan.fine_track import TeamFineRun, TeamFineView
-
-    if problem.block is None or problem.team is None:
-        return None
-    spec, grid, game = problem.spec, problem.grid, problem.game
-    s = game.arena.block
-    members = [FineView(grid, arena, spec_visibility(spec, grid, i))
-               for i, arena in enumerate(problem.team.arenas)]
-    reaches = [s * effective_speed(int(a.speed.value), grid.n_free, problem.block)  # type: ignore
-               for a in spec.agents]
-    vt = effective_speed(int(spec.target_speed.value), grid.n_free, problem.block)  # type: ignore
-    starts = [a.start.single_cell() for a in spec.agents]
-    ks = [problem.k] if problem.objective in ("G", "G+GF") else []
-    return TeamFineRun(TeamFineView(members), game, ks, game.units, reaches, s * vt,
-                       [(c.row, c.col) for c in starts], problem.target_start_mask,  # type: ignore
-                       vantage, seed=seed)
-
-
 def patrol(problem, winning, steps: int, target: str = "random", seed: int = 0,
            progress: Callable[[int, int], None] | None = None,
            team: TeamPatrol | None = None, fine=None) -> TeamRun:
     """``steps`` rounds of the team against ``target`` (``random`` or ``evasive``); with
-    ``fine`` (:func:`team_fine_run`) the run is also played and checked on the fine map."""
+    ``fine`` (a :class:`~synth.plan.fine_track.TeamFineRun`,
+    :func:`synth.cli.simulate.team_fine_run`) the run is also played and checked on the fine
+    map."""
     if target not in ("random", "evasive"):
         raise ValueError(f"a team patrols against a random or an evasive target, not {target!r}")
     tp = team or TeamPatrol(problem, winning)

@@ -703,7 +703,8 @@ def test_the_teams_run_holds_on_the_fine_map(seed, h, w, target):
     """A team's patrol at block 2 played beside on the fine map (every agent on a cell of its
     block, the exact belief under the union of the agents' fine views): the spec's requirement
     holds at every tracked step, as the abstraction argument says."""
-    from synth.plan.team_patrol import TeamPatrol, patrol, team_fine_run
+    from synth.cli.simulate import team_fine_run
+    from synth.plan.team_patrol import TeamPatrol, patrol
 
     grid = random_grid(seed, h, w, 0.2)
     rng = np.random.default_rng(seed)
