@@ -76,6 +76,11 @@ def run(args: argparse.Namespace) -> int:
     if not args.spec:
         raise SynthError("synth check needs a SPEC (or --verify DIR)")
     check_solver_binary(args.backend, args.slugs)
+    from synth.compile.spec import load_spec
+
+    spec = load_spec(args.spec)
+    if spec.team and any(a.region is not None for a in spec.agents):
+        return _decentralized(args, spec)
     problem = load(args)
     opts = CheckOptions(full=args.full, plays=args.plays, steps=args.steps, seed=args.seed,
                         memory_gib=args.memory, certificate=not args.no_certificate,
@@ -93,6 +98,39 @@ def run(args: argparse.Namespace) -> int:
     else:
         out = check_problem(problem, opts, args.backend, args.slugs, log=say,
                             progress=progress("concrete plays"))
+    if args.json:
+        emit_json(out)
+    else:
+        lines = describe(out)
+        print(f"{args.spec}: {lines[0]}; {out['seconds']:.1f} s")
+        for line in lines[1:]:
+            print(line)
+    return EXIT_CHECK_FAILED if out["sound"] is False else EXIT_OK
+
+
+def _decentralized(args: argparse.Namespace, spec) -> int:
+    """A team with regions of responsibility: the composition theorem's claims
+    (:mod:`synth.check.decentralized`)."""
+    import dataclasses
+
+    from synth.check.decentralized import check_decentralized
+    from synth.check.policy import describe
+    from synth.compile.problem import build_problem
+    from synth.compile.spec import Value
+
+    if spec.objective != "G" or spec.goals:
+        raise spec.error("a team with regions of responsibility composes safety only "
+                         "(`always belief <= k`): drop the `in` items to check the joint game",
+                         (spec.liveness_k or spec.goals[0]).pos)  # type: ignore[union-attr]
+    if getattr(args, "map", None):
+        spec = dataclasses.replace(spec, map_path=Value(str(Path(args.map).resolve()), None))
+    problem = build_problem(spec, log=say, command="check", joint=False)
+    out = check_decentralized(problem)
+    if args.out:
+        from synth.cli.common import output_folder, write_json
+
+        with output_folder(args.out) as folder:
+            write_json(folder.path / "check.json", out)
     if args.json:
         emit_json(out)
     else:

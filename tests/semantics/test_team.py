@@ -800,3 +800,32 @@ def test_an_explain_trial_over_the_explicit_limit_is_solved_natively(monkeypatch
             if "seconds" in out:
                 break
         assert out["note"] == "native solver" and out["realizable"] is want, out
+
+
+def test_synth_check_on_a_team_with_regions_checks_the_composition(tmp_path, capsys):
+    """``synth check`` on a team with regions of responsibility: the local games, the premises
+    and the theorem's claim, all exhaustive (sound), with the joint exact game as a cross-check
+    where it fits; without the alarms a premise fails and no claim is made (sound null)."""
+    import json
+
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    body = (f'map "{ring}"\nabstraction none\nvisibility los\n{{alarms}}'
+            "region top = rect (0, 0) to (1, 4)\nregion rest = rect (2, 0) to (4, 4)\n"
+            "agent a1 speed 1 start (0, 0) in top\nagent a2 speed 1 start (4, 4) in rest\n"
+            "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    spec = tmp_path / "dec.surv"
+    spec.write_text(body.format(alarms="alarm at (1, 0) + (2, 0) + (1, 4) + (2, 4)\n"))
+    assert main(["check", str(spec), "--json", "--out", str(tmp_path / "c")]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    status = {c["claim"]: (c["status"], c["held"]) for c in out["claims"]}
+    assert out["sound"] is True
+    assert status["the team's exact knowledge within k = 1 (composition theorem)"] == (
+        "exhaustive", True)
+    assert status["joint game with exact beliefs won"] == ("exhaustive", True)
+    assert (tmp_path / "c" / "check.json").exists()
+    spec.write_text(body.format(alarms=""))
+    assert main(["check", str(spec), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    theorem = [c for c in out["claims"] if "composition theorem" in c["claim"]][0]
+    assert out["sound"] is None and theorem["status"] == "not checked"
+    assert "P2 crossings seen" in theorem["reason"]
