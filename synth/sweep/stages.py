@@ -57,6 +57,10 @@ def build(task: PointTask) -> tuple[object, dict]:
         spec = apply(spec, params, task.map, free)
     except ParameterError as exc:
         raise SynthError(str(exc), file=task.spec) from None
+    if spec.team and refines(params):
+        raise SynthError(f"the point is a team of {len(spec.agents)} agents: block = "
+                         "\"refined\" (synth refine's loop) does not handle teams yet "
+                         "(docs/teams.md)", file=task.spec)
     if spec.team and set(task.tasks) - {"solve"}:
         others = ", ".join(sorted(set(task.tasks) - {"solve"}))
         raise SynthError(f"the point is a team of {len(spec.agents)} agents: the sweep's "

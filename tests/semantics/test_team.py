@@ -292,11 +292,14 @@ def test_a_sweep_over_the_number_of_agents(tmp_path):
         assert rows[key]["realizable"] == str(solve_problem(p).realizable), key
         assert rows[key]["team_size"] == ("1" if second is None else "2")
         assert int(rows[key]["states"]) == p.game.n_states
-    sweep.write_text(f'specs = ["{ring}"]\ntasks = ["solve", "reach"]\n[grid]\nagents = [2]\n')
-    main(["sweep", str(sweep), "--out", str(tmp_path / "out2")])
-    rec = [json.loads(x) for x in open(tmp_path / "out2" / "results.jsonl")]
-    assert rec and all(r["status"] != "done" for r in rec)
-    assert "do not handle teams" in json.dumps(rec)
+    for n, (tasks, grid_line, words) in enumerate((
+            ('["solve", "reach"]', "agents = [2]", "do not handle teams"),
+            ('["solve"]', 'agents = [2]\nblock = ["refined"]', "does not handle teams"))):
+        sweep.write_text(f'specs = ["{ring}"]\ntasks = {tasks}\n[grid]\n{grid_line}\n')
+        main(["sweep", str(sweep), "--out", str(tmp_path / f"bad{n}")])
+        rec = [json.loads(x) for x in open(tmp_path / f"bad{n}" / "results.jsonl")]
+        assert rec and all(r["status"] != "done" for r in rec)
+        assert words in json.dumps(rec)
 
 
 # decentralized synthesis ------------------------------------------------------------------------
