@@ -135,6 +135,9 @@ def _decentralized(args: argparse.Namespace, spec) -> int:
         emit_json(out)
     else:
         lines = describe(out)
+        if out["sound"] is None:  # a premise or a local game failed: no claim was made
+            lines[0] = ("NOT SHOWN: a premise of the composition theorem or a local game "
+                        "fails (below), so no claim is made about the team")
         print(f"{args.spec}: {lines[0]}; {out['seconds']:.1f} s")
         for line in lines[1:]:
             print(line)
