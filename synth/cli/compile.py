@@ -45,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
         "bdd_nodes": compiled.bdd_nodes,
         "locations": game.n, "values": game.n_values, "beliefs": game.n_values - game.n,
         "states": game.n_states, "objective": problem.objective,
+        "agents": list(problem.team.names) if problem.team is not None else ["agent"],
+        "agent_positions": game.n_agent,
         "seconds": total,
         "phase_seconds": {k: round(v, 4) for k, v in compiled.seconds.items()},
     }
@@ -57,8 +59,10 @@ def run(args: argparse.Namespace) -> int:
           f" s: arena {ph['arena']:.2f}, game {ph['game']:.2f}; lowering {lower:.2f} s: "
           f"slugsin {ph['slugsin']:.2f}, structured {ph.get('structured', 0):.2f})")
     nb = game.n_values - game.n
+    team = ("" if problem.team is None else
+            f", a team of {problem.team.m} ({game.n_agent:,} joint positions)")
     print(f"  {game.n} locations, {game.n_values} values ({nb} belief{'s' if nb != 1 else ''}), "
-          f"{game.n_states} states, objective {problem.objective}")
+          f"{game.n_states} states, objective {problem.objective}{team}")
     width = max(len(str(p)) for p in paths.values())
     for k, p in paths.items():
         extra = f"  ({compiled.bdd_nodes} BDD nodes)" if k == "slugsin" else ""

@@ -63,6 +63,8 @@ def solve_summary(problem, backend: str, slugs_path: str | None = None,
         "agent_goals": len(problem.goals),
         "locations": game.n, "values": game.n_values, "beliefs": game.n_values - game.n,
         "states": game.n_states,
+        "agents": list(problem.team.names) if problem.team is not None else ["agent"],
+        "agent_positions": game.n_agent,
         "initial_states": [[int(a), int(v)] for a, v in game.initial_states()],
     }
     res = winning_region(problem, backend, slugs_path, out_dir, log=solve_log(problem),

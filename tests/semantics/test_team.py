@@ -208,6 +208,17 @@ def test_the_manifest_and_the_structured_file_declare_every_agent(tmp_path):
         assert f"\n{name}:" in text
 
 
+def test_compile_and_solve_name_the_team(tmp_path, capsys):
+    import json
+
+    spec = Path(__file__).resolve().parents[2] / "specs" / "tiny_ring_team.surv"
+    for cmd in (["compile", str(spec), "-o", str(tmp_path / "c"), "--json"],
+                ["solve", str(spec), "--json"]):
+        assert main(cmd) == 0
+        out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        assert out["agents"] == ["a1", "a2"] and out["agent_positions"] == 256
+
+
 @pytest.mark.parametrize("command", ["refine"])
 def test_a_command_without_teams_refuses_a_team_at_the_second_agent(tmp_path, capsys, command):
     ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
