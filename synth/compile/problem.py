@@ -40,7 +40,7 @@ from synth.compile.spec import (
     Spec,
     load_spec,
 )
-from synth.errors import MapError, SpecError, SynthError
+from synth.errors import GameError, MapError, SpecError, SynthError
 from synth.model.abstraction import block_arena, label_partition, partition_arena
 from synth.model.arena import Arena, grid_arena
 from synth.model.cache import cached_arena
@@ -697,7 +697,15 @@ def assemble_problem(spec: Spec, grid: GridMap, arena: Arena, visibility: Visibi
     responsibility = starts = None
     if team is not None:
         starts = _team_starts(spec, res, collision)
-        agent_start = team.index(starts) if joint else starts[0]
+        try:
+            agent_start = team.index(starts) if joint else starts[0]
+        except GameError as exc:  # too many joint positions for the joint game
+            hint = (" (its agents have regions of responsibility: `synth solve "
+                    "--decentralized`, `synth check` and `synth simulate --decentralized` "
+                    "work on the local games)" if any(a.region is not None for a in spec.agents)
+                    else " (fewer agents, or a coarser abstraction)")
+            raise spec.error(f"the team's joint game is too large: {exc.message}{hint}",
+                             spec.agents[-1].pos) from None
         responsibility = _responsibility(spec, res, arena.n)
     goals = []
     for g in spec.goals:

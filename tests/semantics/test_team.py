@@ -843,3 +843,13 @@ def test_synth_check_on_a_team_with_regions_checks_the_composition(tmp_path, cap
     theorem = [c for c in out["claims"] if "composition theorem" in c["claim"]][0]
     assert out["sound"] is None and theorem["status"] == "not checked"
     assert "P2 crossings seen" in theorem["reason"]
+
+
+def test_a_joint_game_too_large_is_a_positioned_error_with_the_way_out(capsys):
+    """The four agents' case study has 4.7 x 10^11 joint positions: ``synth solve`` (the joint
+    game) says so at the last agent and points to the decentralized commands."""
+    spec = Path(__file__).resolve().parents[2] / "specs" / "case_study_decentralized.surv"
+    assert main(["solve", str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{spec}:20:1: the team's joint game is too large") and \
+        "--decentralized" in err and "Traceback" not in err
