@@ -115,8 +115,19 @@ class FineRun:
     def advance(self, step: int, target_block: int, value: int, agent_block: int) -> None:
         """Round ``step``: the target into ``target_block``, the observation from the agent's
         cell, the agent into ``agent_block``; then the checks against ``value``."""
-        if not self.tracking or self.c is None:
+        if not self._move_target(step, target_block):
             return
+        cell = self._follow(step, self.a, self.agent_reach, agent_block, "the agent")
+        if cell is None:
+            return
+        self.a = cell
+        self._check(step, value)
+
+    def _move_target(self, step: int, target_block: int) -> bool:
+        """The concrete target into ``target_block`` (a hidden cell when it can) and the exact
+        belief observed from the agent's cell ``self.a``; False when the tracking ends."""
+        if not self.tracking or self.c is None:
+            return False
         fv = self.fv
         reach = self._reach if self._reach is not None else fv.reach(self.c, self.target_reach)
         self._reach = None
@@ -125,19 +136,24 @@ class FineRun:
             self.report.untracked = (f"step {step}: the target's move to block "
                                      f"{self._where(target_block)} has no concrete counterpart "
                                      f"from cell {self.c}")
-            return
+            return False
         hidden = into & ~fv.V(self.a)
         self.c = pick(self.rng, np.argwhere(hidden if hidden.any() else into))
         self.B = fv.next_belief(self.B, self.a, self.c, self.target_reach)
-        cand = np.argwhere(fv.reach(self.a, self.agent_reach) & (fv.block_of == agent_block))
+        return True
+
+    def _follow(self, step: int, here: tuple[int, int], reach: int, block: int, who: str
+                ) -> tuple[int, int] | None:
+        """The cell of ``block`` within ``reach`` of ``here`` nearest the block's vantage cell;
+        None (a failed agent rule, the tracking ends) when there is none."""
+        cand = np.argwhere(self.fv.reach(here, reach) & (self.fv.block_of == block))
         if len(cand) == 0:
-            self._fail(step, f"no cell of block {self._where(agent_block)} within the agent's "
-                             f"reach from {self.a} (the agent rule)")
+            self._fail(step, f"no cell of block {self._where(block)} within {who}'s reach from "
+                             f"{here} (the agent rule)")
             self.report.untracked = f"step {step}: the concrete agent cannot follow"
-            return
-        d = np.abs(cand - self.vantage[agent_block]).sum(axis=1)
-        self.a = tuple(int(x) for x in cand[int(np.argmin(d))])  # type: ignore[assignment]
-        self._check(step, value)
+            return None
+        d = np.abs(cand - self.vantage[block]).sum(axis=1)
+        return tuple(int(x) for x in cand[int(np.argmin(d))])  # type: ignore[return-value]
 
     # the checks ----------------------------------------------------------------------------
     def _check(self, step: int, value: int) -> None:
@@ -202,30 +218,14 @@ class TeamFineRun(FineRun):
                 agent_blocks) -> None:
         """Round ``step``: the target into ``target_block``, the observation from the agents'
         cells, each agent i into ``agent_blocks[i]``; then the checks against ``value``."""
-        if not self.tracking or self.c is None:
+        if not self._move_target(step, target_block):
             return
-        fv = self.fv
-        reach = self._reach if self._reach is not None else fv.reach(self.c, self.target_reach)
-        self._reach = None
-        into = reach & (fv.block_of == target_block)
-        if not into.any():
-            self.report.untracked = (f"step {step}: the target's move to block "
-                                     f"{self._where(target_block)} has no concrete counterpart "
-                                     f"from cell {self.c}")
-            return
-        hidden = into & ~fv.V(self.a)
-        self.c = pick(self.rng, np.argwhere(hidden if hidden.any() else into))
-        self.B = fv.next_belief(self.B, self.a, self.c, self.target_reach)
         cells = []
         for i, block in enumerate(np.asarray(agent_blocks).tolist()):
-            here = self.a[i]  # type: ignore[index]
-            cand = np.argwhere(fv.reach(here, self.reaches[i]) & (fv.block_of == block))
-            if len(cand) == 0:
-                self._fail(step, f"no cell of block {self._where(block)} within agent {i + 1}'s "
-                                 f"reach from {here} (the agent rule)")
-                self.report.untracked = f"step {step}: a concrete agent cannot follow"
+            cell = self._follow(step, self.a[i], self.reaches[i], block,  # type: ignore[index]
+                                f"agent {i + 1}")
+            if cell is None:
                 return
-            d = np.abs(cand - self.vantage[block]).sum(axis=1)
-            cells.append(tuple(int(x) for x in cand[int(np.argmin(d))]))
+            cells.append(cell)
         self.a = tuple(cells)  # type: ignore[assignment]
         self._check(step, value)
