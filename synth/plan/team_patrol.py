@@ -110,6 +110,19 @@ class TeamPatrol:
             raise ValueError("the target's move is inconsistent with the team's knowledge")
         return int(beliefs[0])
 
+    def round(self, p: int, v: int, t_next: int, window: list[int]
+              ) -> tuple[int, int, float, bool, float]:
+        """One round after the target moved to ``t_next``: ``(p', v', receding gain, guard
+        held, the decision's seconds)``; the runtime guard checks p' against succ_team(p) and
+        W independently of the planner."""
+        v_next = self.observe(p, v, t_next)
+        t0 = time.perf_counter()
+        nxt = self.decide(p, v_next, window)
+        seconds = time.perf_counter() - t0
+        guarded = nxt in set(self.successors(p).tolist()) and self.region.contains(nxt, v_next)
+        gain = float(self.gains(self.omega(window), np.array([nxt]))[0]) / self.views.n_free
+        return nxt, v_next, gain, bool(guarded), seconds
+
     def shield(self, p: int, v_next: int) -> np.ndarray:
         succ = self.successors(p)
         return succ[self.region.winning_for_all(np.array([v_next]), among=succ)]
@@ -177,16 +190,10 @@ def patrol(problem, winning, steps: int, target: str = "random", seed: int = 0,
             t_next = int(rng.choice(moves))
         else:
             t_next = _evasive(tp, p, v, moves, path[-K:], rng)
-        v_next = tp.observe(p, v, t_next)
-        t0 = time.perf_counter()
-        nxt = tp.decide(p, v_next, path[-K:])
-        secs.append(time.perf_counter() - t0)
-        # the runtime guard, independent of the planner: a move of the team, into W
-        legal = nxt in set(tp.successors(p).tolist())
-        if not (legal and tp.region.contains(nxt, v_next)):
-            violations += 1
-        gains.append(float(tp.gains(tp.omega(path[-K:]), np.array([nxt]))[0])
-                     / tp.views.n_free)
+        nxt, v_next, gain, guarded, seconds = tp.round(p, v, t_next, path[-K:])
+        secs.append(seconds)
+        violations += not guarded
+        gains.append(gain)
         p, t, v = nxt, t_next, v_next
         if fine is not None:
             fine.advance(i + 1, t, v, tp.positions[p])

@@ -35,6 +35,18 @@ class IllegalMove(ValueError):
     """A direction the target cannot take from where it stands."""
 
 
+def directions(arena, target: int, moves: set[int]) -> dict[str, int]:
+    """The arrow-key directions (and ``stay``) that lead from ``target`` to a location of
+    ``moves``, with that location."""
+    r, c = (int(x) for x in arena.coords[target])
+    out = {}
+    for name, (dr, dc) in DIRECTIONS.items():
+        loc = target if name == "stay" else arena.location_of(r + dr, c + dc)
+        if loc >= 0 and loc in moves:
+            out[name] = int(loc)
+    return out
+
+
 def pack(mask: np.ndarray) -> str:
     """A boolean grid as base64 of its packed bits (row-major)."""
     return base64.b64encode(np.packbits(np.asarray(mask, dtype=bool).ravel()).tobytes()).decode()
@@ -99,15 +111,7 @@ class PlaySession:
     def legal(self) -> dict[str, int]:
         """The directions the target may take now, with the location each leads to."""
         ep = self.episode
-        arena = self.game.arena
-        r, c = (int(x) for x in arena.coords[ep.target])
-        moves = set(ep.legal_target_moves().tolist())
-        out = {}
-        for name, (dr, dc) in DIRECTIONS.items():
-            loc = ep.target if name == "stay" else arena.location_of(r + dr, c + dc)
-            if loc >= 0 and loc in moves:
-                out[name] = int(loc)
-        return out
+        return directions(self.game.arena, ep.target, set(ep.legal_target_moves().tolist()))
 
     def move(self, direction: str) -> dict:
         """Play one round with the target moving ``direction`` (``KeyError`` for an unknown

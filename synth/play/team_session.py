@@ -20,7 +20,7 @@ import numpy as np
 
 from synth.model.grid import GridMap
 from synth.plan.team_patrol import TeamPatrol
-from synth.play.session import DIRECTIONS, IllegalMove, pack
+from synth.play.session import DIRECTIONS, IllegalMove, directions, pack
 
 
 class TeamPlaySession:
@@ -75,15 +75,8 @@ class TeamPlaySession:
         """The directions the target may take now, with the location each leads to."""
         arena = self.game.arena
         t = self.targets[-1]
-        r, c = (int(x) for x in arena.coords[t])
         tm = arena.target_moves
-        moves = set(tm.indices[tm.indptr[t]:tm.indptr[t + 1]].tolist())
-        out = {}
-        for name, (dr, dc) in DIRECTIONS.items():
-            loc = t if name == "stay" else arena.location_of(r + dr, c + dc)
-            if loc >= 0 and loc in moves:
-                out[name] = int(loc)
-        return out
+        return directions(arena, t, set(tm.indices[tm.indptr[t]:tm.indptr[t + 1]].tolist()))
 
     def move(self, direction: str) -> dict:
         """One round with the target moving ``direction`` (``KeyError`` for an unknown
@@ -96,15 +89,11 @@ class TeamPlaySession:
                 self.refused += 1
                 here = tuple(int(x) for x in self.game.arena.coords[self.targets[-1]])
                 raise IllegalMove(f"the target cannot move {direction} from {here}")
-            tp, p, v = self.patrol, self.path[-1], self.values[-1]
             t_next = legal[direction]
-            v_next = tp.observe(p, v, t_next)
-            window = self.path[-self.K:]
-            nxt = tp.decide(p, v_next, window)
-            if not (nxt in set(tp.successors(p).tolist()) and tp.region.contains(nxt, v_next)):
-                self.guard_violations += 1
-            self.receding.append(float(tp.gains(tp.omega(window), np.array([nxt]))[0])
-                                 / self.views.n_free)
+            nxt, v_next, gain, guarded, _ = self.patrol.round(self.path[-1], self.values[-1],
+                                                           t_next, self.path[-self.K:])
+            self.guard_violations += not guarded
+            self.receding.append(gain)
             self.path.append(nxt)
             self.targets.append(t_next)
             self.values.append(v_next)
