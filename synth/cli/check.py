@@ -115,13 +115,12 @@ def _decentralized(args: argparse.Namespace, spec) -> int:
 
     from synth.check.decentralized import check_decentralized
     from synth.check.policy import describe
+    from synth.cli.common import check_decentralized_spec
     from synth.compile.problem import build_problem
     from synth.compile.spec import Value
 
-    if spec.objective != "G" or spec.goals:
-        raise spec.error("a team with regions of responsibility composes safety only "
-                         "(`always belief <= k`): drop the `in` items to check the joint game",
-                         (spec.liveness_k or spec.goals[0]).pos)  # type: ignore[union-attr]
+    check_decentralized_spec(spec, "a team with regions of responsibility",
+                             ": drop the `in` items to check the joint game")
     if getattr(args, "map", None):
         spec = dataclasses.replace(spec, map_path=Value(str(Path(args.map).resolve()), None))
     problem = build_problem(spec, log=say, command="check", joint=False)

@@ -273,6 +273,34 @@ def load(args: argparse.Namespace):
     return build_problem(spec, log=say, command=getattr(args, "command", None))
 
 
+def check_decentralized_spec(spec, what: str = "--decentralized", hint: str = "") -> None:
+    """A spec the decentralized commands take (docs/teams.md, "Decentralized synthesis"): a
+    team with regions of responsibility, and a safety objective alone (``hint`` follows that
+    message)."""
+    if not spec.team or all(a.region is None for a in spec.agents):
+        pos = spec.agents[0].pos if spec.agents else spec.agent_speed.pos
+        raise spec.error(f"{what} needs a team whose every agent has a region of "
+                         "responsibility: `agent NAME ... in SET` (docs/teams.md)", pos)
+    if spec.objective != "G" or spec.goals:
+        raise spec.error(f"{what} composes safety only (`always belief <= k`): a liveness "
+                         f"requirement or an agent goal does not split over regions{hint}",
+                         (spec.liveness_k or spec.goals[0]).pos)  # type: ignore[union-attr]
+
+
+def check_dask_options(scheduler: str | None, workers: int | None) -> None:
+    """``--scheduler`` and ``--workers``, checked before any work: an empty address is not
+    "local", and ``--workers`` sizes only the local cluster."""
+    from synth.errors import SynthError
+
+    if scheduler is not None:
+        from synth.sweep.engine import parse_scheduler
+
+        parse_scheduler(scheduler)
+    if scheduler and workers:
+        raise SynthError("--workers: sets the local cluster's size; with --scheduler the "
+                         "cluster's own workers run the tasks")
+
+
 def check_solver_binary(backend: str | None, slugs_path: str | None) -> None:
     """Fail early (exit 2) when the solver binary of ``backend`` is missing, a folder or not
     executable; ``--slugs`` without a slugs backend is an error too."""

@@ -15,6 +15,7 @@ from synth.cli.common import (
     SEED,
     STEPS,
     add_spec_args,
+    check_decentralized_spec,
     check_output,
     folder_path,
     load,
@@ -312,13 +313,7 @@ def _decentralized_run(args: argparse.Namespace) -> int:
     from synth.solve.decentralized import solve_decentralized
 
     spec = load_spec(args.spec)
-    if not spec.team or all(a.region is None for a in spec.agents):
-        pos = spec.agents[0].pos if spec.agents else spec.agent_speed.pos
-        raise spec.error("--decentralized needs a team whose every agent has a region of "
-                         "responsibility: `agent NAME ... in SET` (docs/teams.md)", pos)
-    if spec.objective != "G" or spec.goals:
-        raise spec.error("--decentralized composes safety only (`always belief <= k`)",
-                         (spec.liveness_k or spec.goals[0]).pos)  # type: ignore[union-attr]
+    check_decentralized_spec(spec)
     problem = build_problem(spec, log=None, command="simulate", joint=False)
     dest = Path(args.out) if args.out else Path("out") / problem.name
     check_output(dest, "--out" if args.out else "the output folder")

@@ -10,6 +10,8 @@ from pathlib import Path
 from synth.cli.common import (
     EXIT_OK,
     bounded_int,
+    check_dask_options,
+    check_decentralized_spec,
     check_solver_binary,
     emit_json,
     folder_path,
@@ -125,22 +127,8 @@ def _decentralized(args: argparse.Namespace, spec, t0: float) -> int:
     from synth.model.grid import atomic_write_bytes
     from synth.solve.decentralized import solve_decentralized
 
-    if not spec.team or all(a.region is None for a in spec.agents):
-        pos = spec.agents[0].pos if spec.agents else spec.agent_speed.pos
-        raise spec.error("--decentralized needs a team whose every agent has a region of "
-                         "responsibility: `agent NAME ... in SET` (docs/teams.md)", pos)
-    if spec.objective != "G" or spec.goals:
-        pos = (spec.liveness_k or spec.goals[0]).pos  # type: ignore[union-attr]
-        raise spec.error("--decentralized composes safety only (`always belief <= k`): a "
-                         "liveness requirement or an agent goal does not split over regions",
-                         pos)
-    if args.scheduler is not None:  # checked before any work: '' is not "local"
-        from synth.sweep.engine import parse_scheduler
-
-        parse_scheduler(args.scheduler)
-    if args.scheduler and args.workers:
-        raise SynthError("--workers: sets the local cluster's size; with --scheduler the "
-                         "cluster's own workers run the tasks")
+    check_decentralized_spec(spec)
+    check_dask_options(args.scheduler, args.workers)
     on_dask = args.scheduler is not None or args.workers is not None
     with output_folder(args.out, "-o") if args.out else nullcontext() as out:
         problem = build_problem(spec, command="solve", joint=False)

@@ -10,7 +10,14 @@ from __future__ import annotations
 import argparse
 import signal
 
-from synth.cli.common import EXIT_OK, bounded_int, emit_json, folder_path, say
+from synth.cli.common import (
+    EXIT_OK,
+    bounded_int,
+    check_dask_options,
+    emit_json,
+    folder_path,
+    say,
+)
 
 NAME = "sweep"
 HELP = "run a sweep of specs, maps and parameters on Dask (a local cluster by default)"
@@ -46,16 +53,9 @@ def simulate_point(problem, solution, params: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from synth.errors import SynthError
     from synth.sweep.run import run_sweep
 
-    if args.scheduler is not None:  # checked before any work: '' is not "local"
-        from synth.sweep.engine import parse_scheduler
-
-        parse_scheduler(args.scheduler)
-    if args.scheduler and args.workers:
-        raise SynthError("--workers: sets the local cluster's size; with --scheduler the "
-                         "cluster's own workers run the tasks")
+    check_dask_options(args.scheduler, args.workers)
 
     def stop(signum, frame):  # a terminated sweep ends like an interrupted one: results kept
         raise KeyboardInterrupt
