@@ -53,15 +53,7 @@ def _unseen(problem: Problem, agent: int, value: int) -> int:
 def p_holds(problem: Problem, agent: int, value: int) -> bool:
     """p_k at (agent, value) (synth.model.game): at most k unseen, and no known collision
     under the ``forbidden`` rule."""
-    game = problem.game
-    if _unseen(problem, agent, value) > problem.k:
-        return False
-    if game.collision == "forbidden":
-        loc = int(game.singleton_location()[value])
-        team = game.team
-        return loc not in (set(team.positions[agent].tolist()) if team is not None
-                           else {agent})
-    return True
+    return problem.game.holds(agent, value, problem.k)
 
 
 def state_image(problem: Problem, cells: MapCells, agent: int, value: int) -> np.ndarray:

@@ -267,6 +267,26 @@ class BeliefGame:
                 out[loc if self.team is None else self.team.containing(loc), v] = False
         return out
 
+    def holds(self, agent: int, value: int, k: int | None = None) -> bool:
+        """p_k at the one state (agent, value) (:meth:`p` without its (n_agent, n_values)
+        matrix; default: own k)."""
+        k = self.k if k is None else k
+        unseen = (int(self.belief_hidden[agent, value - self.n]) if value >= self.n
+                  else int(not self.agent_vis[agent, value]))
+        if unseen > k:
+            return False
+        if self.collision == "forbidden":
+            loc = int(self._singletons[value])
+            here = self.team.positions[agent].tolist() if self.team is not None else [agent]
+            return loc not in here
+        return True
+
+    @cached_property
+    def _singletons(self) -> np.ndarray:
+        out = self.singleton_location()
+        out.setflags(write=False)
+        return out
+
     def singleton_location(self) -> np.ndarray:
         """For every value, the location l if gamma(v) = {l}, else -1."""
         out = -np.ones(self.n_values, dtype=np.int64)

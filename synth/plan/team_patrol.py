@@ -128,13 +128,8 @@ class TeamPatrol:
         return succ[self.region.winning_for_all(np.array([v_next]), among=succ)]
 
     def p_k(self, p: int, v: int) -> bool:
-        """The requirement in one state (the IR's p, without its (n_agent, n_values) matrix)."""
-        game = self.game
-        if game.collision == "forbidden":
-            loc = int(game.singleton_location()[v]) if v >= game.n else v
-            if loc >= 0 and loc in set(self.positions[p].tolist()):
-                return False
-        return v < game.n or bool(game.belief_hidden[p, v - game.n] <= game.k)
+        """The requirement in one state (:meth:`synth.model.game.BeliefGame.holds`)."""
+        return self.game.holds(p, v)
 
     # the gain ------------------------------------------------------------------------------------
     def omega(self, window: list[int]) -> np.ndarray:

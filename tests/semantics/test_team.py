@@ -853,3 +853,18 @@ def test_a_joint_game_too_large_is_a_positioned_error_with_the_way_out(capsys):
     err = capsys.readouterr().err
     assert err.startswith(f"{spec}:20:1: the team's joint game is too large") and \
         "--decentralized" in err and "Traceback" not in err
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000), collisions, st.booleans(), st.integers(1, 2))
+def test_p_k_at_one_state_is_the_ir_matrix(seed, collision, as_team, k):
+    """``BeliefGame.holds`` (p_k at one state: the patrols, the explanation's pictures) equals
+    the IR's p_k matrix, for one agent and for a team."""
+    grid = random_grid(seed, 4, 5)
+    arena = _arena(grid, 1, 1.5)
+    team = build_team(["a", "b"], [arena, arena], collision) if as_team else None
+    game = build_game(arena, k=k, agent_start=0, target_start=np.arange(arena.n),
+                      regions=np.arange(arena.n) % 3, collision=collision, team=team)
+    P = game.p()
+    assert all(game.holds(a, v) == P[a, v]
+               for a in range(game.n_agent) for v in range(game.n_values))
