@@ -181,19 +181,28 @@ def render_run(vantage_map: GridMap, result, out_dir: str | Path, K: int, seen_f
                sensors: SensorOverlay | None = None) -> dict[str, Path]:
     """The last frame as PNG, every frame as a GIF, and the receding gain plot (``sensors``:
     the static sensors drawn on every frame)."""
+    def frame(ax, step: int) -> None:
+        _run_frame(ax, vantage_map, result, step, K, seen_fn, sensors)
+
+    return _run_pictures(frame, result.steps, result.receding, Path(out_dir), name, gif,
+                         max_frames, "receding gain", AGENT)
+
+
+def _run_pictures(frame, steps: int, receding: np.ndarray, out_dir: Path, name: str, gif: bool,
+                  max_frames: int, ylabel: str, colour: str) -> dict[str, Path]:
+    """A run's pictures from ``frame(ax, step)``: the last frame as ``NAME.png``, every frame
+    (at most ``max_frames``) as ``NAME.gif``, and the gain per step as ``NAME_gain.png``."""
     import imageio.v2 as imageio
 
-    out_dir = Path(out_dir)
     files: dict[str, Path] = {}
     fig, ax = plt.subplots(figsize=(5, 5))
-    _run_frame(ax, vantage_map, result, result.steps, K, seen_fn, sensors)
+    frame(ax, steps)
     files["png"] = _save(fig, out_dir / f"{name}.png")
     if gif:
         frames = []
-        steps = np.linspace(0, result.steps, min(max_frames, result.steps + 1)).astype(int)
         fig, ax = plt.subplots(figsize=(4, 4))
-        for s in steps:
-            _run_frame(ax, vantage_map, result, int(s), K, seen_fn, sensors)
+        for s in np.linspace(0, steps, min(max_frames, steps + 1)).astype(int):
+            frame(ax, int(s))
             buf = io.BytesIO()
             fig.savefig(buf, format="png", dpi=70)
             buf.seek(0)
@@ -204,10 +213,10 @@ def render_run(vantage_map: GridMap, result, out_dir: str | Path, K: int, seen_f
         atomic_write_bytes(out_dir / f"{name}.gif", gbuf.getvalue())
         files["gif"] = out_dir / f"{name}.gif"
     fig, ax = plt.subplots(figsize=(6, 2.5))
-    ax.plot(result.receding, color=AGENT)
+    ax.plot(receding, color=colour)
     ax.set_xlabel("time step")
-    ax.set_ylabel("receding gain")
-    ax.set_title(f"sum {result.receding.sum():.2f}")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"sum {receding.sum():.2f}")
     files["gain"] = _save(fig, out_dir / f"{name}_gain.png")
     return files
 
@@ -238,35 +247,11 @@ def render_team_run(vantage_map: GridMap, cells: np.ndarray, run, out_dir: str |
                     sensors: SensorOverlay | None = None) -> dict[str, Path]:
     """A team's run (:class:`synth.plan.team_patrol.TeamRun`): the last frame as PNG with every
     agent's trail in its colour, the frames as a GIF, and the team's receding gain plot."""
-    import imageio.v2 as imageio
+    def frame(ax, step: int) -> None:
+        _team_frame(ax, vantage_map, cells, run, step, K, seen_fn, sensors)
 
-    out_dir = Path(out_dir)
-    files: dict[str, Path] = {}
-    steps_n = len(run.targets) - 1
-    fig, ax = plt.subplots(figsize=(5, 5))
-    _team_frame(ax, vantage_map, cells, run, steps_n, K, seen_fn, sensors)
-    files["png"] = _save(fig, out_dir / f"{name}.png")
-    if gif:
-        frames = []
-        fig, ax = plt.subplots(figsize=(4, 4))
-        for s in np.linspace(0, steps_n, min(max_frames, steps_n + 1)).astype(int):
-            _team_frame(ax, vantage_map, cells, run, int(s), K, seen_fn, sensors)
-            buf = io.BytesIO()
-            fig.savefig(buf, format="png", dpi=70)
-            buf.seek(0)
-            frames.append(imageio.imread(buf))
-        plt.close(fig)
-        gbuf = io.BytesIO()
-        imageio.mimsave(gbuf, frames, format="GIF", duration=0.2, loop=0)
-        atomic_write_bytes(out_dir / f"{name}.gif", gbuf.getvalue())
-        files["gif"] = out_dir / f"{name}.gif"
-    fig, ax = plt.subplots(figsize=(6, 2.5))
-    ax.plot(run.receding, color=TEAM_COLORS[0])
-    ax.set_xlabel("time step")
-    ax.set_ylabel("team receding gain")
-    ax.set_title(f"sum {run.receding.sum():.2f}")
-    files["gain"] = _save(fig, out_dir / f"{name}_gain.png")
-    return files
+    return _run_pictures(frame, len(run.targets) - 1, run.receding, Path(out_dir), name, gif,
+                         max_frames, "team receding gain", TEAM_COLORS[0])
 
 
 def render_team_winning_region(game: BeliefGame, winning: WinningRegion | np.ndarray,
