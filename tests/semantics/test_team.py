@@ -597,19 +597,26 @@ def test_a_person_plays_the_target_against_the_team(tmp_path):
         srv.server_close()
 
 
+def _ring_split(folder: Path, alarms: bool = True) -> Path:
+    """The ring split between two agents (the top two rows, the rest), with alarms on the four
+    cells where the split crosses the ring (or none): a decentralized team spec."""
+    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
+    spec = folder / "dec.surv"
+    spec.write_text(f'map "{ring}"\nabstraction none\nvisibility los\n'
+                    + ("alarm at (1, 0) + (2, 0) + (1, 4) + (2, 4)\n" if alarms else "")
+                    + "region top = rect (0, 0) to (1, 4)\nregion rest = rect (2, 0) to (4, 4)\n"
+                    "agent a1 speed 1 start (0, 0) in top\n"
+                    "agent a2 speed 1 start (4, 4) in rest\n"
+                    "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    return spec
+
+
 def test_the_local_games_on_dask_give_the_same_claim(tmp_path, capsys):
     """``--workers 1``: the local games solved by the sweep engine on a local Dask cluster give
     what the sequential solve gives, local game by local game."""
     import json
 
-    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
-    spec = tmp_path / "dec.surv"
-    spec.write_text(f'map "{ring}"\nabstraction none\nvisibility los\n'
-                    "alarm at (1, 0) + (2, 0) + (1, 4) + (2, 4)\n"
-                    "region top = rect (0, 0) to (1, 4)\nregion rest = rect (2, 0) to (4, 4)\n"
-                    "agent a1 speed 1 start (0, 0) in top\n"
-                    "agent a2 speed 1 start (4, 4) in rest\n"
-                    "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    spec = _ring_split(tmp_path)
     outs = []
     for extra in ([], ["--workers", "1"]):
         assert main(["solve", str(spec), "--decentralized", "--json", *extra]) == 0
@@ -773,14 +780,7 @@ def test_the_decentralized_team_keeps_its_global_claim_in_play(seed, h, w, targe
 def test_synth_simulate_decentralized(tmp_path, capsys):
     import json
 
-    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
-    spec = tmp_path / "dec.surv"
-    spec.write_text(f'map "{ring}"\nabstraction none\nvisibility los\n'
-                    "alarm at (1, 0) + (2, 0) + (1, 4) + (2, 4)\n"
-                    "region top = rect (0, 0) to (1, 4)\nregion rest = rect (2, 0) to (4, 4)\n"
-                    "agent a1 speed 1 start (0, 0) in top\n"
-                    "agent a2 speed 1 start (4, 4) in rest\n"
-                    "target speed 1 start (4, 0)\nalways belief <= 1\n")
+    spec = _ring_split(tmp_path)
     rc = main(["simulate", str(spec), "--decentralized", "--steps", "50", "--target",
                "evasive", "--out", str(tmp_path / "d"), "--json"])
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
@@ -822,13 +822,7 @@ def test_synth_check_on_a_team_with_regions_checks_the_composition(tmp_path, cap
     where it fits; without the alarms a premise fails and no claim is made (sound null)."""
     import json
 
-    ring = Path(__file__).resolve().parents[2] / "specs" / "maps" / "tiny_ring.txt"
-    body = (f'map "{ring}"\nabstraction none\nvisibility los\n{{alarms}}'
-            "region top = rect (0, 0) to (1, 4)\nregion rest = rect (2, 0) to (4, 4)\n"
-            "agent a1 speed 1 start (0, 0) in top\nagent a2 speed 1 start (4, 4) in rest\n"
-            "target speed 1 start (4, 0)\nalways belief <= 1\n")
-    spec = tmp_path / "dec.surv"
-    spec.write_text(body.format(alarms="alarm at (1, 0) + (2, 0) + (1, 4) + (2, 4)\n"))
+    spec = _ring_split(tmp_path)
     assert main(["check", str(spec), "--json", "--out", str(tmp_path / "c")]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     status = {c["claim"]: (c["status"], c["held"]) for c in out["claims"]}
@@ -837,7 +831,7 @@ def test_synth_check_on_a_team_with_regions_checks_the_composition(tmp_path, cap
         "exhaustive", True)
     assert status["joint game with exact beliefs won"] == ("exhaustive", True)
     assert (tmp_path / "c" / "check.json").exists()
-    spec.write_text(body.format(alarms=""))
+    spec = _ring_split(tmp_path, alarms=False)
     assert main(["check", str(spec), "--json"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     theorem = [c for c in out["claims"] if "composition theorem" in c["claim"]][0]
